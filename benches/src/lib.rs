@@ -1,0 +1,1 @@
+//! Criterion benchmarks of the SWIRL toolkit live in `benches/benches/`.

@@ -1,0 +1,1 @@
+fn main() { eprintln!("swirl: no commands yet"); std::process::exit(2); }

@@ -1,0 +1,335 @@
+//! Reading and writing demonstrations and phase outputs.
+//!
+//! Demonstration files (see `docs/FORMATS.md`):
+//! - **CSV**: a header row naming the columns, one row per time step, an
+//!   optional integer `action` column. Cells are separated by commas; blank
+//!   lines and lines starting with `#` are skipped.
+//! - **JSON** / **RON**: `{columns: [..], states: [[..], ..], actions: [..]}`
+//!   (`actions` optional).
+//!
+//! A directory stands for the demonstration files it holds (`.csv`, `.json`,
+//! `.ron`), in name order. Every error names the file and, where it can,
+//! the line. Every write goes to a temporary file renamed into place, so a
+//! failed run never leaves a partial output looking complete.
+use std::path::{Path, PathBuf};
+
+use serde::{Serialize, de::DeserializeOwned};
+
+use crate::demo::{Demonstration, Trajectory};
+use crate::error::{Error, Result};
+
+/// Serialization format of a phase output or demonstration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Comma-separated values (demonstrations and curves only).
+    Csv,
+    /// JSON.
+    Json,
+    /// Rusty Object Notation.
+    Ron,
+}
+
+impl Format {
+    /// The format a path's extension names, if any.
+    pub fn from_path(path: &Path) -> Option<Format> {
+        match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
+            "csv" => Some(Format::Csv),
+            "json" => Some(Format::Json),
+            "ron" => Some(Format::Ron),
+            _ => None,
+        }
+    }
+    /// Parse a `--format` value.
+    pub fn parse(s: &str) -> Option<Format> {
+        match s.to_ascii_lowercase().as_str() {
+            "csv" => Some(Format::Csv),
+            "json" => Some(Format::Json),
+            "ron" => Some(Format::Ron),
+            _ => None,
+        }
+    }
+}
+
+/// Write `bytes` to `path` atomically: a temporary file beside it, then a rename.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        }
+    }
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}
+
+fn ron_options() -> ron::Options {
+    ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+}
+
+/// Serialize a value as JSON or RON text.
+pub fn to_string<T: Serialize>(value: &T, format: Format) -> Result<String> {
+    match format {
+        Format::Json => serde_json::to_string_pretty(value).map_err(|e| Error::Invalid(e.to_string())),
+        Format::Ron => ron_options()
+            .to_string_pretty(value, ron::ser::PrettyConfig::default())
+            .map_err(|e| Error::Invalid(e.to_string())),
+        Format::Csv => Err(Error::Invalid("this output cannot be written as CSV".into())),
+    }
+}
+
+/// Parse JSON or RON text; errors carry `source:line:column`.
+pub fn from_str<T: DeserializeOwned>(text: &str, format: Format, source: &str) -> Result<T> {
+    match format {
+        Format::Json => serde_json::from_str(text).map_err(|e| Error::Input {
+            file: source.to_string(),
+            line: Some(e.line()),
+            message: format!("column {}: {}", e.column(), strip_json_position(&e.to_string())),
+        }),
+        Format::Ron => ron_options().from_str(text).map_err(|e| Error::Input {
+            file: source.to_string(),
+            line: Some(e.span.start.line),
+            message: format!("column {}: {}", e.span.start.col, e.code),
+        }),
+        Format::Csv => Err(Error::input(source, "expected a JSON or RON file")),
+    }
+}
+
+fn strip_json_position(s: &str) -> String {
+    match s.rfind(" at line ") {
+        Some(i) => s[..i].to_string(),
+        None => s.to_string(),
+    }
+}
+
+/// Write a value as JSON or RON (format from `format`, else the extension), atomically.
+pub fn write_value<T: Serialize>(path: &Path, value: &T, format: Option<Format>) -> Result<()> {
+    let format = format.or_else(|| Format::from_path(path)).ok_or_else(|| {
+        Error::input(path.display().to_string(), "cannot tell the format: use a .json or .ron extension or --format")
+    })?;
+    let mut text = to_string(value, format)?;
+    text.push('\n');
+    atomic_write(path, text.as_bytes())
+}
+
+/// Read a JSON or RON value, format from the extension.
+pub fn read_value<T: DeserializeOwned>(path: &Path) -> Result<T> {
+    let src = path.display().to_string();
+    let format = match Format::from_path(path) {
+        Some(f @ (Format::Json | Format::Ron)) => f,
+        _ => return Err(Error::input(&src, "expected a .json or .ron file")),
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    from_str(&text, format, &src)
+}
+
+/// Parse CSV demonstration text.
+pub fn parse_csv_demo(text: &str, source: &str) -> Result<Trajectory> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let (hline, header) = lines.next().ok_or_else(|| Error::input(source, "empty file: expected a header row"))?;
+    let names: Vec<String> = header.split(',').map(|c| c.trim().trim_matches('"').to_string()).collect();
+    for (i, n) in names.iter().enumerate() {
+        if n.is_empty() {
+            return Err(Error::input_at(source, hline, format!("header cell {} is empty", i + 1)));
+        }
+        if n.parse::<f64>().is_ok() {
+            return Err(Error::input_at(source, hline, format!("expected a header row of column names, found the number `{n}`")));
+        }
+        if names[..i].contains(n) {
+            return Err(Error::input_at(source, hline, format!("column `{n}` appears twice")));
+        }
+    }
+    let action_col = names.iter().position(|n| n == "action");
+    let columns: Vec<String> = names.iter().filter(|n| *n != "action").cloned().collect();
+    if columns.is_empty() {
+        return Err(Error::input_at(source, hline, "no state columns (only `action`)"));
+    }
+    let mut data = Vec::new();
+    let mut actions = Vec::new();
+    let mut rows = 0;
+    for (ln, line) in lines {
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        if cells.len() != names.len() {
+            return Err(Error::input_at(
+                source,
+                ln,
+                format!("expected {} cells (one per header column), found {}", names.len(), cells.len()),
+            ));
+        }
+        for (i, c) in cells.iter().enumerate() {
+            if Some(i) == action_col {
+                let a: usize = c.parse().map_err(|_| {
+                    Error::input_at(source, ln, format!("action `{c}` is not a non-negative integer"))
+                })?;
+                actions.push(a);
+            } else {
+                let v: f64 = c.parse().map_err(|_| {
+                    Error::input_at(source, ln, format!("column `{}`: `{c}` is not a number", names[i]))
+                })?;
+                if !v.is_finite() {
+                    return Err(Error::input_at(source, ln, format!("column `{}`: value `{c}` is not finite", names[i])));
+                }
+                data.push(v);
+            }
+        }
+        rows += 1;
+    }
+    if rows == 0 {
+        return Err(Error::input(source, "no data rows after the header"));
+    }
+    let t = Trajectory::new(columns, data, action_col.map(|_| actions)).map_err(|e| Error::input(source, e.to_string()))?;
+    Ok(t.with_source(source))
+}
+
+/// Render a demonstration as CSV (header, then one row per step; `action` last when present).
+pub fn demo_to_csv(d: &dyn Demonstration) -> String {
+    let mut s = String::new();
+    let cols: Vec<String> = d.columns().map(|c| c.to_vec()).unwrap_or_else(|| (0..d.dim()).map(|i| format!("x{i}")).collect());
+    let has_actions = d.len() > 0 && d.action(0).is_some();
+    s.push_str(&cols.join(","));
+    if has_actions {
+        s.push_str(",action");
+    }
+    s.push('\n');
+    for t in 0..d.len() {
+        let row: Vec<String> = d.state(t).iter().map(|v| format!("{v}")).collect();
+        s.push_str(&row.join(","));
+        if has_actions {
+            s.push_str(&format!(",{}", d.action(t).unwrap_or(0)));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Read one demonstration file (CSV, JSON or RON by extension).
+pub fn read_demo(path: &Path) -> Result<Trajectory> {
+    let src = path.display().to_string();
+    let format = Format::from_path(path)
+        .ok_or_else(|| Error::input(&src, "unknown demonstration format: expected .csv, .json or .ron"))?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    if text.trim().is_empty() {
+        return Err(Error::input(&src, "empty file"));
+    }
+    let t: Trajectory = match format {
+        Format::Csv => return parse_csv_demo(&text, &src),
+        f => from_str(&text, f, &src)?,
+    };
+    if t.is_empty() {
+        return Err(Error::input(&src, "no states"));
+    }
+    Ok(t.with_source(src))
+}
+
+/// Write one demonstration (format by extension), atomically.
+pub fn write_demo(path: &Path, d: &dyn Demonstration) -> Result<()> {
+    match Format::from_path(path) {
+        Some(Format::Csv) => atomic_write(path, demo_to_csv(d).as_bytes()),
+        Some(f) => write_value(path, &Trajectory::from_demo(d), Some(f)),
+        None => Err(Error::input(path.display().to_string(), "unknown demonstration format: expected .csv, .json or .ron")),
+    }
+}
+
+/// Expand paths: a directory stands for its demonstration files in name order.
+pub fn expand_demo_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(|e| Error::io(p, e))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| f.is_file() && Format::from_path(f).is_some())
+                .collect();
+            files.sort();
+            if files.is_empty() {
+                return Err(Error::input(p.display().to_string(), "directory holds no .csv, .json or .ron demonstration files"));
+            }
+            out.extend(files);
+        } else if !p.exists() {
+            return Err(Error::input(p.display().to_string(), "no such file or directory"));
+        } else {
+            out.push(p.clone());
+        }
+    }
+    Ok(out)
+}
+
+/// Read demonstrations from files and directories, checking that there is
+/// at least one and that all share the same columns.
+pub fn read_demos(paths: &[PathBuf]) -> Result<Vec<Trajectory>> {
+    if paths.is_empty() {
+        return Err(Error::Invalid("no demonstration given".into()));
+    }
+    let files = expand_demo_paths(paths)?;
+    let mut demos: Vec<Trajectory> = Vec::with_capacity(files.len());
+    for f in &files {
+        let d = read_demo(f)?;
+        if let Some(first) = demos.first() {
+            if first.column_names() != d.column_names() {
+                return Err(Error::input(
+                    f.display().to_string(),
+                    format!(
+                        "columns [{}] differ from [{}] of {}",
+                        d.column_names().join(","),
+                        first.column_names().join(","),
+                        first.source()
+                    ),
+                ));
+            }
+        }
+        demos.push(d);
+    }
+    Ok(demos)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_parses_with_actions_and_reports_lines() {
+        let t = parse_csv_demo("x,y,action\n1,2,0\n3,4,1\n", "d.csv").unwrap();
+        assert_eq!(t.len(), 2);
+        assert_eq!(t.dim(), 2);
+        assert_eq!(t.action(1), Some(1));
+        let e = parse_csv_demo("x,y\n1,2\n3\n", "d.csv").unwrap_err().to_string();
+        assert_eq!(e, "d.csv:3: expected 2 cells (one per header column), found 1");
+        let e = parse_csv_demo("x,y\n1,2\n3,abc\n", "d.csv").unwrap_err().to_string();
+        assert!(e.starts_with("d.csv:3: column `y`"), "{e}");
+        let e = parse_csv_demo("x,y\n1,NaN\n", "d.csv").unwrap_err().to_string();
+        assert!(e.starts_with("d.csv:2:") && e.contains("not finite"), "{e}");
+        let e = parse_csv_demo("x,y\n", "d.csv").unwrap_err().to_string();
+        assert!(e.contains("no data rows"), "{e}");
+        let e = parse_csv_demo("1,2\n3,4\n", "d.csv").unwrap_err().to_string();
+        assert!(e.contains("header"), "{e}");
+    }
+
+    #[test]
+    fn csv_round_trip() {
+        let t = Trajectory::new(vec!["a".into(), "b".into()], vec![0.5, -1.25, 3.0, 1e-7], Some(vec![2, 0])).unwrap();
+        let back = parse_csv_demo(&demo_to_csv(&t), "x").unwrap();
+        assert_eq!(back.data(), t.data());
+        assert_eq!(back.actions(), t.actions());
+    }
+
+    #[test]
+    fn json_and_ron_errors_carry_lines() {
+        let e = from_str::<Trajectory>("{\n\"columns\": [\"x\"],\n\"states\": [[1.0], [1.0, 2.0]]\n}", Format::Json, "d.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("d.json:"), "{e}");
+        let e = from_str::<Trajectory>("(columns: [\"x\"],\n states: [[1.0], [oops]])", Format::Ron, "d.ron")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("d.ron:2:"), "{e}");
+        let t: Trajectory = from_str("(columns: [\"x\"], states: [[1.0], [2.0]], actions: [0, 1])", Format::Ron, "d.ron").unwrap();
+        assert_eq!(t.action(1), Some(1));
+    }
+}

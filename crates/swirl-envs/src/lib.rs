@@ -1,0 +1,1 @@
+//! swirl-envs (in progress).

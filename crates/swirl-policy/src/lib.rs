@@ -1,0 +1,1 @@
+//! swirl-policy (in progress).

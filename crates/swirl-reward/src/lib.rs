@@ -1,0 +1,1 @@
+//! swirl-reward (in progress).

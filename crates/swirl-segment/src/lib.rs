@@ -1,0 +1,1 @@
+//! swirl-segment (in progress).
