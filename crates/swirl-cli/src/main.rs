@@ -17,7 +17,11 @@ mod experiment;
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
 #[derive(Parser)]
-#[command(name = "swirl", version, about = "SWIRL: learn policies for sequential tasks with delayed rewards from a few demonstrations")]
+#[command(
+    name = "swirl",
+    version,
+    about = "SWIRL: learn policies for sequential tasks with delayed rewards from a few demonstrations"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

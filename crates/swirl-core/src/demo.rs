@@ -116,7 +116,9 @@ impl Trajectory {
     pub fn new(columns: Vec<String>, data: Vec<f64>, actions: Option<Vec<usize>>) -> Result<Self> {
         let d = columns.len();
         if d == 0 {
-            return Err(Error::Invalid("a demonstration needs at least one column".into()));
+            return Err(Error::Invalid(
+                "a demonstration needs at least one column".into(),
+            ));
         }
         if data.len() % d != 0 {
             return Err(Error::Invalid(format!(
@@ -135,10 +137,18 @@ impl Trajectory {
         }
         if let Some(a) = &actions {
             if a.len() != n {
-                return Err(Error::Invalid(format!("{} actions for {n} states", a.len())));
+                return Err(Error::Invalid(format!(
+                    "{} actions for {n} states",
+                    a.len()
+                )));
             }
         }
-        Ok(Trajectory { columns, data, actions, source: String::new() })
+        Ok(Trajectory {
+            columns,
+            data,
+            actions,
+            source: String::new(),
+        })
     }
 
     /// Build with default column names `x0, x1, ..`.
@@ -153,12 +163,19 @@ impl Trajectory {
         for t in 0..d.len() {
             data.extend_from_slice(d.state(t));
         }
-        let actions = (0..d.len()).map(|t| d.action(t)).collect::<Option<Vec<_>>>();
+        let actions = (0..d.len())
+            .map(|t| d.action(t))
+            .collect::<Option<Vec<_>>>();
         let columns = d
             .columns()
             .map(|c| c.to_vec())
             .unwrap_or_else(|| (0..dim).map(|i| format!("x{i}")).collect());
-        Trajectory { columns, data, actions: if d.is_empty() { None } else { actions }, source: d.source().to_string() }
+        Trajectory {
+            columns,
+            data,
+            actions: if d.is_empty() { None } else { actions },
+            source: d.source().to_string(),
+        }
     }
 
     /// Set the source name used in messages.

@@ -102,10 +102,16 @@ impl TabularMdp {
     pub fn validate(&self) -> Result<()> {
         let (s, a) = (self.n_states, self.n_actions);
         if self.transitions.len() != s * a {
-            return Err(Error::Invalid(format!("model has {} transition rows, expected {}", self.transitions.len(), s * a)));
+            return Err(Error::Invalid(format!(
+                "model has {} transition rows, expected {}",
+                self.transitions.len(),
+                s * a
+            )));
         }
         if self.observations.len() != s * self.obs_dim || self.terminal.len() != s {
-            return Err(Error::Invalid("model observations or terminal flags have the wrong size".into()));
+            return Err(Error::Invalid(
+                "model observations or terminal flags have the wrong size".into(),
+            ));
         }
         for (i, row) in self.transitions.iter().enumerate() {
             let mut sum = 0.0;

@@ -68,19 +68,33 @@ impl fmt::Display for Located<'_> {
 impl Error {
     /// Bad input at a known line of a source.
     pub fn input_at(source: impl Into<String>, line: usize, message: impl Into<String>) -> Self {
-        Error::Input { file: source.into(), line: Some(line), message: message.into() }
+        Error::Input {
+            file: source.into(),
+            line: Some(line),
+            message: message.into(),
+        }
     }
     /// Bad input in a source, not tied to one line.
     pub fn input(source: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Input { file: source.into(), line: None, message: message.into() }
+        Error::Input {
+            file: source.into(),
+            line: None,
+            message: message.into(),
+        }
     }
     /// A parameter error.
     pub fn param(name: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Param { name: name.into(), message: message.into() }
+        Error::Param {
+            name: name.into(),
+            message: message.into(),
+        }
     }
     /// An I/O error on a path.
     pub fn io(path: impl AsRef<std::path::Path>, source: std::io::Error) -> Self {
-        Error::Io { path: path.as_ref().display().to_string(), source }
+        Error::Io {
+            path: path.as_ref().display().to_string(),
+            source,
+        }
     }
 }
 

@@ -57,7 +57,10 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
             std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         }
     }
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| {
@@ -73,11 +76,15 @@ fn ron_options() -> ron::Options {
 /// Serialize a value as JSON or RON text.
 pub fn to_string<T: Serialize>(value: &T, format: Format) -> Result<String> {
     match format {
-        Format::Json => serde_json::to_string_pretty(value).map_err(|e| Error::Invalid(e.to_string())),
+        Format::Json => {
+            serde_json::to_string_pretty(value).map_err(|e| Error::Invalid(e.to_string()))
+        }
         Format::Ron => ron_options()
             .to_string_pretty(value, ron::ser::PrettyConfig::default())
             .map_err(|e| Error::Invalid(e.to_string())),
-        Format::Csv => Err(Error::Invalid("this output cannot be written as CSV".into())),
+        Format::Csv => Err(Error::Invalid(
+            "this output cannot be written as CSV".into(),
+        )),
     }
 }
 
@@ -87,7 +94,11 @@ pub fn from_str<T: DeserializeOwned>(text: &str, format: Format, source: &str) -
         Format::Json => serde_json::from_str(text).map_err(|e| Error::Input {
             file: source.to_string(),
             line: Some(e.line()),
-            message: format!("column {}: {}", e.column(), strip_json_position(&e.to_string())),
+            message: format!(
+                "column {}: {}",
+                e.column(),
+                strip_json_position(&e.to_string())
+            ),
         }),
         Format::Ron => ron_options().from_str(text).map_err(|e| Error::Input {
             file: source.to_string(),
@@ -108,7 +119,10 @@ fn strip_json_position(s: &str) -> String {
 /// Write a value as JSON or RON (format from `format`, else the extension), atomically.
 pub fn write_value<T: Serialize>(path: &Path, value: &T, format: Option<Format>) -> Result<()> {
     let format = format.or_else(|| Format::from_path(path)).ok_or_else(|| {
-        Error::input(path.display().to_string(), "cannot tell the format: use a .json or .ron extension or --format")
+        Error::input(
+            path.display().to_string(),
+            "cannot tell the format: use a .json or .ron extension or --format",
+        )
     })?;
     let mut text = to_string(value, format)?;
     text.push('\n');
@@ -133,23 +147,44 @@ pub fn parse_csv_demo(text: &str, source: &str) -> Result<Trajectory> {
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
         .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let (hline, header) = lines.next().ok_or_else(|| Error::input(source, "empty file: expected a header row"))?;
-    let names: Vec<String> = header.split(',').map(|c| c.trim().trim_matches('"').to_string()).collect();
+    let (hline, header) = lines
+        .next()
+        .ok_or_else(|| Error::input(source, "empty file: expected a header row"))?;
+    let names: Vec<String> = header
+        .split(',')
+        .map(|c| c.trim().trim_matches('"').to_string())
+        .collect();
     for (i, n) in names.iter().enumerate() {
         if n.is_empty() {
-            return Err(Error::input_at(source, hline, format!("header cell {} is empty", i + 1)));
+            return Err(Error::input_at(
+                source,
+                hline,
+                format!("header cell {} is empty", i + 1),
+            ));
         }
         if n.parse::<f64>().is_ok() {
-            return Err(Error::input_at(source, hline, format!("expected a header row of column names, found the number `{n}`")));
+            return Err(Error::input_at(
+                source,
+                hline,
+                format!("expected a header row of column names, found the number `{n}`"),
+            ));
         }
         if names[..i].contains(n) {
-            return Err(Error::input_at(source, hline, format!("column `{n}` appears twice")));
+            return Err(Error::input_at(
+                source,
+                hline,
+                format!("column `{n}` appears twice"),
+            ));
         }
     }
     let action_col = names.iter().position(|n| n == "action");
     let columns: Vec<String> = names.iter().filter(|n| *n != "action").cloned().collect();
     if columns.is_empty() {
-        return Err(Error::input_at(source, hline, "no state columns (only `action`)"));
+        return Err(Error::input_at(
+            source,
+            hline,
+            "no state columns (only `action`)",
+        ));
     }
     let mut data = Vec::new();
     let mut actions = Vec::new();
@@ -160,21 +195,37 @@ pub fn parse_csv_demo(text: &str, source: &str) -> Result<Trajectory> {
             return Err(Error::input_at(
                 source,
                 ln,
-                format!("expected {} cells (one per header column), found {}", names.len(), cells.len()),
+                format!(
+                    "expected {} cells (one per header column), found {}",
+                    names.len(),
+                    cells.len()
+                ),
             ));
         }
         for (i, c) in cells.iter().enumerate() {
             if Some(i) == action_col {
                 let a: usize = c.parse().map_err(|_| {
-                    Error::input_at(source, ln, format!("action `{c}` is not a non-negative integer"))
+                    Error::input_at(
+                        source,
+                        ln,
+                        format!("action `{c}` is not a non-negative integer"),
+                    )
                 })?;
                 actions.push(a);
             } else {
                 let v: f64 = c.parse().map_err(|_| {
-                    Error::input_at(source, ln, format!("column `{}`: `{c}` is not a number", names[i]))
+                    Error::input_at(
+                        source,
+                        ln,
+                        format!("column `{}`: `{c}` is not a number", names[i]),
+                    )
                 })?;
                 if !v.is_finite() {
-                    return Err(Error::input_at(source, ln, format!("column `{}`: value `{c}` is not finite", names[i])));
+                    return Err(Error::input_at(
+                        source,
+                        ln,
+                        format!("column `{}`: value `{c}` is not finite", names[i]),
+                    ));
                 }
                 data.push(v);
             }
@@ -184,14 +235,18 @@ pub fn parse_csv_demo(text: &str, source: &str) -> Result<Trajectory> {
     if rows == 0 {
         return Err(Error::input(source, "no data rows after the header"));
     }
-    let t = Trajectory::new(columns, data, action_col.map(|_| actions)).map_err(|e| Error::input(source, e.to_string()))?;
+    let t = Trajectory::new(columns, data, action_col.map(|_| actions))
+        .map_err(|e| Error::input(source, e.to_string()))?;
     Ok(t.with_source(source))
 }
 
 /// Render a demonstration as CSV (header, then one row per step; `action` last when present).
 pub fn demo_to_csv(d: &dyn Demonstration) -> String {
     let mut s = String::new();
-    let cols: Vec<String> = d.columns().map(|c| c.to_vec()).unwrap_or_else(|| (0..d.dim()).map(|i| format!("x{i}")).collect());
+    let cols: Vec<String> = d
+        .columns()
+        .map(|c| c.to_vec())
+        .unwrap_or_else(|| (0..d.dim()).map(|i| format!("x{i}")).collect());
     let has_actions = d.len() > 0 && d.action(0).is_some();
     s.push_str(&cols.join(","));
     if has_actions {
@@ -212,8 +267,12 @@ pub fn demo_to_csv(d: &dyn Demonstration) -> String {
 /// Read one demonstration file (CSV, JSON or RON by extension).
 pub fn read_demo(path: &Path) -> Result<Trajectory> {
     let src = path.display().to_string();
-    let format = Format::from_path(path)
-        .ok_or_else(|| Error::input(&src, "unknown demonstration format: expected .csv, .json or .ron"))?;
+    let format = Format::from_path(path).ok_or_else(|| {
+        Error::input(
+            &src,
+            "unknown demonstration format: expected .csv, .json or .ron",
+        )
+    })?;
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     if text.trim().is_empty() {
         return Err(Error::input(&src, "empty file"));
@@ -233,7 +292,10 @@ pub fn write_demo(path: &Path, d: &dyn Demonstration) -> Result<()> {
     match Format::from_path(path) {
         Some(Format::Csv) => atomic_write(path, demo_to_csv(d).as_bytes()),
         Some(f) => write_value(path, &Trajectory::from_demo(d), Some(f)),
-        None => Err(Error::input(path.display().to_string(), "unknown demonstration format: expected .csv, .json or .ron")),
+        None => Err(Error::input(
+            path.display().to_string(),
+            "unknown demonstration format: expected .csv, .json or .ron",
+        )),
     }
 }
 
@@ -249,11 +311,17 @@ pub fn expand_demo_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
                 .collect();
             files.sort();
             if files.is_empty() {
-                return Err(Error::input(p.display().to_string(), "directory holds no .csv, .json or .ron demonstration files"));
+                return Err(Error::input(
+                    p.display().to_string(),
+                    "directory holds no .csv, .json or .ron demonstration files",
+                ));
             }
             out.extend(files);
         } else if !p.exists() {
-            return Err(Error::input(p.display().to_string(), "no such file or directory"));
+            return Err(Error::input(
+                p.display().to_string(),
+                "no such file or directory",
+            ));
         } else {
             out.push(p.clone());
         }
@@ -299,21 +367,37 @@ mod tests {
         assert_eq!(t.len(), 2);
         assert_eq!(t.dim(), 2);
         assert_eq!(t.action(1), Some(1));
-        let e = parse_csv_demo("x,y\n1,2\n3\n", "d.csv").unwrap_err().to_string();
-        assert_eq!(e, "d.csv:3: expected 2 cells (one per header column), found 1");
-        let e = parse_csv_demo("x,y\n1,2\n3,abc\n", "d.csv").unwrap_err().to_string();
+        let e = parse_csv_demo("x,y\n1,2\n3\n", "d.csv")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "d.csv:3: expected 2 cells (one per header column), found 1"
+        );
+        let e = parse_csv_demo("x,y\n1,2\n3,abc\n", "d.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("d.csv:3: column `y`"), "{e}");
-        let e = parse_csv_demo("x,y\n1,NaN\n", "d.csv").unwrap_err().to_string();
+        let e = parse_csv_demo("x,y\n1,NaN\n", "d.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("d.csv:2:") && e.contains("not finite"), "{e}");
         let e = parse_csv_demo("x,y\n", "d.csv").unwrap_err().to_string();
         assert!(e.contains("no data rows"), "{e}");
-        let e = parse_csv_demo("1,2\n3,4\n", "d.csv").unwrap_err().to_string();
+        let e = parse_csv_demo("1,2\n3,4\n", "d.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("header"), "{e}");
     }
 
     #[test]
     fn csv_round_trip() {
-        let t = Trajectory::new(vec!["a".into(), "b".into()], vec![0.5, -1.25, 3.0, 1e-7], Some(vec![2, 0])).unwrap();
+        let t = Trajectory::new(
+            vec!["a".into(), "b".into()],
+            vec![0.5, -1.25, 3.0, 1e-7],
+            Some(vec![2, 0]),
+        )
+        .unwrap();
         let back = parse_csv_demo(&demo_to_csv(&t), "x").unwrap();
         assert_eq!(back.data(), t.data());
         assert_eq!(back.actions(), t.actions());
@@ -321,15 +405,28 @@ mod tests {
 
     #[test]
     fn json_and_ron_errors_carry_lines() {
-        let e = from_str::<Trajectory>("{\n\"columns\": [\"x\"],\n\"states\": [[1.0], [1.0, 2.0]]\n}", Format::Json, "d.json")
-            .unwrap_err()
-            .to_string();
+        let e = from_str::<Trajectory>(
+            "{\n\"columns\": [\"x\"],\n\"states\": [[1.0], [1.0, 2.0]]\n}",
+            Format::Json,
+            "d.json",
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.starts_with("d.json:"), "{e}");
-        let e = from_str::<Trajectory>("(columns: [\"x\"],\n states: [[1.0], [oops]])", Format::Ron, "d.ron")
-            .unwrap_err()
-            .to_string();
+        let e = from_str::<Trajectory>(
+            "(columns: [\"x\"],\n states: [[1.0], [oops]])",
+            Format::Ron,
+            "d.ron",
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.starts_with("d.ron:2:"), "{e}");
-        let t: Trajectory = from_str("(columns: [\"x\"], states: [[1.0], [2.0]], actions: [0, 1])", Format::Ron, "d.ron").unwrap();
+        let t: Trajectory = from_str(
+            "(columns: [\"x\"], states: [[1.0], [2.0]], actions: [0, 1])",
+            Format::Ron,
+            "d.ron",
+        )
+        .unwrap();
         assert_eq!(t.action(1), Some(1));
     }
 }

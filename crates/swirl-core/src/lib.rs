@@ -34,7 +34,7 @@ pub mod seed;
 pub mod segmentation;
 pub mod stats;
 
-pub use demo::{Demonstration, Trajectory};
+pub use demo::{Demonstration, Trajectory, as_dyn};
 pub use env::{Env, Model, StepOutcome, TabularMdp};
 pub use error::{Error, Result};
 pub use pipeline::{
@@ -43,5 +43,5 @@ pub use pipeline::{
 };
 pub use policy::{CurvePoint, LearningCurve, Policy, TrainBudget, evaluate};
 pub use region::{EllipsoidRegion, TransitionRegion};
-pub use reward::RewardSeq;
+pub use reward::{RewardSeq, Stage};
 pub use segmentation::Segmentation;

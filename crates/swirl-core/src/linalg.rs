@@ -22,7 +22,11 @@ impl Cholesky {
     /// Fails with [`Error::Numeric`] when a pivot is not positive.
     pub fn new(a: &[f64], n: usize) -> Result<Self> {
         if a.len() != n * n {
-            return Err(Error::Invalid(format!("matrix has {} entries, expected {}", a.len(), n * n)));
+            return Err(Error::Invalid(format!(
+                "matrix has {} entries, expected {}",
+                a.len(),
+                n * n
+            )));
         }
         let mut l = vec![0.0; n * n];
         for i in 0..n {
@@ -67,7 +71,10 @@ impl Cholesky {
 
     /// `ln det A = 2 Σ ln Lᵢᵢ`.
     pub fn log_det(&self) -> f64 {
-        (0..self.n).map(|i| self.l[i * self.n + i].ln()).sum::<f64>() * 2.0
+        (0..self.n)
+            .map(|i| self.l[i * self.n + i].ln())
+            .sum::<f64>()
+            * 2.0
     }
 
     /// Solve `L y = b` in place.

@@ -9,6 +9,8 @@
 //! | MaxEnt-IRL | [`SingleSegment`] | MaxEnt-IRL | Q-learning |
 //! | Q-learning | [`NoSegments`] | [`TaskReward`] | Q-learning |
 //! | SVM | [`NoSegments`] | [`TaskReward`] | supervised SVM |
+use std::sync::Arc;
+
 use crate::demo::Demonstration;
 use crate::env::{Env, Model};
 use crate::error::Result;
@@ -38,8 +40,9 @@ pub trait RewardLearner: Send + Sync {
 pub struct PolicyTask<'a> {
     /// The demonstrations (the supervised learner fits them; others may ignore them).
     pub demos: &'a [&'a dyn Demonstration],
-    /// Learned local rewards, or `None` for the task's own reward.
-    pub rewards: Option<&'a dyn RewardSeq>,
+    /// Learned local rewards, or `None` for the task's own reward. Shared, so
+    /// a learned policy can keep the regions it tracks its stage with.
+    pub rewards: Option<Arc<dyn RewardSeq>>,
     /// Step budget and evaluation schedule.
     pub budget: TrainBudget,
     /// Seed of every random choice of the learner.
@@ -90,7 +93,11 @@ impl Segmenter for NoSegments {
         Ok(Segmentation {
             regions: vec![],
             transitions: vec![vec![]; demos.len()],
-            columns: demos.first().and_then(|d| d.columns()).map(|c| c.to_vec()).unwrap_or_default(),
+            columns: demos
+                .first()
+                .and_then(|d| d.columns())
+                .map(|c| c.to_vec())
+                .unwrap_or_default(),
             lengths: demos.iter().map(|d| d.len()).collect(),
             sources: demos.iter().map(|d| d.source().to_string()).collect(),
             diagnostics: serde_json::Value::Null,
@@ -138,7 +145,7 @@ pub struct SwirlRun {
     /// Phase I output.
     pub segmentation: Segmentation,
     /// Phase II output (`None`: the task's own reward).
-    pub rewards: Option<Box<dyn RewardSeq>>,
+    pub rewards: Option<Arc<dyn RewardSeq>>,
     /// Phase III output.
     pub trained: Trained,
 }
@@ -157,7 +164,11 @@ pub struct Swirl<S, R, P> {
 impl<S: Segmenter, R: RewardLearner, P: PolicyLearner> Swirl<S, R, P> {
     /// Compose three phases.
     pub fn new(segmenter: S, reward_learner: R, policy_learner: P) -> Self {
-        Swirl { segmenter, reward_learner, policy_learner }
+        Swirl {
+            segmenter,
+            reward_learner,
+            policy_learner,
+        }
     }
 
     /// Run all three phases: segment `demos`, learn rewards (with `model`
@@ -172,10 +183,22 @@ impl<S: Segmenter, R: RewardLearner, P: PolicyLearner> Swirl<S, R, P> {
     ) -> Result<SwirlRun> {
         budget.validate()?;
         let segmentation = self.segmenter.segment(demos)?;
-        let rewards = self.reward_learner.learn(demos, &segmentation, model)?;
-        let task = PolicyTask { demos, rewards: rewards.as_deref(), budget, seed };
+        let rewards: Option<Arc<dyn RewardSeq>> = self
+            .reward_learner
+            .learn(demos, &segmentation, model)?
+            .map(Arc::from);
+        let task = PolicyTask {
+            demos,
+            rewards: rewards.clone(),
+            budget,
+            seed,
+        };
         let trained = self.policy_learner.learn(env, &task)?;
-        Ok(SwirlRun { segmentation, rewards, trained })
+        Ok(SwirlRun {
+            segmentation,
+            rewards,
+            trained,
+        })
     }
 }
 

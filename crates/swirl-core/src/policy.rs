@@ -38,7 +38,11 @@ pub struct TrainBudget {
 impl TrainBudget {
     /// The paper's schedule: 20 evaluation points of 10 greedy episodes each.
     pub fn paper(steps: u64) -> Self {
-        TrainBudget { steps, eval_every: (steps / 20).max(1), eval_episodes: 10 }
+        TrainBudget {
+            steps,
+            eval_every: (steps / 20).max(1),
+            eval_episodes: 10,
+        }
     }
     /// Check the budget.
     pub fn validate(&self) -> Result<()> {
@@ -80,7 +84,10 @@ impl LearningCurve {
     }
     /// "Max": the best mean return of the curve.
     pub fn max(&self) -> f64 {
-        self.points.iter().map(|p| p.mean_return).fold(f64::NEG_INFINITY, f64::max)
+        self.points
+            .iter()
+            .map(|p| p.mean_return)
+            .fold(f64::NEG_INFINITY, f64::max)
     }
     /// Success rate of the last point.
     pub fn final_success(&self) -> f64 {
@@ -88,13 +95,19 @@ impl LearningCurve {
     }
     /// The first step at which the success rate reaches `level`, if ever.
     pub fn steps_to_success(&self, level: f64) -> Option<u64> {
-        self.points.iter().find(|p| p.success_rate >= level).map(|p| p.step)
+        self.points
+            .iter()
+            .find(|p| p.success_rate >= level)
+            .map(|p| p.step)
     }
     /// CSV with the header `step,mean_return,success_rate`.
     pub fn to_csv(&self) -> String {
         let mut s = String::from("step,mean_return,success_rate\n");
         for p in &self.points {
-            s.push_str(&format!("{},{},{}\n", p.step, p.mean_return, p.success_rate));
+            s.push_str(&format!(
+                "{},{},{}\n",
+                p.step, p.mean_return, p.success_rate
+            ));
         }
         s
     }
@@ -103,7 +116,12 @@ impl LearningCurve {
 /// Run `episodes` greedy episodes of `policy` on `env`'s true reward.
 /// Episode `e` is seeded with `seed::derive(seed, e)`, so an evaluation
 /// depends only on `(policy, seed)`. Returns `(mean return, success rate)`.
-pub fn evaluate(env: &mut dyn Env, policy: &mut dyn Policy, episodes: usize, seed: u64) -> (f64, f64) {
+pub fn evaluate(
+    env: &mut dyn Env,
+    policy: &mut dyn Policy,
+    episodes: usize,
+    seed: u64,
+) -> (f64, f64) {
     let mut total = 0.0;
     let mut wins = 0usize;
     for e in 0..episodes {
@@ -134,14 +152,21 @@ mod tests {
             points: [0.0, 0.5, 1.0, 0.75]
                 .iter()
                 .enumerate()
-                .map(|(i, &r)| CurvePoint { step: i as u64 * 10, mean_return: r, success_rate: r })
+                .map(|(i, &r)| CurvePoint {
+                    step: i as u64 * 10,
+                    mean_return: r,
+                    success_rate: r,
+                })
                 .collect(),
         };
         assert_eq!(c.auc(), 2.25);
         assert_eq!(c.max(), 1.0);
         assert_eq!(c.final_success(), 0.75);
         assert_eq!(c.steps_to_success(0.6), Some(20));
-        assert!(c.to_csv().starts_with("step,mean_return,success_rate\n0,0,0\n"));
+        assert!(
+            c.to_csv()
+                .starts_with("step,mean_return,success_rate\n0,0,0\n")
+        );
     }
     #[test]
     fn budget_validation() {

@@ -27,7 +27,9 @@ pub trait TransitionRegion: Send + Sync {
     /// Whether `x` at time `t` lies in the region, time interval included.
     fn contains_at(&self, x: &[f64], t: usize) -> bool {
         self.contains(x)
-            && self.time_interval().is_none_or(|(lo, hi)| (t as f64) >= lo && (t as f64) <= hi)
+            && self
+                .time_interval()
+                .is_none_or(|(lo, hi)| (t as f64) >= lo && (t as f64) <= hi)
     }
 }
 
@@ -68,7 +70,9 @@ impl TryFrom<RegionRecord> for EllipsoidRegion {
     fn try_from(r: RegionRecord) -> Result<Self> {
         let d = r.mean.len();
         if r.covariance.len() != d || r.covariance.iter().any(|row| row.len() != d) {
-            return Err(Error::Invalid(format!("region covariance must be {d}×{d} to match its mean")));
+            return Err(Error::Invalid(format!(
+                "region covariance must be {d}×{d} to match its mean"
+            )));
         }
         let cov: Vec<f64> = r.covariance.into_iter().flatten().collect();
         EllipsoidRegion::new(r.mean, cov, r.time, r.threshold)
@@ -79,7 +83,11 @@ impl From<EllipsoidRegion> for RegionRecord {
     fn from(e: EllipsoidRegion) -> Self {
         let d = e.mean.len();
         RegionRecord {
-            covariance: e.covariance.chunks_exact(d.max(1)).map(|r| r.to_vec()).collect(),
+            covariance: e
+                .covariance
+                .chunks_exact(d.max(1))
+                .map(|r| r.to_vec())
+                .collect(),
             mean: e.mean,
             time: e.time,
             threshold: Some(e.threshold),
@@ -94,16 +102,33 @@ impl EllipsoidRegion {
     /// Build a region from its mean, row-major covariance, time interval and
     /// threshold (default: the 95% chi-square quantile). The covariance must
     /// be symmetric positive definite: regularize it before.
-    pub fn new(mean: Vec<f64>, covariance: Vec<f64>, time: [f64; 2], threshold: Option<f64>) -> Result<Self> {
+    pub fn new(
+        mean: Vec<f64>,
+        covariance: Vec<f64>,
+        time: [f64; 2],
+        threshold: Option<f64>,
+    ) -> Result<Self> {
         let d = mean.len();
         if d == 0 {
-            return Err(Error::Invalid("a region needs at least one dimension".into()));
+            return Err(Error::Invalid(
+                "a region needs at least one dimension".into(),
+            ));
         }
-        if mean.iter().chain(&covariance).chain(&time).any(|v| !v.is_finite()) {
-            return Err(Error::Invalid("region has a non-finite mean, covariance or time".into()));
+        if mean
+            .iter()
+            .chain(&covariance)
+            .chain(&time)
+            .any(|v| !v.is_finite())
+        {
+            return Err(Error::Invalid(
+                "region has a non-finite mean, covariance or time".into(),
+            ));
         }
         if time[0] > time[1] {
-            return Err(Error::Invalid(format!("region time interval [{}, {}] is reversed", time[0], time[1])));
+            return Err(Error::Invalid(format!(
+                "region time interval [{}, {}] is reversed",
+                time[0], time[1]
+            )));
         }
         for i in 0..d {
             for j in 0..i {
@@ -117,9 +142,17 @@ impl EllipsoidRegion {
             .map_err(|_| Error::Numeric("region covariance is not positive definite".into()))?;
         let threshold = threshold.unwrap_or_else(|| chi2_quantile(DEFAULT_REGION_PROBABILITY, d));
         if !(threshold > 0.0) || !threshold.is_finite() {
-            return Err(Error::Invalid(format!("region threshold must be positive, got {threshold}")));
+            return Err(Error::Invalid(format!(
+                "region threshold must be positive, got {threshold}"
+            )));
         }
-        Ok(EllipsoidRegion { mean, covariance, time, threshold, chol })
+        Ok(EllipsoidRegion {
+            mean,
+            covariance,
+            time,
+            threshold,
+            chol,
+        })
     }
 
     /// Row-major covariance.
@@ -165,7 +198,13 @@ mod tests {
 
     #[test]
     fn membership_follows_mahalanobis_threshold() {
-        let r = EllipsoidRegion::new(vec![1.0, 2.0], vec![4.0, 0.0, 0.0, 1.0], [3.0, 7.0], Some(1.0)).unwrap();
+        let r = EllipsoidRegion::new(
+            vec![1.0, 2.0],
+            vec![4.0, 0.0, 0.0, 1.0],
+            [3.0, 7.0],
+            Some(1.0),
+        )
+        .unwrap();
         assert!(r.contains(&[1.0, 2.0]));
         assert!(r.contains(&[2.9, 2.0])); // (1.9)²/4 < 1
         assert!(!r.contains(&[1.0, 3.1])); // 1.1² > 1
@@ -178,7 +217,10 @@ mod tests {
     fn json_shape_is_the_documented_one() {
         let r = EllipsoidRegion::new(vec![0.0], vec![1.0], [0.0, 1.0], None).unwrap();
         let s = serde_json::to_string(&r).unwrap();
-        assert!(s.starts_with("{\"mean\":[0.0],\"covariance\":[[1.0]],\"time\":[0.0,1.0]"), "{s}");
+        assert!(
+            s.starts_with("{\"mean\":[0.0],\"covariance\":[[1.0]],\"time\":[0.0,1.0]"),
+            "{s}"
+        );
         let back: EllipsoidRegion = serde_json::from_str(&s).unwrap();
         assert_eq!(back, r);
         assert!((r.threshold() - 3.841_458_820_694_124).abs() < 1e-8);
@@ -186,8 +228,16 @@ mod tests {
 
     #[test]
     fn invalid_regions_are_rejected() {
-        assert!(EllipsoidRegion::new(vec![0.0, 0.0], vec![1.0, 1.0, 1.0, 1.0], [0.0, 1.0], None).is_err());
+        assert!(
+            EllipsoidRegion::new(vec![0.0, 0.0], vec![1.0, 1.0, 1.0, 1.0], [0.0, 1.0], None)
+                .is_err()
+        );
         assert!(EllipsoidRegion::new(vec![0.0], vec![1.0], [2.0, 1.0], None).is_err());
-        assert!(serde_json::from_str::<EllipsoidRegion>("{\"mean\":[0.0],\"covariance\":[[1.0,0.0]],\"time\":[0,1]}").is_err());
+        assert!(
+            serde_json::from_str::<EllipsoidRegion>(
+                "{\"mean\":[0.0],\"covariance\":[[1.0,0.0]],\"time\":[0,1]}"
+            )
+            .is_err()
+        );
     }
 }

@@ -34,6 +34,18 @@ impl<T: RewardSeq + ?Sized> RewardSeq for &T {
     }
 }
 
+impl<T: RewardSeq + ?Sized> RewardSeq for std::sync::Arc<T> {
+    fn len(&self) -> usize {
+        (**self).len()
+    }
+    fn region(&self, segment: usize) -> &dyn TransitionRegion {
+        (**self).region(segment)
+    }
+    fn reward(&self, segment: usize, x: &[f64], action: usize) -> f64 {
+        (**self).reward(segment, x, action)
+    }
+}
+
 impl<T: RewardSeq + ?Sized> RewardSeq for Box<T> {
     fn len(&self) -> usize {
         (**self).len()
@@ -83,6 +95,8 @@ impl Stage {
     }
     /// The indicator vector `v ∈ {0,1}ᵏ`.
     pub fn indicator(&self, k: usize) -> Vec<f64> {
-        (0..k).map(|i| if i < self.reached { 1.0 } else { 0.0 }).collect()
+        (0..k)
+            .map(|i| if i < self.reached { 1.0 } else { 0.0 })
+            .collect()
     }
 }

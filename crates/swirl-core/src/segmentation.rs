@@ -69,21 +69,41 @@ impl Segmentation {
             )));
         }
         for (i, (tr, d)) in self.transitions.iter().zip(demos).enumerate() {
-            let name = if d.source().is_empty() { format!("demonstration {i}") } else { d.source().to_string() };
+            let name = if d.source().is_empty() {
+                format!("demonstration {i}")
+            } else {
+                d.source().to_string()
+            };
             if let Some(&len) = self.lengths.get(i) {
                 if len != d.len() {
-                    return Err(Error::input(&name, format!("has {} steps but the segmentation expects {len}", d.len())));
+                    return Err(Error::input(
+                        &name,
+                        format!("has {} steps but the segmentation expects {len}", d.len()),
+                    ));
                 }
             }
             if tr.len() != self.regions.len() {
-                return Err(Error::input(&name, format!("{} transitions for {} regions", tr.len(), self.regions.len())));
+                return Err(Error::input(
+                    &name,
+                    format!(
+                        "{} transitions for {} regions",
+                        tr.len(),
+                        self.regions.len()
+                    ),
+                ));
             }
             if tr.windows(2).any(|w| w[0] > w[1]) || tr.iter().any(|&t| t >= d.len()) {
-                return Err(Error::input(&name, "transition times are out of order or outside the demonstration"));
+                return Err(Error::input(
+                    &name,
+                    "transition times are out of order or outside the demonstration",
+                ));
             }
             if let Some(r) = self.regions.first() {
                 if r.dim() != d.dim() {
-                    return Err(Error::input(&name, format!("has {} columns but the regions have {}", d.dim(), r.dim())));
+                    return Err(Error::input(
+                        &name,
+                        format!("has {} columns but the regions have {}", d.dim(), r.dim()),
+                    ));
                 }
             }
         }
