@@ -1,0 +1,345 @@
+//! Feature maps of observations, shared by the MaxEnt learner (on the
+//! states of a tabular model) and by the learned reward (on continuous
+//! observations), so a linear reward learned on a grid is evaluated on the
+//! real observations through exactly the same features.
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, RewardError};
+
+/// A map from an observation `x ∈ ℝᵈ` to features `f(x) ∈ ℝᵏ`.
+///
+/// Every map first standardizes the observation, `z_j = (x_j − c_j)/σ_j`,
+/// with the centre `c` and scale `σ` stored in the map.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum FeatureMap {
+    /// `f(x) = z` (`k = d`). A linear reward in `z` is a constant push in
+    /// one direction: it cannot say "stop at this point".
+    Linear {
+        /// Centre `c`.
+        center: Vec<f64>,
+        /// Scale `σ` (positive).
+        scale: Vec<f64>,
+    },
+    /// `f(x) = [z₁..z_d, z₁²..z_d²]` (`k = 2d`). The linear reward
+    /// `Σ_j θ_j z_j + θ_{d+j} z_j²` with `θ_{d+j} < 0` is an axis-aligned
+    /// concave bowl with its top at `z_j = −θ_j / (2θ_{d+j})`: it can express
+    /// "go to this sub-goal".
+    Quadratic {
+        /// Centre `c`.
+        center: Vec<f64>,
+        /// Scale `σ` (positive).
+        scale: Vec<f64>,
+    },
+    /// Gaussian radial basis functions `f_i(x) = exp(−½‖z − zᵢ‖²/w²)` on
+    /// centres `zᵢ` given in standardized coordinates.
+    Rbf {
+        /// Centre `c` of the standardization.
+        center: Vec<f64>,
+        /// Scale `σ` of the standardization.
+        scale: Vec<f64>,
+        /// RBF centres (standardized coordinates), one row each.
+        centers: Vec<Vec<f64>>,
+        /// RBF width `w` (standardized units).
+        width: f64,
+    },
+}
+
+impl FeatureMap {
+    /// Observation dimension `d`.
+    pub fn input_dim(&self) -> usize {
+        match self {
+            FeatureMap::Linear { center, .. }
+            | FeatureMap::Quadratic { center, .. }
+            | FeatureMap::Rbf { center, .. } => center.len(),
+        }
+    }
+
+    /// Number of features `k`.
+    pub fn len(&self) -> usize {
+        match self {
+            FeatureMap::Linear { center, .. } => center.len(),
+            FeatureMap::Quadratic { center, .. } => 2 * center.len(),
+            FeatureMap::Rbf { centers, .. } => centers.len(),
+        }
+    }
+
+    /// Whether the map has no feature.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Check shapes and values.
+    pub fn validate(&self) -> Result<()> {
+        let (center, scale) = match self {
+            FeatureMap::Linear { center, scale }
+            | FeatureMap::Quadratic { center, scale }
+            | FeatureMap::Rbf { center, scale, .. } => (center, scale),
+        };
+        if center.is_empty() || center.len() != scale.len() {
+            return Err(RewardError::Invalid(
+                "feature map centre and scale must be non-empty and of equal length".into(),
+            ));
+        }
+        if center.iter().any(|v| !v.is_finite())
+            || scale.iter().any(|v| !(*v > 0.0) || !v.is_finite())
+        {
+            return Err(RewardError::Invalid(
+                "feature map centre must be finite and its scale positive".into(),
+            ));
+        }
+        if let FeatureMap::Rbf { centers, width, .. } = self {
+            if centers.is_empty()
+                || centers
+                    .iter()
+                    .any(|c| c.len() != center.len() || c.iter().any(|v| !v.is_finite()))
+            {
+                return Err(RewardError::Invalid(
+                    "RBF centres must be non-empty rows of the observation dimension".into(),
+                ));
+            }
+            if !(*width > 0.0) || !width.is_finite() {
+                return Err(RewardError::Invalid("RBF width must be positive".into()));
+            }
+        }
+        Ok(())
+    }
+
+    /// Write `f(x)` into `out` (resized to [`len`](Self::len)).
+    pub fn eval_into(&self, x: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        match self {
+            FeatureMap::Linear { center, scale } => {
+                out.extend(
+                    x.iter()
+                        .zip(center)
+                        .zip(scale)
+                        .map(|((x, c), s)| (x - c) / s),
+                );
+            }
+            FeatureMap::Quadratic { center, scale } => {
+                out.extend(
+                    x.iter()
+                        .zip(center)
+                        .zip(scale)
+                        .map(|((x, c), s)| (x - c) / s),
+                );
+                let d = out.len();
+                for j in 0..d {
+                    let z = out[j];
+                    out.push(z * z);
+                }
+            }
+            FeatureMap::Rbf {
+                center,
+                scale,
+                centers,
+                width,
+            } => {
+                let inv = 0.5 / (width * width);
+                for c in centers {
+                    let mut d2 = 0.0;
+                    for j in 0..center.len() {
+                        let z = (x[j] - center[j]) / scale[j] - c[j];
+                        d2 += z * z;
+                    }
+                    out.push((-d2 * inv).exp());
+                }
+            }
+        }
+    }
+
+    /// `f(x)`.
+    pub fn eval(&self, x: &[f64]) -> Vec<f64> {
+        let mut v = Vec::with_capacity(self.len());
+        self.eval_into(x, &mut v);
+        v
+    }
+
+    /// `θᵀ f(x)` without allocating.
+    pub fn dot(&self, theta: &[f64], x: &[f64]) -> f64 {
+        match self {
+            FeatureMap::Linear { center, scale } => x
+                .iter()
+                .zip(center)
+                .zip(scale)
+                .zip(theta)
+                .map(|(((x, c), s), t)| t * (x - c) / s)
+                .sum(),
+            FeatureMap::Quadratic { center, scale } => {
+                let d = center.len();
+                let mut r = 0.0;
+                for j in 0..d.min(x.len()) {
+                    let z = (x[j] - center[j]) / scale[j];
+                    r += theta[j] * z + theta[d + j] * z * z;
+                }
+                r
+            }
+            FeatureMap::Rbf {
+                center,
+                scale,
+                centers,
+                width,
+            } => {
+                let inv = 0.5 / (width * width);
+                let mut r = 0.0;
+                for (c, t) in centers.iter().zip(theta) {
+                    let mut d2 = 0.0;
+                    for j in 0..center.len().min(x.len()) {
+                        let z = (x[j] - center[j]) / scale[j] - c[j];
+                        d2 += z * z;
+                    }
+                    r += t * (-d2 * inv).exp();
+                }
+                r
+            }
+        }
+    }
+}
+
+/// Which feature map the MaxEnt learner builds; the centre and scale of the
+/// standardization are the mean and standard deviation of all the
+/// demonstrations' observations (a constant column gets scale 1).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum FeatureKind {
+    /// [`FeatureMap::Linear`].
+    Linear,
+    /// [`FeatureMap::Quadratic`] (default).
+    Quadratic,
+    /// [`FeatureMap::Rbf`] with `per_dim` centres per observation dimension
+    /// on a regular grid over ±2 standard deviations, width = the grid
+    /// spacing.
+    Rbf {
+        /// Centres per dimension (`≥ 2`); the map has `per_dim^d` features.
+        per_dim: usize,
+    },
+}
+
+impl Default for FeatureKind {
+    fn default() -> Self {
+        FeatureKind::Quadratic
+    }
+}
+
+/// Most RBF features a map may have.
+pub const MAX_RBF_FEATURES: usize = 4096;
+
+impl FeatureKind {
+    /// Check the kind for observations of dimension `d`.
+    pub fn validate(&self, d: usize) -> Result<()> {
+        if let FeatureKind::Rbf { per_dim } = *self {
+            if per_dim < 2 {
+                return Err(RewardError::param("features.per_dim", "must be at least 2"));
+            }
+            let n = (per_dim as f64).powi(d as i32);
+            if n > MAX_RBF_FEATURES as f64 {
+                return Err(RewardError::param(
+                    "features.per_dim",
+                    format!("{per_dim}^{d} RBF features exceed the limit {MAX_RBF_FEATURES}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Build the map standardized on the row-major observations `rows`
+    /// (dimension `d`, at least one row).
+    pub fn build(&self, rows: &[f64], d: usize) -> Result<FeatureMap> {
+        self.validate(d)?;
+        if d == 0 || rows.is_empty() || rows.len() % d != 0 {
+            return Err(RewardError::Invalid(
+                "no observations to standardize the features on".into(),
+            ));
+        }
+        let center = swirl_core::stats::mean(rows, d);
+        let cov = swirl_core::stats::covariance(rows, d);
+        let scale: Vec<f64> = (0..d)
+            .map(|j| {
+                let s = cov[j * d + j].sqrt();
+                if s > 1e-9 * (1.0 + center[j].abs()) {
+                    s
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let map = match *self {
+            FeatureKind::Linear => FeatureMap::Linear { center, scale },
+            FeatureKind::Quadratic => FeatureMap::Quadratic { center, scale },
+            FeatureKind::Rbf { per_dim } => {
+                let ticks: Vec<f64> = (0..per_dim)
+                    .map(|i| -2.0 + 4.0 * i as f64 / (per_dim - 1) as f64)
+                    .collect();
+                let n = per_dim.pow(d as u32);
+                let centers = (0..n)
+                    .map(|mut i| {
+                        (0..d)
+                            .map(|_| {
+                                let t = ticks[i % per_dim];
+                                i /= per_dim;
+                                t
+                            })
+                            .collect()
+                    })
+                    .collect();
+                FeatureMap::Rbf {
+                    center,
+                    scale,
+                    centers,
+                    width: 4.0 / (per_dim - 1) as f64,
+                }
+            }
+        };
+        map.validate()?;
+        Ok(map)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dot_matches_eval() {
+        let rows = [0.0, 1.0, 2.0, 5.0, 4.0, 3.0];
+        for kind in [
+            FeatureKind::Linear,
+            FeatureKind::Quadratic,
+            FeatureKind::Rbf { per_dim: 3 },
+        ] {
+            let m = kind.build(&rows, 2).unwrap();
+            let theta: Vec<f64> = (0..m.len()).map(|i| 0.3 * i as f64 - 0.7).collect();
+            let x = [1.3, -0.4];
+            let f = m.eval(&x);
+            assert_eq!(f.len(), m.len());
+            let want: f64 = f.iter().zip(&theta).map(|(a, b)| a * b).sum();
+            assert!((m.dot(&theta, &x) - want).abs() < 1e-12, "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn quadratic_bowl_peaks_at_its_target() {
+        let m = FeatureMap::Quadratic {
+            center: vec![1.0],
+            scale: vec![2.0],
+        };
+        // -(z - 0.5)^2 = -z^2 + z - 0.25 → θ = [1, -1]; peak at z = 0.5 → x = 2.
+        let theta = [1.0, -1.0];
+        assert!(m.dot(&theta, &[2.0]) > m.dot(&theta, &[1.9]));
+        assert!(m.dot(&theta, &[2.0]) > m.dot(&theta, &[2.1]));
+    }
+
+    #[test]
+    fn constant_column_gets_unit_scale() {
+        let m = FeatureKind::Linear.build(&[3.0, 3.0, 3.0], 1).unwrap();
+        assert_eq!(
+            m,
+            FeatureMap::Linear {
+                center: vec![3.0],
+                scale: vec![1.0]
+            }
+        );
+        assert!(FeatureKind::Rbf { per_dim: 100 }.validate(3).is_err());
+    }
+}

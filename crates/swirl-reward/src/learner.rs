@@ -1,0 +1,253 @@
+//! The model-based reward learner: MaxEnt-IRL per segment.
+use serde::{Deserialize, Serialize};
+use swirl_core::{Demonstration, Model, RewardLearner, RewardSeq, Segmentation, TabularMdp};
+
+use crate::discretize::{GridParams, StateLocator, discretize};
+use crate::error::{Result, RewardError};
+use crate::features::{FeatureKind, FeatureMap};
+use crate::maxent::{Dynamics, FeatureMatrix, FitOptions, MaxEntProblem, Optimizer, StartMass};
+use crate::quadratic::{check_segmentation, columns_of};
+use crate::rewards::{FitSummary, LearnedRewards, LocalReward, SegmentReward};
+
+/// Parameters of the MaxEnt-IRL learner.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MaxEntParams {
+    /// Feature map of the linear reward (default [`FeatureKind::Quadratic`]).
+    pub features: FeatureKind,
+    /// Optimizer (default L-BFGS with memory 10).
+    pub optimizer: Optimizer,
+    /// Stop when the per-step feature mismatch `‖f̄ − E[f] − λθ‖_∞ / T̄` is
+    /// at most this (default 1e-4).
+    pub tolerance: f64,
+    /// Iteration cap (default 500).
+    pub max_iters: usize,
+    /// L2 penalty λ on θ (default 1e-3): keeps θ finite when the
+    /// demonstrations' feature counts lie on the edge of what the model can
+    /// produce (e.g. every demonstration takes the one shortest path).
+    pub l2: f64,
+    /// Discretization of continuous domains (ignored when the model is tabular).
+    pub grid: GridParams,
+}
+
+impl Default for MaxEntParams {
+    fn default() -> Self {
+        let o = FitOptions::default();
+        MaxEntParams {
+            features: FeatureKind::default(),
+            optimizer: o.optimizer,
+            tolerance: o.tolerance,
+            max_iters: o.max_iters,
+            l2: o.l2,
+            grid: GridParams::default(),
+        }
+    }
+}
+
+impl MaxEntParams {
+    /// The optimizer options.
+    pub fn fit_options(&self) -> FitOptions {
+        FitOptions {
+            optimizer: self.optimizer,
+            tolerance: self.tolerance,
+            max_iters: self.max_iters,
+            l2: self.l2,
+        }
+    }
+    /// Check the parameters.
+    pub fn validate(&self) -> Result<()> {
+        self.fit_options().validate()?;
+        self.grid.validate()?;
+        if let FeatureKind::Rbf { per_dim } = self.features {
+            if per_dim < 2 {
+                return Err(RewardError::param("features.per_dim", "must be at least 2"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The tabular model MaxEnt-IRL runs on: the model's own when it is
+/// tabular, else its discretization on `grid`. Validated (rows sum to 1).
+pub fn tabular_model(model: &dyn Model, grid: &GridParams) -> Result<TabularMdp> {
+    let mdp = match model.tabular() {
+        Some(m) => m,
+        None => discretize(model, grid)?.mdp,
+    };
+    mdp.validate()?;
+    Ok(mdp)
+}
+
+/// MaxEnt-IRL per segment (the paper's model-based Phase II); with
+/// [`swirl_core::SingleSegment`]'s one-region segmentation it is the
+/// whole-demonstration MaxEnt-IRL baseline.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MaxEntLearner {
+    params: MaxEntParams,
+}
+
+impl MaxEntLearner {
+    /// A learner with checked parameters.
+    pub fn new(params: MaxEntParams) -> Result<Self> {
+        params.validate()?;
+        Ok(MaxEntLearner { params })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &MaxEntParams {
+        &self.params
+    }
+
+    /// Learn a linear reward for every segment. `model` is required.
+    pub fn learn_rewards(
+        &self,
+        demos: &[&dyn Demonstration],
+        segmentation: &Segmentation,
+        model: Option<&dyn Model>,
+    ) -> Result<LearnedRewards> {
+        let model = model.ok_or(RewardError::NoModel)?;
+        check_segmentation(demos, segmentation)?;
+        let mdp = tabular_model(model, &self.params.grid)?;
+        self.learn_on(demos, segmentation, &mdp)
+    }
+
+    /// Learn on a given tabular model (whose observations live in the
+    /// demonstrations' feature space).
+    pub fn learn_on(
+        &self,
+        demos: &[&dyn Demonstration],
+        segmentation: &Segmentation,
+        mdp: &TabularMdp,
+    ) -> Result<LearnedRewards> {
+        check_segmentation(demos, segmentation)?;
+        let dynamics = Dynamics::new(mdp)?;
+        let d = demos[0].dim();
+        if mdp.obs_dim != d {
+            return Err(RewardError::Invalid(format!(
+                "the model observes {} features but the demonstrations have {d} columns",
+                mdp.obs_dim
+            )));
+        }
+        let mut pooled = Vec::new();
+        for demo in demos {
+            for t in 0..demo.len() {
+                pooled.extend_from_slice(demo.state(t));
+            }
+        }
+        let map = self.params.features.build(&pooled, d)?;
+        let k = map.len();
+        let mut fdata = Vec::with_capacity(mdp.n_states * k);
+        let mut f = Vec::new();
+        for s in 0..mdp.n_states {
+            map.eval_into(mdp.observation(s), &mut f);
+            fdata.extend_from_slice(&f);
+        }
+        let features = FeatureMatrix::state(mdp.n_states, mdp.n_actions, k, fdata)?;
+        let locator = StateLocator::new(mdp)?;
+        let located: Vec<Vec<Vec<(usize, f64)>>> = demos
+            .iter()
+            .map(|demo| {
+                (0..demo.len())
+                    .map(|t| locator.locate(demo.state(t)))
+                    .collect()
+            })
+            .collect();
+        let options = self.params.fit_options();
+        let mut segments = Vec::with_capacity(segmentation.len());
+        for (j, region) in segmentation.regions.iter().enumerate() {
+            let (reward, fit) = self.fit_segment(
+                j,
+                demos,
+                segmentation,
+                &located,
+                &dynamics,
+                &features,
+                &map,
+                &options,
+            )?;
+            segments.push(SegmentReward {
+                region: region.clone(),
+                reward,
+                fit: Some(fit),
+            });
+        }
+        LearnedRewards::new("maxent", columns_of(demos, segmentation), segments)
+    }
+
+    fn fit_segment(
+        &self,
+        j: usize,
+        demos: &[&dyn Demonstration],
+        segmentation: &Segmentation,
+        located: &[Vec<Vec<(usize, f64)>>],
+        dynamics: &Dynamics,
+        features: &FeatureMatrix,
+        map: &FeatureMap,
+        options: &FitOptions,
+    ) -> Result<(LocalReward, FitSummary)> {
+        let k = features.n_features();
+        let n = demos.len() as f64;
+        let mut empirical = vec![0.0; k];
+        let mut starts = Vec::with_capacity(demos.len());
+        let mut states = 0;
+        for i in 0..demos.len() {
+            let range = segmentation.segment_ranges(i)[j].clone();
+            states += range.len();
+            for t in range.clone() {
+                for &(s, w) in &located[i][t] {
+                    for (e, fv) in empirical.iter_mut().zip(features.row(s)) {
+                        *e += w * fv / n;
+                    }
+                }
+            }
+            starts.push(StartMass {
+                length: range.len(),
+                mass: located[i][range.start]
+                    .iter()
+                    .map(|&(s, w)| (s, w / n))
+                    .collect(),
+            });
+        }
+        if states < k {
+            return Err(RewardError::segment(
+                j,
+                format!("{states} states, fewer than the {k} reward features"),
+            ));
+        }
+        let problem = MaxEntProblem::new(dynamics, features, empirical, starts)
+            .map_err(|e| RewardError::segment(j, e.to_string()))?;
+        let fit = problem
+            .fit(options, None)
+            .map_err(|e| RewardError::segment(j, e.to_string()))?;
+        let summary = FitSummary {
+            states,
+            horizon: problem.horizon(),
+            model_states: dynamics.n_states(),
+            iterations: fit.iterations,
+            converged: fit.converged,
+            gap: fit.gap,
+        };
+        Ok((
+            LocalReward::Linear {
+                theta: fit.theta,
+                features: map.clone(),
+            },
+            summary,
+        ))
+    }
+}
+
+impl RewardLearner for MaxEntLearner {
+    fn learn(
+        &self,
+        demos: &[&dyn Demonstration],
+        segmentation: &Segmentation,
+        model: Option<&dyn Model>,
+    ) -> swirl_core::Result<Option<Box<dyn RewardSeq>>> {
+        Ok(Some(Box::new(self.learn_rewards(
+            demos,
+            segmentation,
+            model,
+        )?)))
+    }
+}

@@ -1,0 +1,882 @@
+//! Maximum-entropy inverse reinforcement learning on a finite MDP.
+//!
+//! The reward is linear in known features, `r(s, a) = θᵀ f(s, a)`, where
+//! `f` is either a per-state feature matrix (the usual case) or a
+//! per-state-action one. A trajectory of horizon `T` is
+//! `s₀, a₀, s₁, a₁, …, s_{T−1}, a_{T−1}` (every one of its `T` states takes
+//! an action, as in the `imitation` library's tabular MCE-IRL), and its
+//! return is `Σ_t r(s_t, a_t)`.
+//!
+//! # Algorithm
+//! This is the causal form of Ziebart's maximum-entropy IRL, which equals
+//! the 2008 algorithm exactly when the dynamics are deterministic
+//! (the trajectory distribution is then `exp(return) / Z(s₀)`; with
+//! stochastic dynamics the causal form is the one whose soft value is
+//! bounded by the hard value plus `T·ln|A|`).
+//!
+//! - **Backward pass** ([`soft_backward`]), indexed by the number of steps
+//!   to go `k = 1..=T`: `Q_k(s,a) = r(s,a) + Σ_{s'} P(s'|s,a) V_{k−1}(s')`
+//!   with `V₀ = 0`, and `V_k(s) = ln Σ_a exp Q_k(s,a)`, a log-sum-exp that
+//!   subtracts the maximum first (never a hard max). The stochastic policy
+//!   is `π_k(a|s) = exp(Q_k(s,a) − V_k(s))`, obtained from the same
+//!   exponentials, so it sums to 1 by construction.
+//! - **Forward pass** ([`occupancy`]): a demonstration of length `L` is at
+//!   `L − t` steps to go at time `t`, so it follows `π_{L−t}`. Demonstrations
+//!   of different lengths are handled in a single sweep over steps to go:
+//!   the start mass of a length-`L` demonstration is injected when the sweep
+//!   reaches `k = L`, then propagated `D_{k−1}(s') += D_k(s) π_k(a|s) P(s'|s,a)`.
+//!   Visitation is summed over time (never normalised per step), so the
+//!   state occupancy of one demonstration sums to its length.
+//! - **Objective**: the dual of the maximum causal entropy problem,
+//!   `L(θ) = θᵀ f̄ − Σ_i w_i Σ_s p_i(s) V_{L_i}(s) − (λ/2)‖θ‖²`, with `f̄`
+//!   the mean empirical feature counts and `p_i` the start distribution of
+//!   demonstration `i` (weight `w_i = 1/N`). It is concave; its gradient is
+//!   `f̄ − E_θ[f] − λθ`, empirical minus expected feature counts.
+//! - **Optimizer** ([`Optimizer`]): L-BFGS (default, memory 10) with an
+//!   Armijo backtracking line search on `L`, or plain gradient ascent with a
+//!   fixed step (what most public implementations do; kept for comparison
+//!   and benchmarks).
+//! - **Stopping rule**: stop when the per-step feature mismatch
+//!   `‖f̄ − E_θ[f] − λθ‖_∞ / T̄ ≤ tolerance` (`T̄` the mean demonstration
+//!   length), or after `max_iters` iterations (then `converged = false`).
+use std::collections::VecDeque;
+
+use serde::{Deserialize, Serialize};
+use swirl_core::TabularMdp;
+
+use crate::error::{Result, RewardError};
+
+/// The transitions of a [`TabularMdp`] in compressed sparse rows, the form
+/// both passes iterate over.
+#[derive(Clone, Debug)]
+pub struct Dynamics {
+    n_states: usize,
+    n_actions: usize,
+    row_ptr: Vec<usize>,
+    next: Vec<u32>,
+    prob: Vec<f64>,
+}
+
+impl Dynamics {
+    /// Validate `mdp` (shapes, indices, rows summing to 1) and compress it.
+    pub fn new(mdp: &TabularMdp) -> Result<Self> {
+        mdp.validate()?;
+        if mdp.n_states == 0 || mdp.n_actions == 0 {
+            return Err(RewardError::Invalid(
+                "the model has no states or no actions".into(),
+            ));
+        }
+        if mdp.n_states > u32::MAX as usize {
+            return Err(RewardError::Invalid("the model has too many states".into()));
+        }
+        let mut row_ptr = Vec::with_capacity(mdp.transitions.len() + 1);
+        let mut next = Vec::new();
+        let mut prob = Vec::new();
+        row_ptr.push(0);
+        for row in &mdp.transitions {
+            for &(n, p) in row {
+                if p > 0.0 {
+                    next.push(n as u32);
+                    prob.push(p);
+                }
+            }
+            row_ptr.push(next.len());
+        }
+        Ok(Dynamics {
+            n_states: mdp.n_states,
+            n_actions: mdp.n_actions,
+            row_ptr,
+            next,
+            prob,
+        })
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+    /// Number of actions.
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+    /// Number of stored (non-zero) transitions.
+    pub fn nnz(&self) -> usize {
+        self.next.len()
+    }
+
+    #[inline]
+    fn row(&self, sa: usize) -> (&[u32], &[f64]) {
+        let (a, b) = (self.row_ptr[sa], self.row_ptr[sa + 1]);
+        (&self.next[a..b], &self.prob[a..b])
+    }
+}
+
+/// Whether features depend on the state only or on the state and action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FeatureLayout {
+    /// One row per state: `f(s)`.
+    State,
+    /// One row per state-action pair, row `s·|A| + a`: `f(s, a)`.
+    StateAction,
+}
+
+/// A dense feature matrix over the states (or state-action pairs) of an MDP.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FeatureMatrix {
+    layout: FeatureLayout,
+    n_states: usize,
+    n_actions: usize,
+    k: usize,
+    data: Vec<f64>,
+}
+
+impl FeatureMatrix {
+    /// Per-state features: `data` is row-major `n_states × k`.
+    pub fn state(n_states: usize, n_actions: usize, k: usize, data: Vec<f64>) -> Result<Self> {
+        Self::build(FeatureLayout::State, n_states, n_actions, k, data)
+    }
+    /// Per-state-action features: `data` is row-major `(n_states·n_actions) × k`.
+    pub fn state_action(
+        n_states: usize,
+        n_actions: usize,
+        k: usize,
+        data: Vec<f64>,
+    ) -> Result<Self> {
+        Self::build(FeatureLayout::StateAction, n_states, n_actions, k, data)
+    }
+
+    fn build(
+        layout: FeatureLayout,
+        n_states: usize,
+        n_actions: usize,
+        k: usize,
+        data: Vec<f64>,
+    ) -> Result<Self> {
+        let rows = match layout {
+            FeatureLayout::State => n_states,
+            FeatureLayout::StateAction => n_states * n_actions,
+        };
+        if k == 0 {
+            return Err(RewardError::Invalid(
+                "a reward needs at least one feature".into(),
+            ));
+        }
+        if data.len() != rows * k {
+            return Err(RewardError::Invalid(format!(
+                "feature matrix has {} entries, expected {rows} × {k}",
+                data.len()
+            )));
+        }
+        if data.iter().any(|v| !v.is_finite()) {
+            return Err(RewardError::Invalid(
+                "feature matrix has a non-finite entry".into(),
+            ));
+        }
+        Ok(FeatureMatrix {
+            layout,
+            n_states,
+            n_actions,
+            k,
+            data,
+        })
+    }
+
+    /// Number of features `k`.
+    pub fn n_features(&self) -> usize {
+        self.k
+    }
+    /// The layout.
+    pub fn layout(&self) -> FeatureLayout {
+        self.layout
+    }
+    /// The feature row of a state (layout `State`) or state-action index.
+    pub fn row(&self, i: usize) -> &[f64] {
+        &self.data[i * self.k..(i + 1) * self.k]
+    }
+
+    /// The reward `r(s, a) = θᵀ f` of every state-action pair (row `s·|A| + a`).
+    pub fn reward(&self, theta: &[f64], out: &mut Vec<f64>) {
+        let na = self.n_actions;
+        out.clear();
+        out.resize(self.n_states * na, 0.0);
+        match self.layout {
+            FeatureLayout::State => {
+                for s in 0..self.n_states {
+                    let r = dot(self.row(s), theta);
+                    out[s * na..(s + 1) * na].iter_mut().for_each(|v| *v = r);
+                }
+            }
+            FeatureLayout::StateAction => {
+                for (i, v) in out.iter_mut().enumerate() {
+                    *v = dot(self.row(i), theta);
+                }
+            }
+        }
+    }
+
+    /// Feature counts `Σ occupancy · f` for an [`Occupancy`].
+    pub fn counts(&self, occ: &Occupancy) -> Vec<f64> {
+        let mut c = vec![0.0; self.k];
+        let weights = match self.layout {
+            FeatureLayout::State => &occ.states,
+            FeatureLayout::StateAction => &occ.state_actions,
+        };
+        for (i, &w) in weights.iter().enumerate() {
+            if w != 0.0 {
+                for (ci, fi) in c.iter_mut().zip(self.row(i)) {
+                    *ci += w * fi;
+                }
+            }
+        }
+        c
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The soft values and the stochastic (maximum-entropy) policy of every
+/// number of steps to go `k = 1..=horizon`.
+#[derive(Clone, Debug, Default)]
+pub struct SoftPolicy {
+    horizon: usize,
+    n_states: usize,
+    n_actions: usize,
+    values: Vec<f64>,
+    policy: Vec<f64>,
+}
+
+impl SoftPolicy {
+    /// The horizon `T` (largest number of steps to go).
+    pub fn horizon(&self) -> usize {
+        self.horizon
+    }
+    /// `V_k(s)`, the soft value with `k ∈ 1..=T` steps (states) to go.
+    pub fn value(&self, to_go: usize, s: usize) -> f64 {
+        self.values[(to_go - 1) * self.n_states + s]
+    }
+    /// `π_k(·|s)`, the action distribution with `k ∈ 1..=T` steps to go.
+    pub fn probs(&self, to_go: usize, s: usize) -> &[f64] {
+        let i = ((to_go - 1) * self.n_states + s) * self.n_actions;
+        &self.policy[i..i + self.n_actions]
+    }
+}
+
+/// Soft (log-sum-exp) value iteration over `horizon` steps for the reward
+/// `reward_sa[s·|A| + a]`.
+pub fn soft_backward(dynamics: &Dynamics, reward_sa: &[f64], horizon: usize) -> SoftPolicy {
+    let mut out = SoftPolicy::default();
+    soft_backward_into(dynamics, reward_sa, horizon, &mut out);
+    out
+}
+
+/// [`soft_backward`] reusing the buffers of `out`.
+pub fn soft_backward_into(
+    dynamics: &Dynamics,
+    reward_sa: &[f64],
+    horizon: usize,
+    out: &mut SoftPolicy,
+) {
+    let (ns, na) = (dynamics.n_states, dynamics.n_actions);
+    assert_eq!(reward_sa.len(), ns * na, "reward has the wrong size");
+    out.horizon = horizon;
+    out.n_states = ns;
+    out.n_actions = na;
+    out.values.resize(horizon * ns, 0.0);
+    out.policy.resize(horizon * ns * na, 0.0);
+    let mut q = vec![0.0; na];
+    for k in 1..=horizon {
+        let (done, rest) = out.values.split_at_mut((k - 1) * ns);
+        let prev: &[f64] = if k == 1 { &[] } else { &done[(k - 2) * ns..] };
+        let cur = &mut rest[..ns];
+        let pol = &mut out.policy[(k - 1) * ns * na..k * ns * na];
+        for s in 0..ns {
+            let mut m = f64::NEG_INFINITY;
+            for a in 0..na {
+                let sa = s * na + a;
+                let mut v = reward_sa[sa];
+                if k > 1 {
+                    let (next, prob) = dynamics.row(sa);
+                    let mut ev = 0.0;
+                    for (&n, &p) in next.iter().zip(prob) {
+                        ev += p * prev[n as usize];
+                    }
+                    v += ev;
+                }
+                q[a] = v;
+                if v > m {
+                    m = v;
+                }
+            }
+            let p = &mut pol[s * na..(s + 1) * na];
+            if m.is_finite() {
+                let mut z = 0.0;
+                for a in 0..na {
+                    let e = (q[a] - m).exp();
+                    p[a] = e;
+                    z += e;
+                }
+                let inv = 1.0 / z;
+                p.iter_mut().for_each(|x| *x *= inv);
+                cur[s] = m + z.ln();
+            } else {
+                // All actions at −∞ (or a NaN reward): keep the policy a
+                // distribution and let the value carry the problem.
+                p.iter_mut().for_each(|x| *x = 1.0 / na as f64);
+                cur[s] = if q.iter().any(|x| x.is_nan()) {
+                    f64::NAN
+                } else {
+                    m
+                };
+            }
+        }
+    }
+}
+
+/// The start of one group of demonstrations: their length and the start
+/// distribution over states, weighted (the weights of all groups of a
+/// problem sum to 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StartMass {
+    /// Demonstration length (number of states), `≥ 1`.
+    pub length: usize,
+    /// `(state, weight)` pairs.
+    pub mass: Vec<(usize, f64)>,
+}
+
+/// Expected visitation counts, summed over time and over the start groups.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Occupancy {
+    /// `Σ_t D_t(s)`.
+    pub states: Vec<f64>,
+    /// `Σ_t D_t(s) π(a|s)`, row `s·|A| + a` (empty unless requested).
+    pub state_actions: Vec<f64>,
+}
+
+/// The forward pass: expected visitation of every state (and, when
+/// `state_actions` is true, of every state-action pair) for demonstrations
+/// starting from `starts` and following `policy`.
+pub fn occupancy(
+    dynamics: &Dynamics,
+    policy: &SoftPolicy,
+    starts: &[StartMass],
+    state_actions: bool,
+) -> Occupancy {
+    let (ns, na) = (dynamics.n_states, dynamics.n_actions);
+    let horizon = starts.iter().map(|s| s.length).max().unwrap_or(0);
+    assert!(horizon <= policy.horizon, "policy horizon too short");
+    let mut occ = Occupancy {
+        states: vec![0.0; ns],
+        state_actions: if state_actions {
+            vec![0.0; ns * na]
+        } else {
+            Vec::new()
+        },
+    };
+    let mut cur = vec![0.0; ns];
+    let mut nxt = vec![0.0; ns];
+    for k in (1..=horizon).rev() {
+        for st in starts.iter().filter(|s| s.length == k) {
+            for &(s, w) in &st.mass {
+                cur[s] += w;
+            }
+        }
+        let pol = &policy.policy[(k - 1) * ns * na..k * ns * na];
+        for s in 0..ns {
+            let m = cur[s];
+            if m == 0.0 {
+                continue;
+            }
+            occ.states[s] += m;
+            let p = &pol[s * na..(s + 1) * na];
+            for a in 0..na {
+                let w = m * p[a];
+                if state_actions {
+                    occ.state_actions[s * na + a] += w;
+                }
+                if k > 1 {
+                    let (next, prob) = dynamics.row(s * na + a);
+                    for (&n, &q) in next.iter().zip(prob) {
+                        nxt[n as usize] += w * q;
+                    }
+                }
+            }
+        }
+        std::mem::swap(&mut cur, &mut nxt);
+        nxt.iter_mut().for_each(|v| *v = 0.0);
+    }
+    occ
+}
+
+/// Per-time state visitation `D_t(s)`, `t = 0..horizon`, row-major
+/// `horizon × n_states`, from the start distribution `start` (length
+/// `n_states`) following `policy` with `horizon − t` steps to go at time `t`.
+pub fn visitation(
+    dynamics: &Dynamics,
+    policy: &SoftPolicy,
+    start: &[f64],
+    horizon: usize,
+) -> Vec<f64> {
+    let (ns, na) = (dynamics.n_states, dynamics.n_actions);
+    assert!(horizon <= policy.horizon && start.len() == ns);
+    let mut d = vec![0.0; horizon * ns];
+    if horizon == 0 {
+        return d;
+    }
+    d[..ns].copy_from_slice(start);
+    for t in 0..horizon - 1 {
+        let k = horizon - t;
+        let (a_part, b_part) = d.split_at_mut((t + 1) * ns);
+        let cur = &a_part[t * ns..];
+        let nxt = &mut b_part[..ns];
+        for s in 0..ns {
+            if cur[s] == 0.0 {
+                continue;
+            }
+            let p = policy.probs(k, s);
+            for a in 0..na {
+                let w = cur[s] * p[a];
+                let (next, prob) = dynamics.row(s * na + a);
+                for (&n, &q) in next.iter().zip(prob) {
+                    nxt[n as usize] += w * q;
+                }
+            }
+        }
+    }
+    d
+}
+
+/// The optimizer of the MaxEnt-IRL objective.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Optimizer {
+    /// Limited-memory BFGS with `memory` correction pairs and an Armijo
+    /// backtracking line search (sufficient-increase constant 1e-4, step
+    /// halved up to 50 times, first step `min(1, 1/‖g‖₂)`).
+    Lbfgs {
+        /// Number of stored correction pairs.
+        memory: usize,
+    },
+    /// Fixed-step gradient ascent `θ ← θ + step · g`.
+    GradientAscent {
+        /// Step size.
+        step: f64,
+    },
+}
+
+impl Default for Optimizer {
+    fn default() -> Self {
+        Optimizer::Lbfgs { memory: 10 }
+    }
+}
+
+/// Options of [`MaxEntProblem::fit`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitOptions {
+    /// The optimizer.
+    pub optimizer: Optimizer,
+    /// Stopping tolerance on the per-step feature mismatch.
+    pub tolerance: f64,
+    /// Iteration cap.
+    pub max_iters: usize,
+    /// L2 penalty λ on θ.
+    pub l2: f64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            optimizer: Optimizer::default(),
+            tolerance: 1e-4,
+            max_iters: 500,
+            l2: 1e-3,
+        }
+    }
+}
+
+impl FitOptions {
+    /// Check the options.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.tolerance >= 0.0) || !self.tolerance.is_finite() {
+            return Err(RewardError::param("tolerance", "must be finite and ≥ 0"));
+        }
+        if self.max_iters == 0 {
+            return Err(RewardError::param("max_iters", "must be positive"));
+        }
+        if !(self.l2 >= 0.0) || !self.l2.is_finite() {
+            return Err(RewardError::param("l2", "must be finite and ≥ 0"));
+        }
+        match self.optimizer {
+            Optimizer::Lbfgs { memory } if memory == 0 => {
+                Err(RewardError::param("optimizer.memory", "must be positive"))
+            }
+            Optimizer::GradientAscent { step } if !(step > 0.0) || !step.is_finite() => Err(
+                RewardError::param("optimizer.step", "must be finite and positive"),
+            ),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The result of a MaxEnt-IRL fit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaxEntFit {
+    /// Learned weights θ.
+    pub theta: Vec<f64>,
+    /// Optimizer iterations done.
+    pub iterations: usize,
+    /// Whether the stopping tolerance was reached.
+    pub converged: bool,
+    /// Final per-step mismatch `‖f̄ − E_θ[f] − λθ‖_∞ / T̄`.
+    pub gap: f64,
+    /// Final objective `L(θ)`.
+    pub objective: f64,
+    /// Mean empirical feature counts `f̄`.
+    pub empirical: Vec<f64>,
+    /// Expected feature counts under the learned reward.
+    pub expected: Vec<f64>,
+}
+
+/// A demonstration given as exact MDP states (and actions, needed for
+/// state-action features).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StatePath {
+    /// Visited states.
+    pub states: Vec<usize>,
+    /// Actions taken (one per state), when known.
+    pub actions: Option<Vec<usize>>,
+}
+
+/// A MaxEnt-IRL problem: dynamics, features, mean empirical feature counts
+/// and the demonstrations' starts.
+#[derive(Clone, Debug)]
+pub struct MaxEntProblem<'a> {
+    dynamics: &'a Dynamics,
+    features: &'a FeatureMatrix,
+    empirical: Vec<f64>,
+    starts: Vec<StartMass>,
+    horizon: usize,
+    mean_length: f64,
+}
+
+impl<'a> MaxEntProblem<'a> {
+    /// A problem from mean empirical feature counts and weighted starts
+    /// (weights summing to 1 over all groups).
+    pub fn new(
+        dynamics: &'a Dynamics,
+        features: &'a FeatureMatrix,
+        empirical: Vec<f64>,
+        starts: Vec<StartMass>,
+    ) -> Result<Self> {
+        if features.n_states != dynamics.n_states || features.n_actions != dynamics.n_actions {
+            return Err(RewardError::Invalid(
+                "feature matrix does not match the model's states and actions".into(),
+            ));
+        }
+        if empirical.len() != features.k || empirical.iter().any(|v| !v.is_finite()) {
+            return Err(RewardError::Invalid(
+                "empirical feature counts have the wrong size or are not finite".into(),
+            ));
+        }
+        if starts.is_empty() {
+            return Err(RewardError::Invalid("no demonstration".into()));
+        }
+        let mut total = 0.0;
+        let mut mean_length = 0.0;
+        for st in &starts {
+            if st.length == 0 {
+                return Err(RewardError::Invalid("a demonstration has no states".into()));
+            }
+            for &(s, w) in &st.mass {
+                if s >= dynamics.n_states || !(w >= 0.0) || !w.is_finite() {
+                    return Err(RewardError::Invalid(format!(
+                        "invalid start entry ({s}, {w})"
+                    )));
+                }
+                total += w;
+                mean_length += w * st.length as f64;
+            }
+        }
+        if (total - 1.0).abs() > 1e-9 {
+            return Err(RewardError::Invalid(format!(
+                "start weights sum to {total}, not 1"
+            )));
+        }
+        let horizon = starts.iter().map(|s| s.length).max().unwrap_or(1);
+        Ok(MaxEntProblem {
+            dynamics,
+            features,
+            empirical,
+            starts,
+            horizon,
+            mean_length,
+        })
+    }
+
+    /// A problem from demonstrations given as exact state paths, each of
+    /// weight `1/N`.
+    pub fn from_paths(
+        dynamics: &'a Dynamics,
+        features: &'a FeatureMatrix,
+        paths: &[StatePath],
+    ) -> Result<Self> {
+        if paths.is_empty() {
+            return Err(RewardError::Invalid("no demonstration".into()));
+        }
+        let n = paths.len() as f64;
+        let na = dynamics.n_actions;
+        let mut emp = vec![0.0; features.k];
+        let mut starts = Vec::with_capacity(paths.len());
+        for (i, p) in paths.iter().enumerate() {
+            if p.states.is_empty() {
+                return Err(RewardError::Invalid(format!("demonstration {i} is empty")));
+            }
+            if p.states.iter().any(|&s| s >= dynamics.n_states) {
+                return Err(RewardError::Invalid(format!(
+                    "demonstration {i} has a state outside the model"
+                )));
+            }
+            for (t, &s) in p.states.iter().enumerate() {
+                let row = match features.layout {
+                    FeatureLayout::State => features.row(s),
+                    FeatureLayout::StateAction => {
+                        let a = p
+                            .actions
+                            .as_ref()
+                            .and_then(|a| a.get(t).copied())
+                            .ok_or_else(|| {
+                                RewardError::Invalid(format!(
+                                    "demonstration {i} has no action at step {t}, needed by state-action features"
+                                ))
+                            })?;
+                        if a >= na {
+                            return Err(RewardError::Invalid(format!(
+                                "demonstration {i} has action {a} at step {t}, the model has {na}"
+                            )));
+                        }
+                        features.row(s * na + a)
+                    }
+                };
+                for (e, f) in emp.iter_mut().zip(row) {
+                    *e += f / n;
+                }
+            }
+            starts.push(StartMass {
+                length: p.states.len(),
+                mass: vec![(p.states[0], 1.0 / n)],
+            });
+        }
+        Self::new(dynamics, features, emp, starts)
+    }
+
+    /// The horizon (longest demonstration).
+    pub fn horizon(&self) -> usize {
+        self.horizon
+    }
+    /// Mean empirical feature counts.
+    pub fn empirical(&self) -> &[f64] {
+        &self.empirical
+    }
+    /// The starts.
+    pub fn starts(&self) -> &[StartMass] {
+        &self.starts
+    }
+
+    /// The soft policy of weights `theta` (horizon of the problem).
+    pub fn policy(&self, theta: &[f64]) -> SoftPolicy {
+        let mut r = Vec::new();
+        self.features.reward(theta, &mut r);
+        soft_backward(self.dynamics, &r, self.horizon)
+    }
+
+    /// Expected feature counts (mean over the demonstrations' starts and
+    /// lengths) under the soft policy of `theta`.
+    pub fn expected_counts(&self, theta: &[f64]) -> Vec<f64> {
+        let pol = self.policy(theta);
+        self.expected_with(&pol)
+    }
+
+    fn expected_with(&self, pol: &SoftPolicy) -> Vec<f64> {
+        let sa = self.features.layout == FeatureLayout::StateAction;
+        let occ = occupancy(self.dynamics, pol, &self.starts, sa);
+        self.features.counts(&occ)
+    }
+
+    /// Backward pass at `theta` into `pol`; returns the objective `L(θ)`.
+    fn objective_into(
+        &self,
+        theta: &[f64],
+        l2: f64,
+        rbuf: &mut Vec<f64>,
+        pol: &mut SoftPolicy,
+    ) -> f64 {
+        self.features.reward(theta, rbuf);
+        soft_backward_into(self.dynamics, rbuf, self.horizon, pol);
+        let mut v = dot(theta, &self.empirical) - 0.5 * l2 * dot(theta, theta);
+        for st in &self.starts {
+            for &(s, w) in &st.mass {
+                if w != 0.0 {
+                    v -= w * pol.value(st.length, s);
+                }
+            }
+        }
+        v
+    }
+
+    /// The objective `L(θ)` (log-likelihood dual, with the L2 penalty `l2`).
+    pub fn objective(&self, theta: &[f64], l2: f64) -> f64 {
+        let mut r = Vec::new();
+        let mut pol = SoftPolicy::default();
+        self.objective_into(theta, l2, &mut r, &mut pol)
+    }
+
+    /// Gradient of the objective: `f̄ − E_θ[f] − l2·θ`.
+    pub fn gradient(&self, theta: &[f64], l2: f64) -> Vec<f64> {
+        let e = self.expected_counts(theta);
+        (0..theta.len())
+            .map(|i| self.empirical[i] - e[i] - l2 * theta[i])
+            .collect()
+    }
+
+    /// Fit θ from `theta0` (zeros when `None`).
+    pub fn fit(&self, options: &FitOptions, theta0: Option<&[f64]>) -> Result<MaxEntFit> {
+        options.validate()?;
+        let k = self.features.k;
+        let mut x = match theta0 {
+            Some(t) if t.len() == k => t.to_vec(),
+            Some(t) => {
+                return Err(RewardError::Invalid(format!(
+                    "initial θ has {} entries, expected {k}",
+                    t.len()
+                )));
+            }
+            None => vec![0.0; k],
+        };
+        let l2 = options.l2;
+        let scale = self.mean_length.max(1.0);
+        let mut rbuf = Vec::new();
+        let mut pol = SoftPolicy::default();
+        let mut trial = SoftPolicy::default();
+        let mut obj = self.objective_into(&x, l2, &mut rbuf, &mut pol);
+        let mut expected = self.expected_with(&pol);
+        let grad = |x: &[f64], e: &[f64]| -> Vec<f64> {
+            (0..k)
+                .map(|i| self.empirical[i] - e[i] - l2 * x[i])
+                .collect::<Vec<f64>>()
+        };
+        let mut g = grad(&x, &expected);
+        let mut iterations = 0;
+        let mut converged = false;
+        let mut hist: VecDeque<(Vec<f64>, Vec<f64>, f64)> = VecDeque::new();
+        while iterations < options.max_iters {
+            if !obj.is_finite() || g.iter().any(|v| !v.is_finite()) {
+                return Err(RewardError::Numeric(
+                    "MaxEnt-IRL objective became non-finite".into(),
+                ));
+            }
+            if inf_norm(&g) / scale <= options.tolerance {
+                converged = true;
+                break;
+            }
+            iterations += 1;
+            match options.optimizer {
+                Optimizer::GradientAscent { step } => {
+                    for (xi, gi) in x.iter_mut().zip(&g) {
+                        *xi += step * gi;
+                    }
+                    obj = self.objective_into(&x, l2, &mut rbuf, &mut pol);
+                    expected = self.expected_with(&pol);
+                    g = grad(&x, &expected);
+                }
+                Optimizer::Lbfgs { memory } => {
+                    // Ascent direction d ≈ H g by the two-loop recursion.
+                    let mut d = g.clone();
+                    let mut alpha = Vec::with_capacity(hist.len());
+                    for (s, y, rho) in hist.iter().rev() {
+                        let a = rho * dot(s, &d);
+                        for (di, yi) in d.iter_mut().zip(y) {
+                            *di -= a * yi;
+                        }
+                        alpha.push(a);
+                    }
+                    if let Some((s, y, _)) = hist.back() {
+                        // y = g_old − g_new for ascent, so sᵀy > 0 on a concave objective.
+                        let gamma = dot(s, y) / dot(y, y);
+                        d.iter_mut().for_each(|v| *v *= gamma);
+                    }
+                    for ((s, y, rho), a) in hist.iter().zip(alpha.iter().rev()) {
+                        let b = rho * dot(y, &d);
+                        for (di, si) in d.iter_mut().zip(s) {
+                            *di += (a - b) * si;
+                        }
+                    }
+                    let mut slope = dot(&d, &g);
+                    if !(slope > 0.0) || !slope.is_finite() {
+                        hist.clear();
+                        d = g.clone();
+                        slope = dot(&g, &g);
+                    }
+                    let mut step = if hist.is_empty() {
+                        (1.0 / dot(&g, &g).sqrt()).min(1.0)
+                    } else {
+                        1.0
+                    };
+                    let mut accepted = None;
+                    for _ in 0..50 {
+                        let xn: Vec<f64> = x.iter().zip(&d).map(|(a, b)| a + step * b).collect();
+                        let on = self.objective_into(&xn, l2, &mut rbuf, &mut trial);
+                        if on.is_finite() && on >= obj + 1e-4 * step * slope {
+                            accepted = Some((xn, on));
+                            break;
+                        }
+                        step *= 0.5;
+                    }
+                    let Some((xn, on)) = accepted else {
+                        // No increase is possible at machine precision: stop here.
+                        break;
+                    };
+                    std::mem::swap(&mut pol, &mut trial);
+                    let en = self.expected_with(&pol);
+                    let gn = grad(&xn, &en);
+                    let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
+                    let y: Vec<f64> = g.iter().zip(&gn).map(|(a, b)| a - b).collect();
+                    let sy = dot(&s, &y);
+                    if sy > 1e-12 * dot(&s, &s).sqrt() * dot(&y, &y).sqrt() && sy > 0.0 {
+                        if hist.len() == memory {
+                            hist.pop_front();
+                        }
+                        hist.push_back((s, y, 1.0 / sy));
+                    }
+                    x = xn;
+                    obj = on;
+                    expected = en;
+                    g = gn;
+                }
+            }
+        }
+        let gap = inf_norm(&g) / scale;
+        if !converged && gap <= options.tolerance {
+            converged = true;
+        }
+        if !obj.is_finite() || x.iter().any(|v| !v.is_finite()) {
+            return Err(RewardError::Numeric(
+                "MaxEnt-IRL weights became non-finite".into(),
+            ));
+        }
+        Ok(MaxEntFit {
+            theta: x,
+            iterations,
+            converged,
+            gap,
+            objective: obj,
+            empirical: self.empirical.clone(),
+            expected,
+        })
+    }
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}

@@ -1,0 +1,269 @@
+//! The output of Phase II: per segment, its region and its local reward.
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use swirl_core::io::{Format, read_value, write_value};
+use swirl_core::{EllipsoidRegion, RewardSeq, TransitionRegion};
+
+use crate::error::{Result, RewardError};
+use crate::features::FeatureMap;
+
+/// The local reward of one segment, a function of the observation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum LocalReward {
+    /// The model-free reward `R(x) = −(x − μ)ᵀ P (x − μ)`, `P = (Q + λI)⁻¹`
+    /// (equation (1) of the paper with the sign that makes it a reward).
+    Quadratic {
+        /// Target μ (the centre of the segment's region).
+        mean: Vec<f64>,
+        /// Precision `P`, one row per feature (symmetric positive definite).
+        precision: Vec<Vec<f64>>,
+    },
+    /// The MaxEnt-IRL reward `R(x) = θᵀ f(x)`.
+    Linear {
+        /// Weights θ.
+        theta: Vec<f64>,
+        /// Features f.
+        features: FeatureMap,
+    },
+}
+
+impl LocalReward {
+    /// Observation dimension the reward reads.
+    pub fn input_dim(&self) -> usize {
+        match self {
+            LocalReward::Quadratic { mean, .. } => mean.len(),
+            LocalReward::Linear { features, .. } => features.input_dim(),
+        }
+    }
+
+    /// Check shapes, finiteness, and that a precision is symmetric positive definite.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            LocalReward::Quadratic { mean, precision } => {
+                let d = mean.len();
+                if d == 0 || precision.len() != d || precision.iter().any(|r| r.len() != d) {
+                    return Err(RewardError::Invalid(format!(
+                        "a quadratic reward needs a {d}×{d} precision to match its mean"
+                    )));
+                }
+                let flat: Vec<f64> = precision.iter().flatten().copied().collect();
+                if mean.iter().chain(&flat).any(|v| !v.is_finite()) {
+                    return Err(RewardError::Invalid(
+                        "a quadratic reward has a non-finite mean or precision".into(),
+                    ));
+                }
+                for i in 0..d {
+                    for j in 0..i {
+                        let (a, b) = (flat[i * d + j], flat[j * d + i]);
+                        if (a - b).abs() > 1e-9 * (1.0 + a.abs().max(b.abs())) {
+                            return Err(RewardError::Invalid(
+                                "a quadratic reward's precision is not symmetric".into(),
+                            ));
+                        }
+                    }
+                }
+                swirl_core::linalg::Cholesky::new(&flat, d).map_err(|_| {
+                    RewardError::Numeric(
+                        "a quadratic reward's precision is not positive definite".into(),
+                    )
+                })?;
+                Ok(())
+            }
+            LocalReward::Linear { theta, features } => {
+                features.validate()?;
+                if theta.len() != features.len() || theta.iter().any(|v| !v.is_finite()) {
+                    return Err(RewardError::Invalid(format!(
+                        "a linear reward has {} weights for {} features, or a non-finite weight",
+                        theta.len(),
+                        features.len()
+                    )));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// `R(x)`.
+    pub fn eval(&self, x: &[f64]) -> f64 {
+        match self {
+            LocalReward::Quadratic { mean, precision } => {
+                let mut q = 0.0;
+                for (i, row) in precision.iter().enumerate() {
+                    let di = x[i] - mean[i];
+                    let mut r = 0.0;
+                    for (j, p) in row.iter().enumerate() {
+                        r += p * (x[j] - mean[j]);
+                    }
+                    q += di * r;
+                }
+                // The precision is positive definite: q ≥ 0 up to round-off.
+                -q.max(0.0)
+            }
+            LocalReward::Linear { theta, features } => features.dot(theta, x),
+        }
+    }
+}
+
+/// How a segment's reward was fitted (MaxEnt-IRL).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitSummary {
+    /// Number of demonstration states in the segment.
+    pub states: usize,
+    /// Horizon of the fit (the segment's longest sub-trajectory).
+    pub horizon: usize,
+    /// States of the tabular model.
+    pub model_states: usize,
+    /// Optimizer iterations.
+    pub iterations: usize,
+    /// Whether the feature-matching tolerance was reached.
+    pub converged: bool,
+    /// Final per-step feature mismatch.
+    pub gap: f64,
+}
+
+/// One segment: the region ending it and its local reward.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentReward {
+    /// The region ρⱼ whose arrival ends the segment.
+    pub region: EllipsoidRegion,
+    /// The local reward Rⱼ.
+    pub reward: LocalReward,
+    /// Fit diagnostics (MaxEnt-IRL only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit: Option<FitSummary>,
+}
+
+/// The learned reward sequence: what `swirl reward` writes and Phase III reads.
+///
+/// JSON shape: `{"method": "quadratic"|"maxent", "columns": [..],
+/// "segments": [{"region": {..}, "reward": {"Quadratic": {"mean", "precision"}}
+/// | {"Linear": {"theta", "features"}}, "fit": {..}?}, ..]}`. Reading a file
+/// checks it ([`LearnedRewards::new`]), so a hand-edited file cannot yield
+/// a NaN reward.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "LearnedRewardsRecord", into = "LearnedRewardsRecord")]
+pub struct LearnedRewards {
+    method: String,
+    columns: Vec<String>,
+    segments: Vec<SegmentReward>,
+}
+
+/// Serialized shape of [`LearnedRewards`].
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnedRewardsRecord {
+    /// Which learner produced the rewards.
+    pub method: String,
+    /// Feature names.
+    #[serde(default)]
+    pub columns: Vec<String>,
+    /// The segments in task order.
+    pub segments: Vec<SegmentReward>,
+}
+
+impl TryFrom<LearnedRewardsRecord> for LearnedRewards {
+    type Error = RewardError;
+    fn try_from(r: LearnedRewardsRecord) -> Result<Self> {
+        LearnedRewards::new(r.method, r.columns, r.segments)
+    }
+}
+
+impl From<LearnedRewards> for LearnedRewardsRecord {
+    fn from(r: LearnedRewards) -> Self {
+        LearnedRewardsRecord {
+            method: r.method,
+            columns: r.columns,
+            segments: r.segments,
+        }
+    }
+}
+
+impl LearnedRewards {
+    /// Check and assemble: at least one segment, every reward valid and of
+    /// the regions' dimension.
+    pub fn new(
+        method: impl Into<String>,
+        columns: Vec<String>,
+        segments: Vec<SegmentReward>,
+    ) -> Result<Self> {
+        if segments.is_empty() {
+            return Err(RewardError::Invalid(
+                "a reward sequence needs at least one segment".into(),
+            ));
+        }
+        let d = segments[0].region.dim();
+        if !columns.is_empty() && columns.len() != d {
+            return Err(RewardError::Invalid(format!(
+                "{} column names for regions of dimension {d}",
+                columns.len()
+            )));
+        }
+        for (j, s) in segments.iter().enumerate() {
+            s.reward
+                .validate()
+                .map_err(|e| RewardError::segment(j, e.to_string()))?;
+            if s.region.dim() != d || s.reward.input_dim() != d {
+                return Err(RewardError::segment(
+                    j,
+                    format!(
+                        "region of dimension {} and reward of dimension {}, expected {d}",
+                        s.region.dim(),
+                        s.reward.input_dim()
+                    ),
+                ));
+            }
+        }
+        Ok(LearnedRewards {
+            method: method.into(),
+            columns,
+            segments,
+        })
+    }
+
+    /// Which learner produced the rewards (`"quadratic"`, `"maxent"`).
+    pub fn method(&self) -> &str {
+        &self.method
+    }
+    /// Feature names.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+    /// The segments.
+    pub fn segments(&self) -> &[SegmentReward] {
+        &self.segments
+    }
+    /// Observation dimension.
+    pub fn dim(&self) -> usize {
+        self.segments[0].region.dim()
+    }
+
+    /// Read from a `.json` or `.ron` file.
+    pub fn read(path: &Path) -> Result<Self> {
+        Ok(read_value(path)?)
+    }
+    /// Write atomically (format from `format`, else the extension).
+    pub fn write(&self, path: &Path, format: Option<Format>) -> Result<()> {
+        Ok(write_value(path, self, format)?)
+    }
+}
+
+impl RewardSeq for LearnedRewards {
+    fn len(&self) -> usize {
+        self.segments.len()
+    }
+    /// Segment indices past the last read the last segment.
+    fn region(&self, segment: usize) -> &dyn TransitionRegion {
+        &self.segments[segment.min(self.segments.len() - 1)].region
+    }
+    /// The local reward reads the observation only; the action is ignored.
+    /// Segment indices past the last read the last segment.
+    fn reward(&self, segment: usize, x: &[f64], _action: usize) -> f64 {
+        self.segments[segment.min(self.segments.len() - 1)]
+            .reward
+            .eval(x)
+    }
+}
