@@ -34,3 +34,13 @@ pub mod grid;
 
 pub use error::{EnvError, Result};
 pub use grid::{GridDemoParams, GridMap, GridModel, GridParams, GridWorld};
+pub mod demos;
+pub mod parking;
+pub mod rrt;
+
+pub use parking::{Parking, ParkingModel, ParkingParams, ParkingVariant};
+pub use rrt::RrtParams;
+pub mod config;
+pub mod render;
+
+pub use config::{DomainConfig, names};

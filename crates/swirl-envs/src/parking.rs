@@ -1,0 +1,775 @@
+//! Parallel Parking (PP-FO, PP-PO and the transfer variant).
+//!
+//! A car with bicycle kinematics (RLPy's RCCar, in a 3 m × 2 m room) must
+//! park in the slot between two parked cars along the bottom wall.
+//!
+//! - State `(x, y, heading, speed)`: `(x, y)` is the centre of the car (m),
+//!   `heading` in `[−π, π]` (0 = facing +x), `speed` in `[−0.3, 0.3]` m/s.
+//! - Actions `a = 3·i + j`: acceleration `{−1, 0, +1}[i]` × steering angle
+//!   `{−π/6, 0, +π/6}[j]` (9 actions).
+//! - Dynamics (Euler, Δt = 0.3 s, car length L = 0.3 m, as RLPy):
+//!   `x' = x + v cos θ Δt`, `y' = y + v sin θ Δt`,
+//!   `θ' = wrap(θ + v/L · tan(φ) Δt)`, `v' = clip(v + 0.1·acc·Δt, ±0.3)`,
+//!   where φ is the commanded steering angle plus `left_bias` plus the noise:
+//!   with probability `noise` (0.1) φ gets ±`noise_angle` (5°), each sign
+//!   with probability `noise/2`. A speed below 1e-9 in magnitude is set to 0.
+//! - Collision: the car (0.3 × 0.15 m rectangle) overlapping a parked car or
+//!   leaving the room, checked at the midpoint and at the end of each step,
+//!   ends the episode with reward 0. The state is then the end pose with the
+//!   centre clamped into the room.
+//! - Success: the whole car inside the slot, `|v| = 0`, heading within 15°
+//!   of 0: reward 1 and the episode terminates. Otherwise reward 0; the
+//!   episode is truncated after 200 steps.
+//! - Start: `x ~ U(−0.5, −0.1)`, `y ~ U(−0.5, −0.4)`, `θ ~ U(−5°, 5°)`,
+//!   `v = 0`: in the lane beside the slot, as a driver pulls up alongside.
+//!
+//! PP-FO observes the whole state; PP-PO observes `(x, y, heading)`; the
+//! transfer variant (PP-FO observation) adds `left_bias` (default 5°) to
+//! every steering angle.
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+use swirl_core::{Env, Model, StepOutcome, seed};
+
+use crate::error::{EnvError, Result};
+
+/// Room half-extent in x (m).
+pub const ROOM_X: f64 = 1.5;
+/// Room half-extent in y (m).
+pub const ROOM_Y: f64 = 1.0;
+/// Car length (m).
+pub const CAR_LENGTH: f64 = 0.3;
+/// Car width (m).
+pub const CAR_WIDTH: f64 = 0.15;
+/// Time step (s).
+pub const DT: f64 = 0.3;
+/// Acceleration per unit command (m/s²).
+pub const ACCELERATION: f64 = 0.1;
+/// Speed limit (m/s).
+pub const MAX_SPEED: f64 = 0.3;
+/// Steering angle of the ±steer commands (rad).
+pub const STEER: f64 = std::f64::consts::PI / 6.0;
+/// Success tolerance on the heading (rad): 15°.
+pub const HEADING_TOLERANCE: f64 = 15.0 * std::f64::consts::PI / 180.0;
+/// Speeds below this are "zero" (m/s).
+pub const ZERO_SPEED: f64 = 1e-9;
+/// The parked cars `[xmin, xmax, ymin, ymax]` (m).
+pub const OBSTACLES: [[f64; 4]; 2] = [[-1.0, -0.4, -1.0, -0.8], [0.4, 1.0, -1.0, -0.8]];
+/// The parking slot `[xmin, xmax, ymin, ymax]` (m): between the parked cars.
+pub const SLOT: [f64; 4] = [-0.4, 0.4, -1.0, -0.75];
+/// Target heading in the slot (rad).
+pub const TARGET_HEADING: f64 = 0.0;
+/// Start distribution: x range (m).
+pub const START_X: (f64, f64) = (-0.5, -0.1);
+/// Start distribution: y range (m).
+pub const START_Y: (f64, f64) = (-0.5, -0.4);
+/// Start distribution: heading half-range (rad): 5°.
+pub const START_HEADING: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// Acceleration command of action `a`.
+#[inline]
+pub fn accel_of(a: usize) -> f64 {
+    (a / 3) as f64 - 1.0
+}
+/// Steering command (rad) of action `a`.
+#[inline]
+pub fn steer_of(a: usize) -> f64 {
+    ((a % 3) as f64 - 1.0) * STEER
+}
+
+/// Parameters of the parking domains.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ParkingParams {
+    /// Probability that the steering angle is perturbed by ±`noise_angle` (default 0.1).
+    pub noise: f64,
+    /// Size of the steering perturbation in degrees (default 5).
+    pub noise_angle: f64,
+    /// Constant steering bias toward the left (counter-clockwise), degrees;
+    /// `None` = the domain's default: 0 for PP-FO and PP-PO, 5 for PP-transfer.
+    pub left_bias: Option<f64>,
+    /// Episode step limit (default 200).
+    pub max_steps: usize,
+}
+
+impl Default for ParkingParams {
+    fn default() -> Self {
+        ParkingParams {
+            noise: 0.1,
+            noise_angle: 5.0,
+            left_bias: None,
+            max_steps: 200,
+        }
+    }
+}
+
+/// Default left bias of the transfer variant (degrees).
+pub const TRANSFER_LEFT_BIAS: f64 = 5.0;
+
+impl ParkingParams {
+    /// Check ranges.
+    pub fn validate(&self) -> Result<()> {
+        if !(0.0..=1.0).contains(&self.noise) {
+            return Err(EnvError::param("noise", "must be a probability in [0, 1]"));
+        }
+        if !(self.noise_angle.is_finite() && (0.0..=90.0).contains(&self.noise_angle)) {
+            return Err(EnvError::param("noise_angle", "must be in [0, 90] degrees"));
+        }
+        if let Some(b) = self.left_bias {
+            if !(b.is_finite() && b.abs() <= 60.0) {
+                return Err(EnvError::param("left_bias", "must be in [-60, 60] degrees"));
+            }
+        }
+        if self.max_steps == 0 {
+            return Err(EnvError::param("max_steps", "must be positive"));
+        }
+        Ok(())
+    }
+}
+
+/// Which parking variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ParkingVariant {
+    /// Full observation `(x, y, heading, speed)`.
+    FullObs,
+    /// Partial observation `(x, y, heading)`.
+    PartialObs,
+    /// Full observation, steering biased to the left.
+    Transfer,
+}
+
+impl ParkingVariant {
+    /// The domain name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ParkingVariant::FullObs => "pp-fo",
+            ParkingVariant::PartialObs => "pp-po",
+            ParkingVariant::Transfer => "pp-transfer",
+        }
+    }
+    /// Observation dimension.
+    pub fn obs_dim(self) -> usize {
+        if self == ParkingVariant::PartialObs {
+            3
+        } else {
+            4
+        }
+    }
+}
+
+/// The checked dynamics of one parking variant (shared by the environment,
+/// the model and the planner).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParkingDynamics {
+    /// Perturbation probability.
+    pub noise: f64,
+    /// Perturbation angle (rad).
+    pub noise_angle: f64,
+    /// Steering bias (rad).
+    pub bias: f64,
+    /// Step limit.
+    pub max_steps: usize,
+    /// Variant.
+    pub variant: ParkingVariant,
+}
+
+impl ParkingDynamics {
+    /// Check `params` and resolve the variant's defaults.
+    pub fn new(variant: ParkingVariant, params: &ParkingParams) -> Result<Self> {
+        params.validate()?;
+        let bias = params
+            .left_bias
+            .unwrap_or(if variant == ParkingVariant::Transfer {
+                TRANSFER_LEFT_BIAS
+            } else {
+                0.0
+            });
+        Ok(ParkingDynamics {
+            noise: params.noise,
+            noise_angle: params.noise_angle.to_radians(),
+            bias: bias.to_radians(),
+            max_steps: params.max_steps,
+            variant,
+        })
+    }
+
+    /// One step with the steering perturbation `eps` (rad) already chosen.
+    /// Returns the next state and whether the car collided on the way.
+    #[inline]
+    pub fn advance(&self, s: &[f64; 4], action: usize, eps: f64) -> ([f64; 4], bool) {
+        let n = kinematics(s, accel_of(action), steer_of(action) + self.bias + eps);
+        let mid = [
+            0.5 * (s[0] + n[0]),
+            0.5 * (s[1] + n[1]),
+            s[2] + 0.5 * wrap_angle(n[2] - s[2]),
+        ];
+        let hit = pose_collides(n[0], n[1], n[2]) || pose_collides(mid[0], mid[1], mid[2]);
+        if hit {
+            let c = [
+                n[0].clamp(-ROOM_X, ROOM_X),
+                n[1].clamp(-ROOM_Y, ROOM_Y),
+                n[2],
+                n[3],
+            ];
+            (c, true)
+        } else {
+            (n, false)
+        }
+    }
+}
+
+/// Wrap an angle to `[−π, π]`.
+#[inline]
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if (-PI..=PI).contains(&a) {
+        a
+    } else {
+        let r = (a + PI).rem_euclid(TAU) - PI;
+        if r < -PI { r + TAU } else { r }
+    }
+}
+
+/// The deterministic bicycle step with steering angle `steer` (rad).
+#[inline]
+pub fn kinematics(s: &[f64; 4], accel: f64, steer: f64) -> [f64; 4] {
+    let [x, y, h, v] = *s;
+    let (sh, ch) = h.sin_cos();
+    let nx = x + v * ch * DT;
+    let ny = y + v * sh * DT;
+    let nh = wrap_angle(h + v / CAR_LENGTH * steer.tan() * DT);
+    let mut nv = (v + accel * ACCELERATION * DT).clamp(-MAX_SPEED, MAX_SPEED);
+    if nv.abs() < ZERO_SPEED {
+        nv = 0.0;
+    }
+    [nx, ny, nh, nv]
+}
+
+/// The four corners of the car at pose `(x, y, heading)`.
+#[inline]
+pub fn corners(x: f64, y: f64, h: f64) -> [[f64; 2]; 4] {
+    let (s, c) = h.sin_cos();
+    let (hl, hw) = (0.5 * CAR_LENGTH, 0.5 * CAR_WIDTH);
+    let (fx, fy) = (c * hl, s * hl);
+    let (lx, ly) = (-s * hw, c * hw);
+    [
+        [x + fx + lx, y + fy + ly],
+        [x + fx - lx, y + fy - ly],
+        [x - fx - lx, y - fy - ly],
+        [x - fx + lx, y - fy + ly],
+    ]
+}
+
+/// Whether the car at this pose overlaps a parked car or leaves the room.
+#[inline]
+pub fn pose_collides(x: f64, y: f64, h: f64) -> bool {
+    let k = corners(x, y, h);
+    if k.iter().any(|p| p[0].abs() > ROOM_X || p[1].abs() > ROOM_Y) {
+        return true;
+    }
+    OBSTACLES.iter().any(|o| rect_overlaps(&k, x, y, h, o))
+}
+
+/// Separating-axis test of the car (corners `k`, pose `x, y, h`) against an
+/// axis-aligned box `[xmin, xmax, ymin, ymax]`. Touching is not overlapping.
+#[inline]
+fn rect_overlaps(k: &[[f64; 2]; 4], x: f64, y: f64, h: f64, o: &[f64; 4]) -> bool {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for p in k {
+        x0 = x0.min(p[0]);
+        x1 = x1.max(p[0]);
+        y0 = y0.min(p[1]);
+        y1 = y1.max(p[1]);
+    }
+    if x1 <= o[0] || x0 >= o[1] || y1 <= o[2] || y0 >= o[3] {
+        return false;
+    }
+    // The car's own axes: project the box corners.
+    let (s, c) = h.sin_cos();
+    let box_pts = [[o[0], o[2]], [o[1], o[2]], [o[1], o[3]], [o[0], o[3]]];
+    for (ax, ay, half) in [(c, s, 0.5 * CAR_LENGTH), (-s, c, 0.5 * CAR_WIDTH)] {
+        let centre = x * ax + y * ay;
+        let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+        for p in &box_pts {
+            let d = p[0] * ax + p[1] * ay;
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+        if hi <= centre - half || lo >= centre + half {
+            return false;
+        }
+    }
+    true
+}
+
+/// Whether the whole car lies in the slot at this pose.
+#[inline]
+pub fn in_slot(x: f64, y: f64, h: f64) -> bool {
+    corners(x, y, h)
+        .iter()
+        .all(|p| p[0] >= SLOT[0] && p[0] <= SLOT[1] && p[1] > SLOT[2] && p[1] <= SLOT[3])
+}
+
+/// The parking success condition on a state.
+#[inline]
+pub fn is_parked(s: &[f64]) -> bool {
+    s[3].abs() < ZERO_SPEED
+        && wrap_angle(s[2] - TARGET_HEADING).abs() <= HEADING_TOLERANCE
+        && in_slot(s[0], s[1], s[2])
+}
+
+/// A parking environment.
+#[derive(Clone, Debug)]
+pub struct Parking {
+    dynamics: ParkingDynamics,
+    state: [f64; 4],
+    obs: [f64; 4],
+    t: usize,
+    success: bool,
+    rng: seed::Rng,
+}
+
+impl Parking {
+    /// Build a variant with checked parameters.
+    pub fn new(variant: ParkingVariant, params: &ParkingParams) -> Result<Parking> {
+        let dynamics = ParkingDynamics::new(variant, params)?;
+        let mut p = Parking {
+            dynamics,
+            state: [0.0; 4],
+            obs: [0.0; 4],
+            t: 0,
+            success: false,
+            rng: seed::rng(0),
+        };
+        p.reset(Some(0));
+        Ok(p)
+    }
+
+    /// The resolved dynamics.
+    pub fn dynamics(&self) -> &ParkingDynamics {
+        &self.dynamics
+    }
+
+    /// The dynamics model of this variant.
+    pub fn model(&self) -> ParkingModel {
+        ParkingModel {
+            dynamics: self.dynamics,
+        }
+    }
+
+    /// Draw a start state from the documented start distribution.
+    pub fn sample_start(rng: &mut seed::Rng) -> [f64; 4] {
+        [
+            rng.random_range(START_X.0..START_X.1),
+            rng.random_range(START_Y.0..START_Y.1),
+            rng.random_range(-START_HEADING..START_HEADING),
+            0.0,
+        ]
+    }
+
+    #[inline]
+    fn refresh_obs(&mut self) {
+        self.obs = self.state;
+    }
+}
+
+impl Env for Parking {
+    fn name(&self) -> &str {
+        self.dynamics.variant.name()
+    }
+    fn obs_dim(&self) -> usize {
+        self.dynamics.variant.obs_dim()
+    }
+    fn n_actions(&self) -> usize {
+        9
+    }
+    fn obs_bounds(&self) -> Vec<(f64, f64)> {
+        let mut b = state_bounds();
+        b.truncate(self.obs_dim());
+        b
+    }
+    fn obs_names(&self) -> Vec<String> {
+        let mut n = self.state_names();
+        n.truncate(self.obs_dim());
+        n
+    }
+    fn state_names(&self) -> Vec<String> {
+        ["x", "y", "heading", "speed"].map(String::from).to_vec()
+    }
+    fn reset(&mut self, seed: Option<u64>) -> &[f64] {
+        if let Some(s) = seed {
+            self.rng = seed::rng(s);
+        }
+        self.state = Parking::sample_start(&mut self.rng);
+        self.t = 0;
+        self.success = false;
+        self.refresh_obs();
+        &self.obs[..self.dynamics.variant.obs_dim()]
+    }
+    #[inline]
+    fn step(&mut self, action: usize) -> StepOutcome {
+        assert!(action < 9, "parking action {action} out of range 0..9");
+        let d = &self.dynamics;
+        let mut eps = 0.0;
+        if d.noise > 0.0 {
+            let u: f64 = self.rng.random();
+            if u < 0.5 * d.noise {
+                eps = d.noise_angle;
+            } else if u < d.noise {
+                eps = -d.noise_angle;
+            }
+        }
+        let (n, hit) = d.advance(&self.state, action, eps);
+        self.state = n;
+        self.t += 1;
+        self.refresh_obs();
+        let parked = !hit && is_parked(&n);
+        self.success = parked;
+        let terminated = hit || parked;
+        StepOutcome {
+            reward: if parked { 1.0 } else { 0.0 },
+            terminated,
+            truncated: !terminated && self.t >= self.dynamics.max_steps,
+        }
+    }
+    fn observation(&self) -> &[f64] {
+        &self.obs[..self.dynamics.variant.obs_dim()]
+    }
+    fn state(&self) -> &[f64] {
+        &self.state
+    }
+    fn set_state(&mut self, state: &[f64]) -> swirl_core::Result<()> {
+        if state.len() != 4 {
+            return Err(EnvError::State(format!(
+                "a parking state is (x, y, heading, speed): got {} values",
+                state.len()
+            ))
+            .into());
+        }
+        if state.iter().any(|v| !v.is_finite())
+            || state[0].abs() > ROOM_X
+            || state[1].abs() > ROOM_Y
+            || state[3].abs() > MAX_SPEED
+        {
+            return Err(EnvError::State(format!(
+                "parking state {state:?} is outside the room (|x| <= 1.5, |y| <= 1) or the speed limit (|v| <= 0.3)"
+            ))
+            .into());
+        }
+        self.state = [state[0], state[1], wrap_angle(state[2]), state[3]];
+        self.success = false;
+        self.refresh_obs();
+        Ok(())
+    }
+    fn success(&self) -> bool {
+        self.success
+    }
+    fn max_steps(&self) -> usize {
+        self.dynamics.max_steps
+    }
+    fn clone_box(&self) -> Box<dyn Env> {
+        Box::new(self.clone())
+    }
+}
+
+/// Bounds of the parking state.
+pub fn state_bounds() -> Vec<(f64, f64)> {
+    use std::f64::consts::PI;
+    vec![
+        (-ROOM_X, ROOM_X),
+        (-ROOM_Y, ROOM_Y),
+        (-PI, PI),
+        (-MAX_SPEED, MAX_SPEED),
+    ]
+}
+
+/// The parking dynamics as a [`Model`]: `outcomes()` enumerates the three
+/// steering branches (no perturbation, +noise_angle, −noise_angle).
+/// `is_terminal` is "parked, or the pose overlaps an obstacle or a wall";
+/// a collision seen only at a step's midpoint is not visible to it.
+#[derive(Clone, Copy, Debug)]
+pub struct ParkingModel {
+    dynamics: ParkingDynamics,
+}
+
+impl ParkingModel {
+    /// The model of a variant.
+    pub fn new(variant: ParkingVariant, params: &ParkingParams) -> Result<Self> {
+        Ok(ParkingModel {
+            dynamics: ParkingDynamics::new(variant, params)?,
+        })
+    }
+}
+
+impl Model for ParkingModel {
+    fn state_dim(&self) -> usize {
+        4
+    }
+    fn n_actions(&self) -> usize {
+        9
+    }
+    fn state_bounds(&self) -> Vec<(f64, f64)> {
+        state_bounds()
+    }
+    fn observe(&self, state: &[f64], obs: &mut Vec<f64>) {
+        obs.clear();
+        obs.extend_from_slice(&state[..self.dynamics.variant.obs_dim()]);
+    }
+    fn outcomes(&self, state: &[f64], action: usize, out: &mut Vec<(Vec<f64>, f64)>) {
+        out.clear();
+        let s = [state[0], state[1], state[2], state[3]];
+        let d = &self.dynamics;
+        let branches: &[(f64, f64)] = if d.noise > 0.0 && d.noise_angle > 0.0 {
+            &[
+                (0.0, 1.0 - d.noise),
+                (d.noise_angle, 0.5 * d.noise),
+                (-d.noise_angle, 0.5 * d.noise),
+            ]
+        } else {
+            &[(0.0, 1.0)]
+        };
+        for &(eps, p) in branches {
+            if p > 0.0 {
+                out.push((d.advance(&s, action, eps).0.to_vec(), p));
+            }
+        }
+    }
+    fn is_terminal(&self, state: &[f64]) -> bool {
+        is_parked(state) || pose_collides(state[0], state[1], state[2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quiet(v: ParkingVariant) -> Parking {
+        let p = ParkingParams {
+            noise: 0.0,
+            ..Default::default()
+        };
+        Parking::new(v, &p).unwrap()
+    }
+
+    #[test]
+    fn action_table() {
+        assert_eq!((accel_of(0), steer_of(0)), (-1.0, -STEER));
+        assert_eq!((accel_of(4), steer_of(4)), (0.0, 0.0));
+        assert_eq!((accel_of(8), steer_of(8)), (1.0, STEER));
+    }
+
+    #[test]
+    fn kinematics_closed_form() {
+        let s = [0.1, 0.2, 0.3, 0.2];
+        let n = kinematics(&s, 1.0, STEER);
+        assert!((n[0] - (0.1 + 0.2 * 0.3f64.cos() * 0.3)).abs() < 1e-15);
+        assert!((n[1] - (0.2 + 0.2 * 0.3f64.sin() * 0.3)).abs() < 1e-15);
+        assert!((n[2] - (0.3 + 0.2 / 0.3 * STEER.tan() * 0.3)).abs() < 1e-15);
+        assert!((n[3] - 0.23).abs() < 1e-12);
+        // Speed limit and snap to zero.
+        assert_eq!(kinematics(&[0.0, 0.0, 0.0, 0.29], 1.0, 0.0)[3], 0.3);
+        let mut s = [0.0, 0.0, 0.0, 0.3];
+        for _ in 0..10 {
+            s = kinematics(&s, -1.0, 0.0);
+        }
+        assert_eq!(s[3], 0.0);
+    }
+
+    #[test]
+    fn wrap_angle_range() {
+        use std::f64::consts::PI;
+        for a in [-10.0, -PI - 0.1, -PI, 0.0, PI, PI + 0.1, 7.0, 100.0] {
+            let w = wrap_angle(a);
+            assert!((-PI..=PI).contains(&w));
+            assert!(
+                ((w - a) / (2.0 * PI)).fract().abs() < 1e-9
+                    || ((w - a) / (2.0 * PI)).fract().abs() > 1.0 - 1e-9
+            );
+        }
+    }
+
+    #[test]
+    fn collisions_with_obstacles_and_walls() {
+        assert!(!pose_collides(0.0, 0.0, 0.0));
+        assert!(pose_collides(0.7, -0.9, 0.0)); // inside the front car
+        assert!(pose_collides(0.5, -0.75, 0.0)); // overlaps its top edge
+        assert!(!pose_collides(0.5, -0.7, 0.0)); // just above it
+        assert!(pose_collides(1.45, 0.0, 0.0)); // nose through the right wall
+        assert!(pose_collides(0.0, 0.95, 0.0)); // side through the top wall
+        assert!(!pose_collides(0.0, -0.875, 0.0)); // in the slot
+        assert!(pose_collides(0.0, -0.95, 0.0)); // on the curb
+    }
+
+    #[test]
+    fn separating_axis_test_agrees_with_dense_sampling() {
+        let mut rng = seed::rng(9);
+        let mut checked = 0;
+        for _ in 0..3000 {
+            let x = rng.random_range(0.1..0.8);
+            let y = rng.random_range(-0.95..-0.55);
+            let h = rng.random_range(-3.2..3.2);
+            let sat = OBSTACLES
+                .iter()
+                .any(|o| rect_overlaps(&corners(x, y, h), x, y, h, o));
+            // Dense sample of the car's rectangle; skip near-touching cases.
+            let (s, c) = f64::sin_cos(h);
+            let (mut inside, mut margin) = (false, f64::MAX);
+            for i in 0..=60 {
+                for j in 0..=30 {
+                    let u = (i as f64 / 60.0 - 0.5) * CAR_LENGTH;
+                    let w = (j as f64 / 30.0 - 0.5) * CAR_WIDTH;
+                    let (px, py) = (x + c * u - s * w, y + s * u + c * w);
+                    for o in &OBSTACLES {
+                        let d = (px - o[0]).min(o[1] - px).min(py - o[2]).min(o[3] - py);
+                        if d > 0.0 {
+                            inside = true;
+                        }
+                        margin = margin.min(d.abs());
+                    }
+                }
+            }
+            if margin < 0.01 {
+                continue;
+            }
+            checked += 1;
+            assert_eq!(sat, inside, "pose ({x}, {y}, {h})");
+        }
+        assert!(checked > 1000);
+    }
+
+    #[test]
+    fn slot_and_success() {
+        assert!(is_parked(&[0.0, -0.875, 0.0, 0.0]));
+        assert!(is_parked(&[0.0, -0.875, 0.2, 0.0]));
+        assert!(!is_parked(&[0.0, -0.875, 0.3, 0.0])); // > 15 degrees
+        assert!(!is_parked(&[0.0, -0.875, 0.0, 0.03])); // moving
+        assert!(!is_parked(&[0.3, -0.875, 0.0, 0.0])); // nose out of the slot
+        assert!(!is_parked(&[0.0, -0.7, 0.0, 0.0])); // sticking out
+        assert!(!is_parked(&[0.0, -0.875, std::f64::consts::PI, 0.0])); // facing backwards
+    }
+
+    #[test]
+    fn parking_gives_reward_and_terminates() {
+        let mut p = quiet(ParkingVariant::FullObs);
+        p.reset(Some(0));
+        // Rolling at 0.03 m/s into the slot centre, braking: parked.
+        p.set_state(&[0.0, -0.875, 0.0, 0.03]).unwrap();
+        let o = p.step(1); // brake, no steer
+        assert_eq!(p.state()[3], 0.0);
+        assert!(o.terminated && o.reward == 1.0 && p.success());
+    }
+
+    #[test]
+    fn collision_terminates_with_zero() {
+        let mut p = quiet(ParkingVariant::FullObs);
+        p.reset(Some(0));
+        p.set_state(&[0.0, -0.75, 0.0, 0.3]).unwrap();
+        let mut last = None;
+        for _ in 0..20 {
+            let o = p.step(4);
+            if o.terminated {
+                last = Some(o);
+                break;
+            }
+        }
+        let o = last.expect("the car must hit the front obstacle");
+        assert_eq!(o.reward, 0.0);
+        assert!(!p.success());
+        // Walls.
+        p.set_state(&[1.2, 0.0, 0.0, 0.3]).unwrap();
+        let mut hit = false;
+        for _ in 0..10 {
+            let o = p.step(4);
+            assert!(p.state()[0].abs() <= ROOM_X);
+            if o.terminated {
+                hit = true;
+                break;
+            }
+        }
+        assert!(hit);
+    }
+
+    #[test]
+    fn truncation_at_200() {
+        let mut p = quiet(ParkingVariant::FullObs);
+        p.reset(Some(3));
+        for t in 0..200 {
+            let o = p.step(4); // stand still in the lane
+            assert!(!o.terminated);
+            assert_eq!(o.truncated, t == 199);
+        }
+    }
+
+    #[test]
+    fn noise_branches_have_the_stated_frequencies() {
+        let mut p = Parking::new(ParkingVariant::FullObs, &ParkingParams::default()).unwrap();
+        p.reset(Some(5));
+        let (n, mut plus, mut minus) = (40_000, 0, 0);
+        let s0 = [0.0, 0.0, 0.0, 0.2];
+        let base = kinematics(&s0, 0.0, 0.0)[2];
+        for _ in 0..n {
+            p.set_state(&s0).unwrap();
+            p.step(4);
+            let dh = p.state()[2] - base;
+            if dh > 1e-9 {
+                plus += 1;
+            } else if dh < -1e-9 {
+                minus += 1;
+            }
+        }
+        let se = (0.05f64 * 0.95 / n as f64).sqrt();
+        assert!((plus as f64 / n as f64 - 0.05).abs() < 5.0 * se);
+        assert!((minus as f64 / n as f64 - 0.05).abs() < 5.0 * se);
+        // The model enumerates the same three branches.
+        let mut out = Vec::new();
+        p.model().outcomes(&s0, 4, &mut out);
+        assert_eq!(out.len(), 3);
+        assert!((out[0].1 - 0.9).abs() < 1e-12);
+        let expect = kinematics(&s0, 0.0, 5f64.to_radians());
+        assert!((out[1].0[2] - expect[2]).abs() < 1e-15);
+    }
+
+    #[test]
+    fn transfer_bias_turns_left() {
+        let p = ParkingParams {
+            noise: 0.0,
+            ..Default::default()
+        };
+        let mut t = Parking::new(ParkingVariant::Transfer, &p).unwrap();
+        t.reset(Some(0));
+        t.set_state(&[0.0, 0.0, 0.0, 0.2]).unwrap();
+        t.step(4); // straight
+        let expect = 0.2 / CAR_LENGTH * 5f64.to_radians().tan() * DT;
+        assert!((t.state()[2] - expect).abs() < 1e-15);
+        let p = ParkingParams {
+            noise: 0.0,
+            left_bias: Some(0.0),
+            ..Default::default()
+        };
+        let mut t = Parking::new(ParkingVariant::Transfer, &p).unwrap();
+        t.set_state(&[0.0, 0.0, 0.0, 0.2]).unwrap();
+        t.step(4);
+        assert_eq!(t.state()[2], 0.0);
+    }
+
+    #[test]
+    fn partial_observation_hides_speed() {
+        let mut p = quiet(ParkingVariant::PartialObs);
+        let o = p.reset(Some(1)).to_vec();
+        assert_eq!(o.len(), 3);
+        assert_eq!(&p.state()[..3], &o[..]);
+        assert_eq!(p.obs_names(), vec!["x", "y", "heading"]);
+    }
+
+    #[test]
+    fn bad_params_and_states_are_rejected() {
+        let p = ParkingParams {
+            noise: 1.5,
+            ..Default::default()
+        };
+        assert!(Parking::new(ParkingVariant::FullObs, &p).is_err());
+        let mut e = quiet(ParkingVariant::FullObs);
+        assert!(e.set_state(&[0.0, 0.0, 0.0]).is_err());
+        assert!(e.set_state(&[2.0, 0.0, 0.0, 0.0]).is_err());
+        assert!(e.set_state(&[0.0, 0.0, 0.0, 0.5]).is_err());
+    }
+}

@@ -1,0 +1,260 @@
+//! SVG drawings of the domains with trajectories and sub-goal regions.
+//!
+//! Each domain is drawn on two of its observation axes: grids on
+//! (column, row) with row 0 at the top, parking and cutting on (x, y),
+//! Acrobot on (θ1, θ2). A region (an ellipsoid in the observation space)
+//! is drawn as its projection on those two axes: the ellipse
+//! `dᵀ Σ₂⁻¹ d ≤ τ` of the 2×2 block Σ₂ of its covariance — the exact
+//! shadow of the ellipsoid on the plane.
+use std::fmt::Write;
+
+use swirl_core::{Demonstration, EllipsoidRegion, Trajectory, TransitionRegion};
+
+use crate::config::DomainConfig;
+use crate::grid::{Cell, GridMap};
+
+const W: f64 = 720.0;
+const COLORS: [&str; 8] = [
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+];
+
+struct Frame {
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+    /// y grows downward in the world (grids).
+    y_down: bool,
+    w: f64,
+    h: f64,
+}
+
+impl Frame {
+    fn new(x0: f64, x1: f64, y0: f64, y1: f64, y_down: bool) -> Frame {
+        let aspect = (y1 - y0) / (x1 - x0);
+        let w = W;
+        let h = (W * aspect).clamp(200.0, 900.0);
+        Frame {
+            x0,
+            x1,
+            y0,
+            y1,
+            y_down,
+            w,
+            h,
+        }
+    }
+    fn px(&self, x: f64) -> f64 {
+        20.0 + (x - self.x0) / (self.x1 - self.x0) * self.w
+    }
+    fn py(&self, y: f64) -> f64 {
+        let f = (y - self.y0) / (self.y1 - self.y0);
+        20.0 + if self.y_down { f } else { 1.0 - f } * self.h
+    }
+    fn rect(&self, s: &mut String, x0: f64, x1: f64, y0: f64, y1: f64, style: &str) {
+        let (a, b) = (self.px(x0), self.px(x1));
+        let (c, d) = (self.py(y0), self.py(y1));
+        let _ = writeln!(
+            s,
+            r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" {style}/>"#,
+            a.min(b),
+            c.min(d),
+            (b - a).abs(),
+            (d - c).abs()
+        );
+    }
+}
+
+/// Axes (observation indices) and names used for a domain's drawing.
+fn axes(config: &DomainConfig) -> (usize, usize) {
+    match config.name() {
+        "gridworld" | "gridworld2" | "two-bridges" => (1, 0),
+        _ => (0, 1),
+    }
+}
+
+/// Draw a domain (see the module docs).
+pub fn render(config: &DomainConfig, demos: &[Trajectory], regions: &[EllipsoidRegion]) -> String {
+    let (ax, ay) = axes(config);
+    let mut body = String::new();
+    let frame = match config.name() {
+        "gridworld" | "gridworld2" | "two-bridges" => {
+            let map = config.grid_map().ok().flatten();
+            match map {
+                Some(m) => draw_grid(&mut body, &m),
+                None => Frame::new(-0.5, 9.5, -0.5, 9.5, true),
+            }
+        }
+        "pp-fo" | "pp-po" | "pp-transfer" => draw_parking(&mut body),
+        _ => auto_frame(demos, ax, ay),
+    };
+    for (i, d) in demos.iter().enumerate() {
+        if d.dim() <= ax.max(ay) || d.is_empty() {
+            continue;
+        }
+        let color = COLORS[i % COLORS.len()];
+        let mut pts = String::new();
+        for t in 0..d.len() {
+            let s = d.state(t);
+            let _ = write!(pts, "{:.2},{:.2} ", frame.px(s[ax]), frame.py(s[ay]));
+        }
+        let _ = writeln!(
+            body,
+            r#"<polyline points="{pts}" fill="none" stroke="{color}" stroke-width="2" stroke-opacity="0.8"/>"#
+        );
+        let s = d.state(0);
+        let _ = writeln!(
+            body,
+            r#"<circle cx="{:.2}" cy="{:.2}" r="4" fill="{color}"/>"#,
+            frame.px(s[ax]),
+            frame.py(s[ay])
+        );
+    }
+    for (k, r) in regions.iter().enumerate() {
+        if r.dim() <= ax.max(ay) {
+            continue;
+        }
+        let d = r.dim();
+        let c = r.covariance();
+        let (a, b, cc) = (c[ax * d + ax], c[ax * d + ay], c[ay * d + ay]);
+        let tr = 0.5 * (a + cc);
+        let disc = (0.25 * (a - cc) * (a - cc) + b * b).sqrt();
+        let (l1, l2) = ((tr + disc).max(0.0), (tr - disc).max(0.0));
+        let theta = 0.5 * (2.0 * b).atan2(a - cc);
+        let tau = r.threshold();
+        let (r1, r2) = ((tau * l1).sqrt(), (tau * l2).sqrt());
+        let m = r.center();
+        let mut pts = String::new();
+        for i in 0..72 {
+            let u = i as f64 / 72.0 * std::f64::consts::TAU;
+            let (e1, e2) = (r1 * u.cos(), r2 * u.sin());
+            let x = m[ax] + e1 * theta.cos() - e2 * theta.sin();
+            let y = m[ay] + e1 * theta.sin() + e2 * theta.cos();
+            let _ = write!(pts, "{:.2},{:.2} ", frame.px(x), frame.py(y));
+        }
+        let _ = writeln!(
+            body,
+            r##"<polygon points="{pts}" fill="#000000" fill-opacity="0.12" stroke="#000000" stroke-width="2" stroke-dasharray="6 3"/>"##
+        );
+        let _ = writeln!(
+            body,
+            r#"<text x="{:.2}" y="{:.2}" font-size="16" font-family="sans-serif" text-anchor="middle">ρ{}</text>"#,
+            frame.px(m[ax]),
+            frame.py(m[ay]) + 5.0,
+            k + 1
+        );
+    }
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{:.0}" height="{:.0}" viewBox="0 0 {:.0} {:.0}">"#,
+        frame.w + 40.0,
+        frame.h + 60.0,
+        frame.w + 40.0,
+        frame.h + 60.0
+    );
+    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    s.push_str(&body);
+    let _ = writeln!(
+        s,
+        r#"<text x="20" y="{:.0}" font-size="14" font-family="sans-serif">{}: {} trajectories, {} regions</text>"#,
+        frame.h + 45.0,
+        config.name(),
+        demos.len(),
+        regions.len()
+    );
+    s.push_str("</svg>\n");
+    s
+}
+
+fn draw_grid(s: &mut String, m: &GridMap) -> Frame {
+    let f = Frame::new(-0.5, m.cols as f64 - 0.5, -0.5, m.rows as f64 - 0.5, true);
+    for r in 0..m.rows {
+        for c in 0..m.cols {
+            let fill = match m.cell(r, c) {
+                Cell::Empty => "#ffffff",
+                Cell::Wall => "#404040",
+                Cell::Pit => "#e06060",
+            };
+            let (x, y) = (c as f64, r as f64);
+            f.rect(
+                s,
+                x - 0.5,
+                x + 0.5,
+                y - 0.5,
+                y + 0.5,
+                &format!(r##"fill="{fill}" stroke="#bbbbbb""##),
+            );
+        }
+    }
+    let (sr, sc) = m.start;
+    let _ = writeln!(
+        s,
+        r#"<text x="{:.2}" y="{:.2}" font-size="22" font-family="sans-serif" text-anchor="middle">S</text>"#,
+        f.px(sc as f64),
+        f.py(sr as f64) + 8.0
+    );
+    for (k, &(r, c)) in m.goals.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            r##"<text x="{:.2}" y="{:.2}" font-size="26" font-weight="bold" fill="#2060c0" font-family="sans-serif" text-anchor="middle">{k}</text>"##,
+            f.px(c as f64),
+            f.py(r as f64) + 9.0
+        );
+    }
+    f
+}
+
+fn draw_parking(s: &mut String) -> Frame {
+    use crate::parking::{OBSTACLES, ROOM_X, ROOM_Y, SLOT};
+    let f = Frame::new(-ROOM_X, ROOM_X, -ROOM_Y, ROOM_Y, false);
+    f.rect(
+        s,
+        -ROOM_X,
+        ROOM_X,
+        -ROOM_Y,
+        ROOM_Y,
+        r##"fill="#fafafa" stroke="#000000" stroke-width="3""##,
+    );
+    f.rect(
+        s,
+        SLOT[0],
+        SLOT[1],
+        SLOT[2],
+        SLOT[3],
+        r##"fill="#d8f0d8" stroke="#60a060" stroke-dasharray="4 3""##,
+    );
+    for o in &OBSTACLES {
+        f.rect(
+            s,
+            o[0],
+            o[1],
+            o[2],
+            o[3],
+            r##"fill="#808080" stroke="#000000""##,
+        );
+    }
+    f
+}
+
+/// A frame fitted to the trajectories (with a margin), for domains without a map.
+fn auto_frame(demos: &[Trajectory], ax: usize, ay: usize) -> Frame {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for d in demos {
+        for t in 0..d.len() {
+            let s = d.state(t);
+            if s.len() > ax.max(ay) {
+                x0 = x0.min(s[ax]);
+                x1 = x1.max(s[ax]);
+                y0 = y0.min(s[ay]);
+                y1 = y1.max(s[ay]);
+            }
+        }
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
+    }
+    let mx = 0.1 * (x1 - x0).max(1e-3);
+    let my = 0.1 * (y1 - y0).max(1e-3);
+    Frame::new(x0 - mx, x1 + mx, y0 - my, y1 + my, false)
+}

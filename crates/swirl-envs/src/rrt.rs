@@ -1,0 +1,235 @@
+//! A goal-biased kinodynamic RRT for Parallel Parking, as the paper used to
+//! generate its demonstrations (on the deterministic dynamics).
+//!
+//! The tree grows in the full state `(x, y, heading, speed)`. Each
+//! iteration samples a target (the slot with probability `goal_bias`,
+//! else uniformly over the state bounds), finds the nearest node in the
+//! weighted metric `dx² + dy² + (0.3·dθ)² + dv²` (heading difference
+//! wrapped), and extends it by the best of the 9 actions held for a random
+//! number of steps in `1..=max_hold`, simulated with the noise-free
+//! dynamics and checked for collision at every step (swept: the midpoint
+//! and the end of each step, as the environment checks). After each
+//! extension that ends near the slot, a *goal connection* tries to stop the
+//! car in place (braking straight ahead until the speed is exactly zero)
+//! and accepts the plan when the stopped state is parked. Plans longer
+//! than `max_steps` are never extended.
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{EnvError, Result};
+use crate::parking::{MAX_SPEED, ParkingDynamics, ROOM_X, ROOM_Y, SLOT, is_parked, wrap_angle};
+use swirl_core::seed;
+
+/// Parameters of the planner.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RrtParams {
+    /// Maximum tree extensions before giving up (default 40000).
+    pub max_iters: usize,
+    /// Probability of sampling the goal (default 0.2).
+    pub goal_bias: f64,
+    /// Longest time an action is held in one extension, in steps (default 4).
+    pub max_hold: usize,
+    /// Longest plan, in steps (default 190, under the 200-step episode limit).
+    pub max_steps: usize,
+}
+
+impl Default for RrtParams {
+    fn default() -> Self {
+        RrtParams {
+            max_iters: 40_000,
+            goal_bias: 0.2,
+            max_hold: 4,
+            max_steps: 190,
+        }
+    }
+}
+
+impl RrtParams {
+    /// Check ranges.
+    pub fn validate(&self) -> Result<()> {
+        if !(0.0..=1.0).contains(&self.goal_bias) {
+            return Err(EnvError::param(
+                "goal_bias",
+                "must be a probability in [0, 1]",
+            ));
+        }
+        if self.max_hold == 0 || self.max_steps == 0 || self.max_iters == 0 {
+            return Err(EnvError::param(
+                "max_hold/max_steps/max_iters",
+                "must be positive",
+            ));
+        }
+        Ok(())
+    }
+}
+
+struct Node {
+    state: [f64; 4],
+    parent: usize,
+    action: usize,
+    hold: usize,
+    depth: usize,
+}
+
+const W_HEADING: f64 = 0.3;
+
+#[inline]
+fn dist2(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    let dx = a[0] - b[0];
+    let dy = a[1] - b[1];
+    let dh = W_HEADING * wrap_angle(a[2] - b[2]);
+    let dv = a[3] - b[3];
+    dx * dx + dy * dy + dh * dh + dv * dv
+}
+
+/// What holding an action does.
+enum Hold {
+    /// Collided on the way.
+    Hit,
+    /// Parked after this many steps (the episode would end there).
+    Parked(usize),
+    /// Ended in this state.
+    Free([f64; 4]),
+}
+
+/// Simulate holding `action` for `hold` steps without noise.
+fn hold_action(d: &ParkingDynamics, s: &[f64; 4], action: usize, hold: usize) -> Hold {
+    let mut s = *s;
+    for k in 0..hold {
+        let (n, hit) = d.advance(&s, action, 0.0);
+        if hit {
+            return Hold::Hit;
+        }
+        if is_parked(&n) {
+            return Hold::Parked(k + 1);
+        }
+        s = n;
+    }
+    Hold::Free(s)
+}
+
+fn path_to(nodes: &[Node], mut k: usize) -> Vec<usize> {
+    let mut actions = Vec::with_capacity(nodes[k].depth);
+    while k != 0 {
+        let n = &nodes[k];
+        for _ in 0..n.hold {
+            actions.push(n.action);
+        }
+        k = n.parent;
+    }
+    actions.reverse();
+    actions
+}
+
+/// Brake straight ahead until the car stops; the actions and whether it
+/// is then parked (`None` on a collision).
+fn stop(d: &ParkingDynamics, s: &[f64; 4]) -> Option<(Vec<usize>, bool)> {
+    let mut s = *s;
+    let mut acts = Vec::new();
+    while s[3] != 0.0 {
+        // Action 1: accel −1, steer 0; action 7: accel +1, steer 0.
+        let a = if s[3] > 0.0 { 1 } else { 7 };
+        let (n, hit) = d.advance(&s, a, 0.0);
+        if hit || acts.len() > 12 {
+            return None;
+        }
+        acts.push(a);
+        s = n;
+        if is_parked(&s) {
+            return Some((acts, true));
+        }
+    }
+    Some((acts, false))
+}
+
+/// Plan a collision-free action sequence from `start` to a parked state on
+/// the deterministic dynamics `d`. Returns the actions; the last state they
+/// reach satisfies [`is_parked`].
+pub fn plan(
+    d: &ParkingDynamics,
+    start: [f64; 4],
+    params: &RrtParams,
+    rng: &mut seed::Rng,
+) -> Result<Vec<usize>> {
+    params.validate()?;
+    if is_parked(&start) {
+        return Ok(vec![]);
+    }
+    let mut nodes = vec![Node {
+        state: start,
+        parent: usize::MAX,
+        action: 0,
+        hold: 0,
+        depth: 0,
+    }];
+    for _ in 0..params.max_iters {
+        let target = if rng.random::<f64>() < params.goal_bias {
+            [
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.9..-0.85),
+                rng.random_range(-0.1..0.1),
+                0.0,
+            ]
+        } else {
+            [
+                rng.random_range(-ROOM_X..ROOM_X),
+                rng.random_range(-ROOM_Y..ROOM_Y),
+                rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+                rng.random_range(-MAX_SPEED..MAX_SPEED),
+            ]
+        };
+        let (near, _) = nodes
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| n.depth + params.max_hold + 12 <= params.max_steps)
+            .map(|(i, n)| (i, dist2(&n.state, &target)))
+            .fold((usize::MAX, f64::MAX), |b, c| if c.1 < b.1 { c } else { b });
+        if near == usize::MAX {
+            continue;
+        }
+        let hold = rng.random_range(1..=params.max_hold);
+        let from = nodes[near].state;
+        let mut best: Option<(usize, [f64; 4], f64)> = None;
+        for a in 0..9 {
+            match hold_action(d, &from, a, hold) {
+                Hold::Hit => {}
+                Hold::Parked(k) => {
+                    let mut actions = path_to(&nodes, near);
+                    actions.extend(std::iter::repeat_n(a, k));
+                    return Ok(actions);
+                }
+                Hold::Free(s) => {
+                    let e = dist2(&s, &target);
+                    if best.is_none_or(|b| e < b.2) {
+                        best = Some((a, s, e));
+                    }
+                }
+            }
+        }
+        let Some((a, s, _)) = best else { continue };
+        let depth = nodes[near].depth + hold;
+        nodes.push(Node {
+            state: s,
+            parent: near,
+            action: a,
+            hold,
+            depth,
+        });
+        let id = nodes.len() - 1;
+        // Goal connection near the slot.
+        if s[1] < SLOT[3] + 0.05 && s[0] > SLOT[0] && s[0] < SLOT[1] && s[3].abs() <= 0.12 {
+            if let Some((brake, true)) = stop(d, &s) {
+                if depth + brake.len() <= params.max_steps {
+                    let mut actions = path_to(&nodes, id);
+                    actions.extend(brake);
+                    return Ok(actions);
+                }
+            }
+        }
+    }
+    Err(EnvError::Demo(format!(
+        "the RRT found no parking plan from ({:.3}, {:.3}, {:.3}, {:.3}) in {} iterations",
+        start[0], start[1], start[2], start[3], params.max_iters
+    )))
+}
