@@ -325,7 +325,7 @@ fn solve_ovr(
         for _ in 0..params.max_epochs {
             epochs += 1;
             order.shuffle(rng);
-            let (mut maxpg, mut minpg) = (f64::NEG_INFINITY, f64::INFINITY);
+            let mut viol: f64 = 0.0;
             for &i in &order {
                 let y = if labels[i] == m { 1.0 } else { -1.0 };
                 let q = dual.qii(i);
@@ -341,8 +341,7 @@ fn solve_ovr(
                 } else {
                     g
                 };
-                maxpg = maxpg.max(pg);
-                minpg = minpg.min(pg);
+                viol = viol.max(pg.abs());
                 if pg.abs() > 1e-14 {
                     let na = (a - g / q).clamp(0.0, c);
                     if na != a {
@@ -352,7 +351,7 @@ fn solve_ovr(
                     }
                 }
             }
-            if maxpg - minpg < params.tol {
+            if viol < params.tol {
                 break;
             }
         }

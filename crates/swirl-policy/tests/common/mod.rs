@@ -193,6 +193,10 @@ pub struct GoalSeq {
     pub goals: Vec<Ball>,
     pub scale: f64,
     pub stage_cost: f64,
+    /// Cells with an extra (negative) reward, e.g. pits: `(cell, reward)`.
+    pub penalties: Vec<(Vec<f64>, f64)>,
+    /// Reward for lying in the current segment's region.
+    pub bonus: f64,
 }
 
 impl GoalSeq {
@@ -207,6 +211,8 @@ impl GoalSeq {
                 .collect(),
             scale,
             stage_cost: 0.0,
+            penalties: vec![],
+            bonus: 0.0,
         }
     }
 }
@@ -220,7 +226,19 @@ impl RewardSeq for GoalSeq {
     }
     fn reward(&self, segment: usize, x: &[f64], _action: usize) -> f64 {
         let ahead = (self.goals.len() - 1 - segment) as f64;
-        -self.scale * self.goals[segment].distance(x).sqrt() - self.stage_cost * ahead
+        let extra: f64 = self
+            .penalties
+            .iter()
+            .filter(|(c, _)| c.as_slice() == x)
+            .map(|p| p.1)
+            .sum();
+        let inside = if self.goals[segment].contains(x) {
+            self.bonus
+        } else {
+            0.0
+        };
+        inside - self.scale * self.goals[segment].distance(x).sqrt() - self.stage_cost * ahead
+            + extra
     }
 }
 
