@@ -13,6 +13,8 @@
 use serde::{Deserialize, Serialize};
 use swirl_core::{EllipsoidRegion, Env, Model, Trajectory};
 
+use crate::acrobot::{Acrobot, AcrobotModel, AcrobotParams};
+use crate::cutting::{Cutting, CuttingDemoParams, CuttingParams, cutting_demos};
 use crate::error::{EnvError, Result};
 use crate::grid::{
     GRIDWORLD_MAP, GRIDWORLD2_MAP, GridDemoParams, GridMap, GridParams, GridWorld, TWO_BRIDGES_MAP,
@@ -40,6 +42,10 @@ pub enum DomainConfig {
     PpPo(ParkingParams),
     /// `pp-transfer`: Parallel Parking with a steering bias to the left.
     PpTransfer(ParkingParams),
+    /// `acrobot`: Gymnasium's Acrobot-v1 with the delayed 0/1 reward.
+    Acrobot(AcrobotParams),
+    /// `cutting`: line following (Table 2).
+    Cutting(CuttingParams),
 }
 
 const NAMES: &[&str] = &[
@@ -49,6 +55,8 @@ const NAMES: &[&str] = &[
     "pp-fo",
     "pp-po",
     "pp-transfer",
+    "acrobot",
+    "cutting",
 ];
 
 /// Every domain name, in a fixed order.
@@ -66,6 +74,8 @@ impl DomainConfig {
             "pp-fo" => DomainConfig::PpFo(ParkingParams::default()),
             "pp-po" => DomainConfig::PpPo(ParkingParams::default()),
             "pp-transfer" => DomainConfig::PpTransfer(ParkingParams::default()),
+            "acrobot" => DomainConfig::Acrobot(AcrobotParams::default()),
+            "cutting" => DomainConfig::Cutting(CuttingParams::default()),
             other => return Err(EnvError::UnknownDomain(other.to_string())),
         })
     }
@@ -84,6 +94,8 @@ impl DomainConfig {
             DomainConfig::PpFo(_) => "pp-fo",
             DomainConfig::PpPo(_) => "pp-po",
             DomainConfig::PpTransfer(_) => "pp-transfer",
+            DomainConfig::Acrobot(_) => "acrobot",
+            DomainConfig::Cutting(_) => "cutting",
         }
     }
 
@@ -96,6 +108,8 @@ impl DomainConfig {
             DomainConfig::PpFo(p) | DomainConfig::PpPo(p) | DomainConfig::PpTransfer(p) => {
                 p.validate()
             }
+            DomainConfig::Acrobot(p) => p.validate(),
+            DomainConfig::Cutting(p) => p.validate(),
         }
     }
 
@@ -107,6 +121,8 @@ impl DomainConfig {
             DomainConfig::PpFo(p) | DomainConfig::PpPo(p) | DomainConfig::PpTransfer(p) => {
                 serde_json::to_value(p)
             }
+            DomainConfig::Acrobot(p) => serde_json::to_value(p),
+            DomainConfig::Cutting(p) => serde_json::to_value(p),
         };
         v.expect("params serialize to JSON")
     }
@@ -173,6 +189,12 @@ impl DomainConfig {
             DomainConfig::PpTransfer(_) => {
                 DomainConfig::PpTransfer(serde_json::from_value(json).map_err(bad)?)
             }
+            DomainConfig::Acrobot(_) => {
+                DomainConfig::Acrobot(serde_json::from_value(json).map_err(bad)?)
+            }
+            DomainConfig::Cutting(_) => {
+                DomainConfig::Cutting(serde_json::from_value(json).map_err(bad)?)
+            }
         };
         new.validate()?;
         *self = new;
@@ -221,7 +243,11 @@ impl DomainConfig {
         if let Some((v, p)) = self.parking() {
             return Ok(Box::new(Parking::new(v, p)?));
         }
-        unreachable!("every domain builds an environment")
+        match self {
+            DomainConfig::Acrobot(p) => Ok(Box::new(Acrobot::new(p)?)),
+            DomainConfig::Cutting(p) => Ok(Box::new(Cutting::new(p)?)),
+            _ => unreachable!("every domain builds an environment"),
+        }
     }
 
     /// Build the dynamics model, for domains whose dynamics the paper treats as known.
@@ -236,7 +262,10 @@ impl DomainConfig {
         if let Some((v, p)) = self.parking() {
             return Ok(Some(Box::new(ParkingModel::new(v, p)?)));
         }
-        Ok(None)
+        match self {
+            DomainConfig::Acrobot(p) => Ok(Some(Box::new(AcrobotModel::new(p)?))),
+            _ => Ok(None),
+        }
     }
 
     /// `n` demonstrations from the domain's demonstrator, seeded.
@@ -249,7 +278,13 @@ impl DomainConfig {
         if let Some((v, p)) = self.parking() {
             return crate::demos::parking_demos(v, p, n, seed, &RrtParams::default());
         }
-        unreachable!("every domain has a demonstrator")
+        match self {
+            DomainConfig::Cutting(p) => cutting_demos(p, n, seed, &CuttingDemoParams::default()),
+            DomainConfig::Acrobot(_) => Err(EnvError::Demo(
+                "acrobot demonstrations are rollouts of a trained policy: train one (Q-learning) and sample it with swirl_envs::demos::rollout_demos".into(),
+            )),
+            _ => unreachable!("every domain has a demonstrator"),
+        }
     }
 
     /// An SVG drawing of the domain with `demos` drawn on it and `regions`
@@ -364,7 +399,7 @@ mod tests {
         for &n in names() {
             let c = DomainConfig::from_name(n).unwrap();
             let m = c.build_model().unwrap();
-            assert!(m.is_some(), "{n}");
+            assert_eq!(m.is_some(), n != "cutting", "{n}");
         }
         let m = DomainConfig::from_name("gridworld")
             .unwrap()

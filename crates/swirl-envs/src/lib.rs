@@ -44,3 +44,7 @@ pub mod config;
 pub mod render;
 
 pub use config::{DomainConfig, names};
+pub mod acrobot;
+pub use acrobot::{Acrobot, AcrobotModel, AcrobotParams};
+pub mod cutting;
+pub use cutting::{CutLine, Cutting, CuttingErrors, CuttingParams, cutting_errors};

@@ -114,10 +114,10 @@ impl ParkingParams {
         if !(self.noise_angle.is_finite() && (0.0..=90.0).contains(&self.noise_angle)) {
             return Err(EnvError::param("noise_angle", "must be in [0, 90] degrees"));
         }
-        if let Some(b) = self.left_bias {
-            if !(b.is_finite() && b.abs() <= 60.0) {
-                return Err(EnvError::param("left_bias", "must be in [-60, 60] degrees"));
-            }
+        if let Some(b) = self.left_bias
+            && !(b.is_finite() && b.abs() <= 60.0)
+        {
+            return Err(EnvError::param("left_bias", "must be in [-60, 60] degrees"));
         }
         if self.max_steps == 0 {
             return Err(EnvError::param("max_steps", "must be positive"));

@@ -65,7 +65,7 @@ impl Frame {
     }
 }
 
-/// Axes (observation indices) and names used for a domain's drawing.
+/// Axes (observation indices) used for a domain's drawing.
 fn axes(config: &DomainConfig) -> (usize, usize) {
     match config.name() {
         "gridworld" | "gridworld2" | "two-bridges" => (1, 0),
@@ -86,7 +86,29 @@ pub fn render(config: &DomainConfig, demos: &[Trajectory], regions: &[EllipsoidR
             }
         }
         "pp-fo" | "pp-po" | "pp-transfer" => draw_parking(&mut body),
-        _ => auto_frame(demos, ax, ay),
+        _ => match config {
+            DomainConfig::Cutting(p) => draw_cutting(&mut body, p),
+            DomainConfig::Acrobot(_) => {
+                use std::f64::consts::PI;
+                let f = Frame::new(-PI, PI, -PI, PI, false);
+                f.rect(
+                    &mut body,
+                    -PI,
+                    PI,
+                    -PI,
+                    PI,
+                    r##"fill="#fafafa" stroke="#000000""##,
+                );
+                let _ = writeln!(
+                    body,
+                    r#"<text x="{:.0}" y="{:.0}" font-size="14" font-family="sans-serif">θ1 →, θ2 ↑ (rad)</text>"#,
+                    f.px(-PI) + 6.0,
+                    f.py(PI) + 18.0
+                );
+                f
+            }
+            _ => auto_frame(demos, ax, ay),
+        },
     };
     for (i, d) in demos.iter().enumerate() {
         if d.dim() <= ax.max(ay) || d.is_empty() {
@@ -237,6 +259,36 @@ fn draw_parking(s: &mut String) -> Frame {
     f
 }
 
+fn draw_cutting(s: &mut String, p: &crate::cutting::CuttingParams) -> Frame {
+    let f = Frame::new(-4.0, 7.0, -4.0, 6.0, false);
+    f.rect(
+        s,
+        -4.0,
+        7.0,
+        -4.0,
+        6.0,
+        r##"fill="#fbf8f0" stroke="#000000""##,
+    );
+    let line = p.line();
+    let mut pts = String::new();
+    for k in 0..=200 {
+        let q = line.point(line.length * k as f64 / 200.0);
+        let _ = write!(pts, "{:.2},{:.2} ", f.px(q[0]), f.py(q[1]));
+    }
+    let _ = writeln!(
+        s,
+        r##"<polyline points="{pts}" fill="none" stroke="#000000" stroke-width="4"/>"##
+    );
+    let tol_px = p.tolerance / 11.0 * f.w;
+    let _ = writeln!(
+        s,
+        r##"<circle cx="{:.2}" cy="{:.2}" r="{tol_px:.2}" fill="none" stroke="#60a060" stroke-dasharray="4 3"/>"##,
+        f.px(0.0),
+        f.py(0.0)
+    );
+    f
+}
+
 /// A frame fitted to the trajectories (with a margin), for domains without a map.
 fn auto_frame(demos: &[Trajectory], ax: usize, ay: usize) -> Frame {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
@@ -257,4 +309,81 @@ fn auto_frame(demos: &[Trajectory], ax: usize, ay: usize) -> Frame {
     let mx = 0.1 * (x1 - x0).max(1e-3);
     let my = 0.1 * (y1 - y0).max(1e-3);
     Frame::new(x0 - mx, x1 + mx, y0 - my, y1 + my, false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_domain_draws_demos_and_regions() {
+        for &n in crate::names() {
+            let c = DomainConfig::from_name(n).unwrap();
+            let mut env = c.build_env().unwrap();
+            let mut data = env.reset(Some(1)).to_vec();
+            for t in 0..10 {
+                env.step(t % env.n_actions());
+                data.extend_from_slice(env.observation());
+            }
+            let d = env.obs_dim();
+            let demo = Trajectory::new(env.obs_names(), data, None).unwrap();
+            let mut cov = vec![0.0; d * d];
+            for i in 0..d {
+                cov[i * d + i] = 0.01 * (i + 1) as f64;
+            }
+            cov[1] = 0.005;
+            cov[d] = 0.005;
+            let region =
+                EllipsoidRegion::new(demo.state(5).to_vec(), cov, [0.0, 9.0], None).unwrap();
+            let svg = c.render_svg(&[demo], &[region]);
+            assert!(
+                svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+                "{n}"
+            );
+            assert_eq!(
+                svg.matches("<polyline").count() - (n == "cutting") as usize,
+                1,
+                "{n}"
+            );
+            assert!(svg.contains("<polygon") && svg.contains("ρ1"), "{n}");
+            assert!(!svg.contains("NaN"), "{n}");
+        }
+    }
+
+    #[test]
+    fn projected_ellipse_has_the_exact_radii() {
+        // Axis-aligned covariance diag(4, 1) with τ = 1 in parking (x, y):
+        // the ellipse spans x ± 2 and y ± 1 around the mean.
+        let c = DomainConfig::from_name("pp-fo").unwrap();
+        let r = EllipsoidRegion::new(
+            vec![0.0, 0.0, 0.0, 0.0],
+            vec![
+                0.04, 0.0, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+            ],
+            [0.0, 1.0],
+            Some(1.0),
+        )
+        .unwrap();
+        let svg = c.render_svg(&[], &[r]);
+        let poly = svg.lines().find(|l| l.starts_with("<polygon")).unwrap();
+        let pts: Vec<(f64, f64)> = poly
+            .split('"')
+            .nth(1)
+            .unwrap()
+            .split_whitespace()
+            .map(|p| {
+                let (a, b) = p.split_once(',').unwrap();
+                (a.parse().unwrap(), b.parse().unwrap())
+            })
+            .collect();
+        let f = Frame::new(-1.5, 1.5, -1.0, 1.0, false);
+        let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
+        let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
+        let span_x = xs.iter().cloned().fold(f64::MIN, f64::max)
+            - xs.iter().cloned().fold(f64::MAX, f64::min);
+        let span_y = ys.iter().cloned().fold(f64::MIN, f64::max)
+            - ys.iter().cloned().fold(f64::MAX, f64::min);
+        assert!((span_x - (f.px(0.2) - f.px(-0.2))).abs() < 0.05, "{span_x}");
+        assert!((span_y - (f.py(-0.1) - f.py(0.1))).abs() < 0.05, "{span_y}");
+    }
 }

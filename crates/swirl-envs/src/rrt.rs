@@ -218,14 +218,16 @@ pub fn plan(
         });
         let id = nodes.len() - 1;
         // Goal connection near the slot.
-        if s[1] < SLOT[3] + 0.05 && s[0] > SLOT[0] && s[0] < SLOT[1] && s[3].abs() <= 0.12 {
-            if let Some((brake, true)) = stop(d, &s) {
-                if depth + brake.len() <= params.max_steps {
-                    let mut actions = path_to(&nodes, id);
-                    actions.extend(brake);
-                    return Ok(actions);
-                }
-            }
+        if s[1] < SLOT[3] + 0.05
+            && s[0] > SLOT[0]
+            && s[0] < SLOT[1]
+            && s[3].abs() <= 0.12
+            && let Some((brake, true)) = stop(d, &s)
+            && depth + brake.len() <= params.max_steps
+        {
+            let mut actions = path_to(&nodes, id);
+            actions.extend(brake);
+            return Ok(actions);
         }
     }
     Err(EnvError::Demo(format!(
