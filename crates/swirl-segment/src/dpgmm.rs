@@ -66,6 +66,10 @@ pub struct DpGmmParams {
     pub mean_precision: f64,
     /// Scale `s` of the covariance prior, `W₀⁻¹ = s · Cov(data)`.
     pub covariance_prior_scale: f64,
+    /// An absolute prior variance `v` instead: `W₀⁻¹ = ν₀ v I`, so the prior
+    /// expected precision is `I / v` (spherical: `E[λ] = 1/v`). Use it when the data's own spread is no guide to a
+    /// cluster's size (a few points of one cluster).
+    pub prior_variance: Option<f64>,
     /// Full or spherical covariances.
     pub covariance: CovarianceType,
     /// Relative ridge added to the empirical covariance used by the prior.
@@ -91,6 +95,7 @@ impl Default for DpGmmParams {
             dof: None,
             mean_precision: 1.0,
             covariance_prior_scale: 1.0,
+            prior_variance: None,
             covariance: CovarianceType::Full,
             reg_covar: 1e-6,
             tol: 1e-5,
@@ -123,6 +128,9 @@ impl DpGmmParams {
         pos("mean_precision", self.mean_precision)?;
         pos("covariance_prior_scale", self.covariance_prior_scale)?;
         pos("tol", self.tol)?;
+        if let Some(v) = self.prior_variance {
+            pos("prior_variance", v)?;
+        }
         if !(self.reg_covar >= 0.0 && self.reg_covar.is_finite()) {
             return Err(SegmentError::param("reg_covar", "must be >= 0 and finite"));
         }
@@ -727,7 +735,12 @@ impl Prior {
     fn new(p: &DpGmmParams, cov: &[f64], d: usize, nu0: f64, m0: Vec<f64>) -> Result<Prior> {
         let df = d as f64;
         let s = p.covariance_prior_scale;
-        let psi0: Vec<f64> = cov.iter().map(|v| v * s).collect();
+        let psi0: Vec<f64> = match p.prior_variance {
+            Some(v) => (0..d * d)
+                .map(|i| if i % (d + 1) == 0 { v * nu0 } else { 0.0 })
+                .collect(),
+            None => cov.iter().map(|v| v * s).collect(),
+        };
         let mean_var = (0..d).map(|i| psi0[i * d + i]).sum::<f64>() / df;
         let (ln_b0, a0, b0) = match p.covariance {
             CovarianceType::Full => {

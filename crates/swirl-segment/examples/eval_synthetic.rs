@@ -1,0 +1,340 @@
+//! Measure Phase I variants against ground truth on synthetic cases.
+//!
+//! ```text
+//! cargo run --release -p swirl-segment --example eval_synthetic -- [--suite N] [--fixtures] [--verbose] [VARIANT ...]
+//! ```
+//!
+//! `--suite N` uses `N` seeded random cases (default 40), `--fixtures` the
+//! committed fixture specs. Variants: `plain`, the cumulative steps `+merge`,
+//! `+diff`, `+velocity`, `+white`, `+own`, `+spherical`, `+end`, `+repr`,
+//! `+trunc20` (= `default`), and leave-one-out variants `-merge`, `-end`,
+//! `-white`, `-velocity`, `-diff`, `-repr`, `-own`, `dof2d1`, `trunc50`,
+//! `rho0.6`, `rho0.9`, `alpha0.1`, `alpha10`, `mass0.9`, `rbf`, `w3`,
+//! `centre`, `thr2`, `thr8`, `ctx5`.
+use swirl_core::{Demonstration, as_dyn};
+use swirl_segment::dpgmm::CovarianceType;
+use swirl_segment::synthetic::{Dynamics, SyntheticSpec, fixture_specs, generate, random_suite};
+use swirl_segment::{Dof, Kernel, Representation, SegmentParams, TimeSplit, TscSegmenter, score};
+
+fn variant(name: &str) -> Option<SegmentParams> {
+    let plain = SegmentParams::plain();
+    let merge = SegmentParams {
+        merge: true,
+        ..plain.clone()
+    };
+    let diff = SegmentParams {
+        representation: Representation::Differences,
+        ..merge.clone()
+    };
+    let vel = SegmentParams {
+        drop_velocity_columns: true,
+        ..diff.clone()
+    };
+    let white = SegmentParams {
+        drop_white_columns: true,
+        ..vel.clone()
+    };
+    let own = SegmentParams {
+        own_transitions: true,
+        ..white.clone()
+    };
+    let sph = SegmentParams {
+        transition_covariance: CovarianceType::Spherical,
+        time_split: TimeSplit::Revisit,
+        ..own.clone()
+    };
+    let end = SegmentParams {
+        end_transitions: true,
+        ..sph.clone()
+    };
+    let repr = SegmentParams {
+        representative: true,
+        ..end.clone()
+    };
+    let d = SegmentParams::default();
+    Some(match name {
+        "plain" => plain,
+        "+merge" => merge,
+        "+diff" => diff,
+        "+velocity" => vel,
+        "+white" => white,
+        "+own" => own,
+        "+spherical" => sph,
+        "+end" => end,
+        "+repr" => repr,
+        "+trunc20" | "default" => d,
+        "-merge" => SegmentParams { merge: false, ..d },
+        "-end" => SegmentParams {
+            end_transitions: false,
+            ..d
+        },
+        "-white" => SegmentParams {
+            drop_white_columns: false,
+            ..d
+        },
+        "-velocity" => SegmentParams {
+            drop_velocity_columns: false,
+            ..d
+        },
+        "-diff" => SegmentParams {
+            representation: Representation::Stacked,
+            ..d
+        },
+        "-repr" => SegmentParams {
+            representative: false,
+            ..d
+        },
+        "-own" => SegmentParams {
+            own_transitions: false,
+            ..d
+        },
+        "-spherical" => SegmentParams {
+            transition_covariance: CovarianceType::Full,
+            ..d
+        },
+        "timealways" => SegmentParams {
+            time_split: TimeSplit::Always,
+            ..d
+        },
+        "dof2d1" => SegmentParams {
+            dof: Dof::TwoDPlus1,
+            ..d
+        },
+        "trunc50" => SegmentParams {
+            truncation: 50,
+            ..d
+        },
+        "rho0.6" => SegmentParams {
+            prune: Some(0.6),
+            ..d
+        },
+        "rho0.8" => SegmentParams {
+            prune: Some(0.8),
+            ..d
+        },
+        "rho0.9" => SegmentParams {
+            prune: Some(0.9),
+            ..d
+        },
+        "alpha0.1" => SegmentParams {
+            concentration: 0.1,
+            estimate_concentration: false,
+            ..d
+        },
+        "alpha10" => SegmentParams {
+            concentration: 10.0,
+            estimate_concentration: false,
+            ..d
+        },
+        "mass0.9" => SegmentParams {
+            weight_mass: 0.9,
+            ..d
+        },
+        "rbf" => SegmentParams {
+            kernel: Kernel::Rbf { gamma: None },
+            ..d
+        },
+        "w3" => SegmentParams { window: 3, ..d },
+        "w1" => SegmentParams { window: 1, ..d },
+        "centre" => SegmentParams {
+            anchor: swirl_segment::WindowAnchor::Centre,
+            ..d
+        },
+        "thr2" => SegmentParams {
+            merge_threshold: 2.0,
+            ..d
+        },
+        "thr8" => SegmentParams {
+            merge_threshold: 8.0,
+            ..d
+        },
+        "thr16" => SegmentParams {
+            merge_threshold: 16.0,
+            ..d
+        },
+        "ctx1" => SegmentParams {
+            merge_context: 1,
+            ..d
+        },
+        "ctx5" => SegmentParams {
+            merge_context: 5,
+            ..d
+        },
+        "tsd0.05" => SegmentParams {
+            transition_prior_sd: 0.05,
+            ..d
+        },
+        "tsd0.2" => SegmentParams {
+            transition_prior_sd: 0.2,
+            ..d
+        },
+        "tsd0.3" => SegmentParams {
+            transition_prior_sd: 0.3,
+            ..d
+        },
+        "tsd0.5" => SegmentParams {
+            transition_prior_sd: 0.5,
+            ..d
+        },
+        "tsd0.7" => SegmentParams {
+            transition_prior_sd: 0.7,
+            ..d
+        },
+        "tsd1" => SegmentParams {
+            transition_prior_sd: 1.0,
+            ..d
+        },
+        "-leverage" => SegmentParams {
+            merge_leverage: false,
+            ..d
+        },
+        "thr1" => SegmentParams {
+            merge_threshold: 1.0,
+            ..d
+        },
+        "thr3" => SegmentParams {
+            merge_threshold: 3.0,
+            ..d
+        },
+        "thr6" => SegmentParams {
+            merge_threshold: 6.0,
+            ..d
+        },
+        "ctx8" => SegmentParams {
+            merge_context: 8,
+            ..d
+        },
+        "ctx12" => SegmentParams {
+            merge_context: 12,
+            ..d
+        },
+        "ctx8-lev" => SegmentParams {
+            merge_context: 8,
+            merge_leverage: false,
+            ..d
+        },
+        "ctx8-thr3" => SegmentParams {
+            merge_context: 8,
+            merge_threshold: 3.0,
+            ..d
+        },
+        "ctx8-thr6" => SegmentParams {
+            merge_context: 8,
+            merge_threshold: 6.0,
+            ..d
+        },
+        "minseg3" => SegmentParams {
+            min_segment: 3,
+            ..d
+        },
+        _ => return None,
+    })
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut suite = 40;
+    let mut fixtures = false;
+    let mut verbose = false;
+    let mut names = Vec::new();
+    let mut i = 0;
+    while i < args.len() {
+        match args[i].as_str() {
+            "--suite" => {
+                i += 1;
+                suite = args[i].parse().expect("--suite N");
+            }
+            "--fixtures" => fixtures = true,
+            "--verbose" => verbose = true,
+            v => names.push(v.to_string()),
+        }
+        i += 1;
+    }
+    if names.is_empty() {
+        names.push("default".into());
+    }
+    let cases: Vec<(String, SyntheticSpec)> = if fixtures {
+        fixture_specs()
+            .into_iter()
+            .map(|c| (c.name.to_string(), c.spec))
+            .collect()
+    } else {
+        random_suite(suite, 20_240_601)
+            .into_iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let tag = format!(
+                    "r{i:02}-{}{}x{}{}{}{}{}{}",
+                    if s.dynamics == Dynamics::Arc {
+                        "arc"
+                    } else {
+                        "lin"
+                    },
+                    s.demos,
+                    s.subgoals,
+                    if s.noise > 0.01 { "-noisy" } else { "" },
+                    if s.noise_columns > 0 { "-n" } else { "" },
+                    if s.constant_columns > 0 { "-c" } else { "" },
+                    if s.velocity_columns { "-v" } else { "" },
+                    if s.time_warp > 0.0 { "-w" } else { "" },
+                );
+                (tag, s)
+            })
+            .collect()
+    };
+    let generated: Vec<_> = cases
+        .iter()
+        .map(|(_, s)| generate(s).expect("spec"))
+        .collect();
+    println!("| variant | mean F1 | right count | min F1 | time (s) |");
+    println!("|---|---|---|---|---|");
+    for name in &names {
+        let params = variant(name).unwrap_or_else(|| panic!("unknown variant {name}"));
+        let seg = TscSegmenter::new(params).expect("params");
+        let mut f1s = Vec::new();
+        let mut right = 0;
+        let start = std::time::Instant::now();
+        for ((tag, spec), case) in cases.iter().zip(&generated) {
+            let demos = as_dyn(&case.demos);
+            let lens: Vec<usize> = case.demos.iter().map(|d| d.len()).collect();
+            match seg.run(&demos) {
+                Ok(s) => {
+                    let sc = score::score(&s.transitions, &case.switches, &lens);
+                    f1s.push(sc.f1);
+                    let ok = s.len() == spec.subgoals;
+                    right += ok as usize;
+                    if verbose {
+                        println!(
+                            "  {tag:32} k={} found={} F1={:.3} P={:.2} R={:.2} {}",
+                            spec.subgoals,
+                            s.len(),
+                            sc.f1,
+                            sc.precision,
+                            sc.recall,
+                            {
+                                let mut d = s.diagnostics.clone();
+                                if let Some(o) = d.as_object_mut() {
+                                    o.remove("params");
+                                }
+                                d
+                            }
+                        );
+                    }
+                }
+                Err(e) => {
+                    f1s.push(0.0);
+                    println!("  {tag}: error {e}");
+                }
+            }
+            let _ = case.demos[0].dim();
+        }
+        let mean = f1s.iter().sum::<f64>() / f1s.len() as f64;
+        let min = f1s.iter().cloned().fold(1.0, f64::min);
+        println!(
+            "| {name} | {mean:.3} | {right}/{} ({:.0}%) | {min:.3} | {:.2} |",
+            f1s.len(),
+            100.0 * right as f64 / f1s.len() as f64,
+            start.elapsed().as_secs_f64()
+        );
+    }
+}

@@ -1,0 +1,423 @@
+//! Parameters of Phase I, with their defaults and validation.
+use serde::{Deserialize, Serialize};
+
+use crate::dpgmm::CovarianceType;
+use crate::error::{Result, SegmentError};
+
+/// Kernel applied to the window features before the DP-GMM.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Kernel {
+    /// No embedding: cluster the (standardized) window features directly.
+    #[default]
+    Linear,
+    /// RBF kernel PCA, `κ(x, y) = exp(−γ‖x − y‖²)`; `gamma: None` means `1 / q`
+    /// for `q` window features (scikit-learn's default).
+    Rbf {
+        /// `γ`, or `None` for `1 / q`.
+        #[serde(default)]
+        gamma: Option<f64>,
+    },
+}
+
+/// Where the window of time `t` sits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WindowAnchor {
+    /// `[x_{t−w+1}, .., x_t]`: the window ends at `t` (the paper's form).
+    #[default]
+    End,
+    /// `[x_{t−⌊(w−1)/2⌋}, .., x_{t+⌈(w−1)/2⌉}]`: centred on `t`.
+    Centre,
+}
+
+/// How a window of states becomes a feature vector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Representation {
+    /// `[z_t, Δz, ..]`: the state at `t` and the `w − 1` one-step differences
+    /// of the window, each block standardized on its own (an invertible
+    /// linear map of the stacked window that exposes the local dynamics).
+    #[default]
+    Differences,
+    /// The stacked states `[z_{t−w+1}, .., z_t]` (the paper's form).
+    Stacked,
+}
+
+/// When to split a state cluster of transitions in time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeSplit {
+    /// Never: one region per state cluster.
+    Never,
+    /// Only when some demonstration revisits the state cluster (two of its
+    /// transitions in the cluster with a transition of another cluster between them).
+    #[default]
+    Revisit,
+    /// Always run the time DP-GMM inside every state cluster (the paper's form).
+    Always,
+}
+
+/// The prior degrees of freedom `ν₀` of the window DP-GMM.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Dof {
+    /// `ν₀ = d + 2` (the weakest prior with a finite expected covariance).
+    #[default]
+    DPlus2,
+    /// `ν₀ = 2d + 1` (the authors' prototypes).
+    TwoDPlus1,
+    /// An explicit value (must exceed `d − 1`).
+    Value(f64),
+}
+
+impl Dof {
+    /// `ν₀` for dimension `d`.
+    pub fn value(self, d: usize) -> f64 {
+        match self {
+            Dof::DPlus2 => d as f64 + 2.0,
+            Dof::TwoDPlus1 => 2.0 * d as f64 + 1.0,
+            Dof::Value(v) => v,
+        }
+    }
+}
+
+/// Parameters of [`TscSegmenter`](crate::TscSegmenter).
+///
+/// `Default` is the measured pipeline of `docs/SEGMENTATION.md`: the paper's
+/// window (`w = 2`), linear kernel and DP-GMM with the improvements over the
+/// plain pipeline switched on. [`SegmentParams::plain`] is the paper's plain
+/// pipeline as the authors ran it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SegmentParams {
+    /// Window length `w` (states per window).
+    pub window: usize,
+    /// Where the window of `t` sits.
+    pub anchor: WindowAnchor,
+    /// Stacked states or state plus differences.
+    pub representation: Representation,
+    /// Standardize every kept column (pooled mean and standard deviation).
+    pub standardize: bool,
+    /// Leave out columns that are a linear function of the others at `t`
+    /// and `t − 1` (finite-difference velocities).
+    pub drop_velocity_columns: bool,
+    /// `R²` at or above which a column counts as such a function.
+    pub velocity_r2: f64,
+    /// Leave out temporally white columns (pure noise).
+    pub drop_white_columns: bool,
+    /// Lag-1 autocorrelation below which a column counts as white.
+    pub white_autocorrelation: f64,
+    /// Kernel.
+    pub kernel: Kernel,
+    /// Kernel PCA components; `None` means the window feature dimension `p·w`.
+    pub kpca_components: Option<usize>,
+    /// Largest pooled window count for the exact kernel eigenproblem.
+    pub kpca_exact_max: usize,
+    /// Nyström landmarks beyond `kpca_exact_max`.
+    pub kpca_landmarks: usize,
+    /// DP-GMM truncation (maximum number of window clusters).
+    pub truncation: usize,
+    /// Initial DP concentration `α` (re-estimated when `estimate_concentration`).
+    pub concentration: f64,
+    /// Re-estimate `α` under a Gamma(`concentration_shape`, `concentration_rate`) prior.
+    pub estimate_concentration: bool,
+    /// Shape of the Gamma hyperprior on `α`.
+    pub concentration_shape: f64,
+    /// Rate of the Gamma hyperprior on `α`.
+    pub concentration_rate: f64,
+    /// Prior degrees of freedom of the window DP-GMM.
+    pub dof: Dof,
+    /// Keep only the largest window clusters holding this share of the
+    /// weight and reassign the rest (the authors used 0.9; 1 keeps all).
+    pub weight_mass: f64,
+    /// DP-GMM convergence threshold (ELBO gain per point).
+    pub tol: f64,
+    /// DP-GMM sweep limit.
+    pub max_iter: usize,
+    /// Smooth single-step label flips `a, b, a → a, a, a`.
+    pub smooth_single_flips: bool,
+    /// Merge adjacent window clusters whose local linear laws agree.
+    pub merge: bool,
+    /// Disagreement (in units of the laws' residual variance) below which
+    /// two adjacent clusters merge.
+    pub merge_threshold: f64,
+    /// Normalize the disagreement by the laws' predictive variance at each
+    /// meeting state (`σ²(1 + h_a + h_b)`, `h` the leverages), so poorly
+    /// determined laws of small clusters are not mistaken for different laws.
+    pub merge_leverage: bool,
+    /// Steps on each side of a boundary on which the two laws are compared.
+    pub merge_context: usize,
+    /// Runs shorter than this are absorbed into the preceding run (0: off).
+    pub min_segment: usize,
+    /// Count the last step of every demonstration as a transition.
+    pub end_transitions: bool,
+    /// Covariance shape of the transition-state clusters.
+    pub transition_covariance: CovarianceType,
+    /// Prior standard deviation of a transition-state cluster, in
+    /// standardized units (the scale at which transition states count as
+    /// one sub-goal).
+    pub transition_prior_sd: f64,
+    /// Prior mean precision `β₀` of the transition-state DP-GMM (small: the
+    /// sub-goals may lie anywhere).
+    pub transition_mean_precision: f64,
+    /// Time split of state clusters.
+    pub time_split: TimeSplit,
+    /// Pruning fraction ρ: keep a cluster holding transitions of at least
+    /// this share of the demonstrations. `None`: chosen from the number of
+    /// demonstrations `n` as `clamp(1 − 1/n, 0.5, 0.8)`, with at least
+    /// `min(2, n)` demonstrations.
+    pub prune: Option<f64>,
+    /// One representative transition per demonstration per region (the one
+    /// closest to the region's centre); otherwise all transitions shape the region.
+    pub representative: bool,
+    /// Report a demonstration's own detected transition for a region, else its
+    /// first entry into the region; otherwise always the first entry.
+    pub own_transitions: bool,
+    /// Ridge added to region covariances, relative to each column's pooled variance.
+    pub region_ridge: f64,
+    /// Membership probability of a region (its chi-square threshold).
+    pub region_probability: f64,
+    /// Seed of every random choice.
+    pub seed: u64,
+}
+
+impl Default for SegmentParams {
+    fn default() -> Self {
+        SegmentParams {
+            window: 2,
+            anchor: WindowAnchor::End,
+            representation: Representation::Differences,
+            standardize: true,
+            drop_velocity_columns: true,
+            velocity_r2: 0.9999,
+            drop_white_columns: true,
+            white_autocorrelation: 0.5,
+            kernel: Kernel::Linear,
+            kpca_components: None,
+            kpca_exact_max: 600,
+            kpca_landmarks: 300,
+            truncation: 20,
+            concentration: 1.0,
+            estimate_concentration: true,
+            concentration_shape: 1.0,
+            concentration_rate: 1.0,
+            dof: Dof::DPlus2,
+            weight_mass: 1.0,
+            tol: 1e-5,
+            max_iter: 300,
+            smooth_single_flips: true,
+            merge: true,
+            merge_threshold: 4.0,
+            merge_leverage: true,
+            merge_context: 3,
+            min_segment: 0,
+            end_transitions: true,
+            transition_covariance: CovarianceType::Spherical,
+            transition_prior_sd: 0.5,
+            transition_mean_precision: 1e-3,
+            time_split: TimeSplit::Revisit,
+            prune: None,
+            representative: true,
+            own_transitions: true,
+            region_ridge: 0.01,
+            region_probability: 0.95,
+            seed: 0,
+        }
+    }
+}
+
+impl SegmentParams {
+    /// The plain pipeline as the authors ran it: stacked windows, no column
+    /// screening, ν₀ = 2d + 1, truncation 50, the 90% weight cut, no merging,
+    /// no end-of-demonstration transitions, full covariances and a time
+    /// DP-GMM in every state cluster, ρ = 0.9, every transition shapes the
+    /// region and the reported time is the first entry.
+    pub fn plain() -> Self {
+        SegmentParams {
+            representation: Representation::Stacked,
+            drop_velocity_columns: false,
+            drop_white_columns: false,
+            truncation: 50,
+            dof: Dof::TwoDPlus1,
+            weight_mass: 0.9,
+            merge: false,
+            end_transitions: false,
+            transition_covariance: CovarianceType::Full,
+            time_split: TimeSplit::Always,
+            prune: Some(0.9),
+            representative: false,
+            own_transitions: false,
+            ..Default::default()
+        }
+    }
+
+    /// The pruning fraction for `n` demonstrations and the minimum number of
+    /// demonstrations a kept cluster must hold.
+    pub fn prune_rule(&self, n: usize) -> (f64, usize) {
+        let rho = self
+            .prune
+            .unwrap_or_else(|| (1.0 - 1.0 / n as f64).clamp(0.5, 0.8));
+        let need = ((rho * n as f64) - 1e-9).ceil().max(1.0) as usize;
+        let need = if self.prune.is_none() {
+            need.max(n.min(2))
+        } else {
+            need
+        };
+        (rho, need.min(n).max(1))
+    }
+
+    /// Check every field; called by [`TscSegmenter::new`](crate::TscSegmenter::new).
+    pub fn validate(&self) -> Result<()> {
+        let pos = |name: &'static str, v: f64| {
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(SegmentError::param(
+                    name,
+                    format!("must be positive and finite, got {v}"),
+                ))
+            }
+        };
+        if self.window == 0 {
+            return Err(SegmentError::param("window", "must be at least 1"));
+        }
+        if self.window > 64 {
+            return Err(SegmentError::param("window", "must be at most 64"));
+        }
+        if !(self.velocity_r2 > 0.0 && self.velocity_r2 <= 1.0) {
+            return Err(SegmentError::param("velocity_r2", "must be in (0, 1]"));
+        }
+        if !(self.white_autocorrelation.abs() < 1.0) {
+            return Err(SegmentError::param(
+                "white_autocorrelation",
+                "must be in (-1, 1)",
+            ));
+        }
+        if let Kernel::Rbf { gamma: Some(g) } = self.kernel {
+            pos("gamma", g)?;
+        }
+        if self.kpca_components == Some(0) {
+            return Err(SegmentError::param("kpca_components", "must be at least 1"));
+        }
+        if self.kpca_landmarks == 0 {
+            return Err(SegmentError::param("kpca_landmarks", "must be at least 1"));
+        }
+        if self.truncation == 0 {
+            return Err(SegmentError::param("truncation", "must be at least 1"));
+        }
+        pos("concentration", self.concentration)?;
+        pos("concentration_shape", self.concentration_shape)?;
+        pos("concentration_rate", self.concentration_rate)?;
+        if let Dof::Value(v) = self.dof {
+            if !v.is_finite() {
+                return Err(SegmentError::param("dof", "must be finite"));
+            }
+        }
+        if !(self.weight_mass > 0.0 && self.weight_mass <= 1.0) {
+            return Err(SegmentError::param("weight_mass", "must be in (0, 1]"));
+        }
+        pos("tol", self.tol)?;
+        if self.max_iter == 0 {
+            return Err(SegmentError::param("max_iter", "must be at least 1"));
+        }
+        pos("merge_threshold", self.merge_threshold)?;
+        if self.merge_context == 0 {
+            return Err(SegmentError::param("merge_context", "must be at least 1"));
+        }
+        pos("transition_prior_sd", self.transition_prior_sd)?;
+        pos("transition_mean_precision", self.transition_mean_precision)?;
+        if let Some(r) = self.prune {
+            if !(r > 0.0 && r <= 1.0) {
+                return Err(SegmentError::param(
+                    "prune",
+                    format!("must be in (0, 1], got {r}"),
+                ));
+            }
+        }
+        if !(self.region_ridge >= 0.0 && self.region_ridge.is_finite()) {
+            return Err(SegmentError::param(
+                "region_ridge",
+                "must be >= 0 and finite",
+            ));
+        }
+        if !(self.region_probability > 0.0 && self.region_probability < 1.0) {
+            return Err(SegmentError::param(
+                "region_probability",
+                "must be in (0, 1)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_round_trip() {
+        let p = SegmentParams::default();
+        p.validate().unwrap();
+        SegmentParams::plain().validate().unwrap();
+        let s = serde_json::to_string(&p).unwrap();
+        let back: SegmentParams = serde_json::from_str(&s).unwrap();
+        assert_eq!(back, p);
+        let partial: SegmentParams = serde_json::from_str("{\"window\": 3}").unwrap();
+        assert_eq!(partial.window, 3);
+        assert!(serde_json::from_str::<SegmentParams>("{\"windw\": 3}").is_err());
+        let k: SegmentParams =
+            serde_json::from_str("{\"kernel\": {\"rbf\": {\"gamma\": 0.5}}}").unwrap();
+        assert_eq!(k.kernel, Kernel::Rbf { gamma: Some(0.5) });
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let e = SegmentParams {
+            window: 0,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("`window`"), "{e}");
+        let e = SegmentParams {
+            prune: Some(1.5),
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("`prune`"), "{e}");
+        assert!(
+            SegmentParams {
+                tol: 0.0,
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            SegmentParams {
+                kernel: Kernel::Rbf { gamma: Some(-1.0) },
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn prune_rule_from_demo_count() {
+        let p = SegmentParams::default();
+        assert_eq!(p.prune_rule(1).1, 1);
+        assert_eq!(p.prune_rule(2).1, 2);
+        assert_eq!(p.prune_rule(3).1, 2);
+        assert_eq!(p.prune_rule(5).1, 4);
+        assert_eq!(p.prune_rule(10).1, 8);
+        assert_eq!(p.prune_rule(20).1, 16);
+        let q = SegmentParams {
+            prune: Some(0.9),
+            ..Default::default()
+        };
+        assert_eq!(q.prune_rule(3).1, 3);
+    }
+}

@@ -1,0 +1,621 @@
+//! Seeded synthetic demonstrations with known switch times.
+//!
+//! A point in the plane (or in `position_dims` dimensions) visits `subgoals`
+//! waypoints in order. Two families:
+//!
+//! - [`Dynamics::Linear`]: in segment `i` the point follows its own linear
+//!   feedback law `x_{t+1} = x_t + K_i (g_i − x_t) + σ ε_t`, with
+//!   `K_i = k_i [[1, c_i], [−c_i, 1]]` (a gain and a rotation, different per
+//!   segment), so it slows down as it approaches each waypoint.
+//! - [`Dynamics::Arc`]: in segment `i` the point moves at constant angular
+//!   speed along a circular arc from where it is to `g_i` (centre on the
+//!   perpendicular bisector), with a radial correction toward the circle:
+//!   a nonlinear law, no slow-down at the waypoints.
+//!
+//! The segment switches at the first step `τ_i` where the point is within
+//! `radius` of `g_i` (linear) or has swept the arc (arc); `τ_i` is the true
+//! switch time, the last one is the arrival at the final waypoint, after
+//! which the demonstration holds for `hold` steps and ends.
+//!
+//! Options add awkward columns: pure-noise columns (i.i.d. normal), constant
+//! columns, velocity columns (finite differences of the positions divided by
+//! `dt`), and a time warp (each demonstration runs at its own speed factor).
+use rand::RngExt;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+use swirl_core::Trajectory;
+
+use crate::error::{Result, SegmentError};
+
+/// Family of segment dynamics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Dynamics {
+    /// Linear feedback toward each waypoint.
+    Linear,
+    /// Constant-speed circular arcs between waypoints.
+    Arc,
+}
+
+/// What to generate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SyntheticSpec {
+    /// Number of demonstrations.
+    pub demos: usize,
+    /// Number of waypoints (sub-goals).
+    pub subgoals: usize,
+    /// Position dimensions (≥ 2).
+    pub position_dims: usize,
+    /// Segment dynamics.
+    pub dynamics: Dynamics,
+    /// Process noise standard deviation per step.
+    pub noise: f64,
+    /// Number of pure-noise columns.
+    pub noise_columns: usize,
+    /// Number of constant columns.
+    pub constant_columns: usize,
+    /// Add a velocity column per position dimension.
+    pub velocity_columns: bool,
+    /// Time warp: each demonstration's speed factor is drawn from `[1 − w, 1 + w]`.
+    pub time_warp: f64,
+    /// Explicit speed factors per demonstration (overrides `time_warp`).
+    pub speeds: Option<Vec<f64>>,
+    /// Base gain (linear) of a segment; the per-segment gain is drawn in `[0.8, 1.25] ×` this.
+    pub gain: f64,
+    /// Switch radius around a waypoint (linear dynamics).
+    pub radius: f64,
+    /// Per-demonstration jitter of the waypoints and the start.
+    pub jitter: f64,
+    /// Steps held at the last waypoint.
+    pub hold: usize,
+    /// Time step used for velocity columns.
+    pub dt: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for SyntheticSpec {
+    fn default() -> Self {
+        SyntheticSpec {
+            demos: 5,
+            subgoals: 3,
+            position_dims: 2,
+            dynamics: Dynamics::Linear,
+            noise: 0.005,
+            noise_columns: 0,
+            constant_columns: 0,
+            velocity_columns: false,
+            time_warp: 0.0,
+            speeds: None,
+            gain: 0.12,
+            radius: 0.06,
+            jitter: 0.02,
+            hold: 0,
+            dt: 0.1,
+            seed: 0,
+        }
+    }
+}
+
+/// Generated demonstrations and their ground truth.
+#[derive(Clone, Debug)]
+pub struct SyntheticCase {
+    /// The demonstrations (column names `x0.., n0.., c0.., v0..`).
+    pub demos: Vec<Trajectory>,
+    /// Per demonstration, the true switch times (one per sub-goal).
+    pub switches: Vec<Vec<usize>>,
+    /// The nominal waypoints, row-major `subgoals × position_dims`.
+    pub waypoints: Vec<f64>,
+}
+
+/// Ground truth as written next to fixture demonstrations (`truth.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Truth {
+    /// Number of sub-goals.
+    pub subgoals: usize,
+    /// Per demonstration file (in name order), the true switch times.
+    pub switches: Vec<Vec<usize>>,
+    /// Whether the case is meant for the RBF kernel (nonlinear dynamics).
+    #[serde(default)]
+    pub nonlinear: bool,
+    /// The spec that generated the case.
+    #[serde(default)]
+    pub spec: Option<SyntheticSpec>,
+}
+
+impl SyntheticSpec {
+    /// Check the spec.
+    pub fn validate(&self) -> Result<()> {
+        if self.demos == 0 {
+            return Err(SegmentError::param("demos", "must be at least 1"));
+        }
+        if self.subgoals == 0 {
+            return Err(SegmentError::param("subgoals", "must be at least 1"));
+        }
+        if self.position_dims < 2 {
+            return Err(SegmentError::param("position_dims", "must be at least 2"));
+        }
+        for (name, v) in [
+            ("noise", self.noise),
+            ("time_warp", self.time_warp),
+            ("jitter", self.jitter),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(SegmentError::param(name, "must be >= 0 and finite"));
+            }
+        }
+        if !(self.time_warp < 0.9) {
+            return Err(SegmentError::param("time_warp", "must be below 0.9"));
+        }
+        for (name, v) in [
+            ("gain", self.gain),
+            ("radius", self.radius),
+            ("dt", self.dt),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(SegmentError::param(name, "must be positive and finite"));
+            }
+        }
+        if self.gain >= 0.5 {
+            return Err(SegmentError::param("gain", "must be below 0.5"));
+        }
+        if let Some(s) = &self.speeds {
+            if s.len() != self.demos || s.iter().any(|v| !(*v > 0.1 && *v < 5.0)) {
+                return Err(SegmentError::param(
+                    "speeds",
+                    "one factor in (0.1, 5) per demonstration",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn normal(rng: &mut swirl_core::seed::Rng) -> f64 {
+    StandardNormal.sample(rng)
+}
+
+/// Generate a case.
+pub fn generate(spec: &SyntheticSpec) -> Result<SyntheticCase> {
+    spec.validate()?;
+    let p = spec.position_dims;
+    let k = spec.subgoals;
+    let mut rng = swirl_core::seed::rng(spec.seed);
+    // Waypoints: well separated from each other and from the start.
+    let start: Vec<f64> = vec![-1.0; p];
+    let mut way: Vec<f64> = Vec::with_capacity(k * p);
+    let min_sep = 0.7;
+    for i in 0..k {
+        let mut best: Option<(f64, Vec<f64>)> = None;
+        for _ in 0..200 {
+            let g: Vec<f64> = (0..p).map(|_| rng.random::<f64>() * 2.4 - 1.2).collect();
+            let mut sep = f64::INFINITY;
+            let prev: Vec<&[f64]> = std::iter::once(&start[..]).chain(way.chunks(p)).collect();
+            for q in &prev {
+                let dd = g
+                    .iter()
+                    .zip(q.iter())
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                sep = sep.min(dd);
+            }
+            if sep >= min_sep {
+                best = Some((sep, g));
+                break;
+            }
+            if best.as_ref().is_none_or(|(s, _)| sep > *s) {
+                best = Some((sep, g));
+            }
+        }
+        let _ = i;
+        way.extend(best.unwrap().1);
+    }
+    // Per-segment laws.
+    let gains: Vec<f64> = (0..k)
+        .map(|_| spec.gain * (0.8 + 0.45 * rng.random::<f64>()))
+        .collect();
+    let rots: Vec<f64> = (0..k).map(|_| 0.5 * (rng.random::<f64>() - 0.5)).collect();
+    let bulges: Vec<f64> = (0..k)
+        .map(|_| {
+            let s = if rng.random::<bool>() { 1.0 } else { -1.0 };
+            s * (0.35 + 0.4 * rng.random::<f64>())
+        })
+        .collect();
+    let noise_scales: Vec<f64> = (0..spec.noise_columns)
+        .map(|_| 0.2 + rng.random::<f64>())
+        .collect();
+    let constants: Vec<f64> = (0..spec.constant_columns).map(|i| 1.5 + i as f64).collect();
+    let mut demos = Vec::with_capacity(spec.demos);
+    let mut switches = Vec::with_capacity(spec.demos);
+    for d in 0..spec.demos {
+        let speed = match &spec.speeds {
+            Some(s) => s[d],
+            None => 1.0 + spec.time_warp * (2.0 * rng.random::<f64>() - 1.0),
+        };
+        let jit = |rng: &mut swirl_core::seed::Rng| -> Vec<f64> {
+            (0..p).map(|_| spec.jitter * normal(rng)).collect()
+        };
+        let mut x: Vec<f64> = start
+            .iter()
+            .zip(jit(&mut rng))
+            .map(|(a, b)| a + b)
+            .collect();
+        let goals: Vec<Vec<f64>> = (0..k)
+            .map(|i| {
+                way[i * p..(i + 1) * p]
+                    .iter()
+                    .zip(jit(&mut rng))
+                    .map(|(a, b)| a + b)
+                    .collect()
+            })
+            .collect();
+        let mut states: Vec<Vec<f64>> = vec![x.clone()];
+        let mut sw = Vec::with_capacity(k);
+        let cap = 4000;
+        for i in 0..k {
+            let g = &goals[i];
+            match spec.dynamics {
+                Dynamics::Linear => {
+                    let kk = (gains[i] * speed).min(0.6);
+                    let c = rots[i];
+                    loop {
+                        let e: Vec<f64> = (0..p).map(|j| g[j] - x[j]).collect();
+                        let dist = e.iter().map(|v| v * v).sum::<f64>().sqrt();
+                        if dist < spec.radius || states.len() > cap {
+                            break;
+                        }
+                        let mut nx = x.clone();
+                        for j in 0..p {
+                            // Rotation couples dimensions pairwise (0,1), (2,3), ...
+                            let partner = if j % 2 == 0 { j + 1 } else { j - 1 };
+                            let sgn = if j % 2 == 0 { 1.0 } else { -1.0 };
+                            let coup = if partner < p {
+                                sgn * c * e[partner]
+                            } else {
+                                0.0
+                            };
+                            nx[j] = x[j] + kk * (e[j] + coup) + spec.noise * normal(&mut rng);
+                        }
+                        x = nx;
+                        states.push(x.clone());
+                    }
+                }
+                Dynamics::Arc => {
+                    // Arc in the plane of dims (0, 1); other dims move linearly.
+                    let a = [x[0], x[1]];
+                    let b = [g[0], g[1]];
+                    let mid = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+                    let chord = [b[0] - a[0], b[1] - a[1]];
+                    let len = (chord[0].powi(2) + chord[1].powi(2)).sqrt().max(1e-9);
+                    let perp = [-chord[1] / len, chord[0] / len];
+                    let h = bulges[i] * len;
+                    let centre = [mid[0] + h * perp[0], mid[1] + h * perp[1]];
+                    let r0 = ((a[0] - centre[0]).powi(2) + (a[1] - centre[1]).powi(2)).sqrt();
+                    let th_a = (a[1] - centre[1]).atan2(a[0] - centre[0]);
+                    let th_b = (b[1] - centre[1]).atan2(b[0] - centre[0]);
+                    // The short arc (the side away from the centre).
+                    let sweep = (th_b - th_a).sin().atan2((th_b - th_a).cos());
+                    let arc_len = sweep.abs() * r0;
+                    let step = spec.gain * 0.35 * speed * (0.8 + 0.4 * gains[i] / spec.gain);
+                    let nsteps = (arc_len / step).ceil().max(3.0) as usize;
+                    let omega = sweep / nsteps as f64;
+                    let others: Vec<f64> = (2..p).map(|j| (g[j] - x[j]) / nsteps as f64).collect();
+                    for _ in 0..nsteps {
+                        let rx = x[0] - centre[0];
+                        let ry = x[1] - centre[1];
+                        let r = (rx * rx + ry * ry).sqrt().max(1e-9);
+                        let th = ry.atan2(rx) + omega;
+                        let nr = r + 0.3 * (r0 - r);
+                        let mut nx = x.clone();
+                        nx[0] = centre[0] + nr * th.cos() + spec.noise * normal(&mut rng);
+                        nx[1] = centre[1] + nr * th.sin() + spec.noise * normal(&mut rng);
+                        for j in 2..p {
+                            nx[j] = x[j] + others[j - 2] + spec.noise * normal(&mut rng);
+                        }
+                        x = nx;
+                        states.push(x.clone());
+                    }
+                }
+            }
+            sw.push(states.len() - 1);
+        }
+        for _ in 0..spec.hold {
+            let g = &goals[k - 1];
+            let nx: Vec<f64> = (0..p)
+                .map(|j| x[j] + 0.3 * (g[j] - x[j]) + spec.noise * normal(&mut rng))
+                .collect();
+            x = nx;
+            states.push(x.clone());
+        }
+        // Assemble columns.
+        let mut columns: Vec<String> = (0..p).map(|j| format!("x{j}")).collect();
+        columns.extend((0..spec.noise_columns).map(|j| format!("n{j}")));
+        columns.extend((0..spec.constant_columns).map(|j| format!("c{j}")));
+        if spec.velocity_columns {
+            columns.extend((0..p).map(|j| format!("v{j}")));
+        }
+        let mut data = Vec::with_capacity(states.len() * columns.len());
+        for (t, s) in states.iter().enumerate() {
+            data.extend_from_slice(s);
+            for sc in &noise_scales {
+                data.push(sc * normal(&mut rng));
+            }
+            data.extend_from_slice(&constants);
+            if spec.velocity_columns {
+                for j in 0..p {
+                    let v = if t == 0 {
+                        0.0
+                    } else {
+                        (s[j] - states[t - 1][j]) / spec.dt
+                    };
+                    data.push(v);
+                }
+            }
+        }
+        let traj = Trajectory::new(columns, data, None)
+            .map_err(|e| SegmentError::Numeric(e.to_string()))?
+            .with_source(format!("synthetic demo {d}"));
+        demos.push(traj);
+        switches.push(sw);
+    }
+    Ok(SyntheticCase {
+        demos,
+        switches,
+        waypoints: way,
+    })
+}
+
+/// A named case of the committed fixture suite.
+#[derive(Clone, Debug)]
+pub struct NamedSpec {
+    /// Folder name under `fixtures/synthetic/`.
+    pub name: &'static str,
+    /// The spec.
+    pub spec: SyntheticSpec,
+}
+
+/// The committed fixture suite (`fixtures/synthetic/`): 3–20 demonstrations,
+/// 2–5 sub-goals, low and high noise, 2–6 columns including pure-noise,
+/// constant and velocity columns, time warps, linear and arc dynamics.
+pub fn fixture_specs() -> Vec<NamedSpec> {
+    let base = SyntheticSpec::default();
+    let c = |name, spec: SyntheticSpec| NamedSpec { name, spec };
+    vec![
+        c(
+            "lin-3x2",
+            SyntheticSpec {
+                demos: 3,
+                subgoals: 2,
+                seed: 101,
+                ..base.clone()
+            },
+        ),
+        c(
+            "lin-5x3",
+            SyntheticSpec {
+                demos: 5,
+                subgoals: 3,
+                seed: 102,
+                ..base.clone()
+            },
+        ),
+        c(
+            "lin-5x4-noisy",
+            SyntheticSpec {
+                demos: 5,
+                subgoals: 4,
+                noise: 0.015,
+                seed: 103,
+                ..base.clone()
+            },
+        ),
+        c(
+            "lin-20x3",
+            SyntheticSpec {
+                demos: 20,
+                subgoals: 3,
+                seed: 104,
+                ..base.clone()
+            },
+        ),
+        c(
+            "lin-8x5",
+            SyntheticSpec {
+                demos: 8,
+                subgoals: 5,
+                seed: 105,
+                ..base.clone()
+            },
+        ),
+        c(
+            "lin-10x2-noisy",
+            SyntheticSpec {
+                demos: 10,
+                subgoals: 2,
+                noise: 0.02,
+                seed: 106,
+                ..base.clone()
+            },
+        ),
+        c(
+            "lin-5x3-noisecol",
+            SyntheticSpec {
+                demos: 5,
+                subgoals: 3,
+                noise_columns: 1,
+                seed: 107,
+                ..base.clone()
+            },
+        ),
+        c(
+            "lin-5x3-const",
+            SyntheticSpec {
+                demos: 5,
+                subgoals: 3,
+                constant_columns: 1,
+                noise_columns: 1,
+                seed: 108,
+                ..base.clone()
+            },
+        ),
+        c(
+            "lin-5x3-vel",
+            SyntheticSpec {
+                demos: 5,
+                subgoals: 3,
+                velocity_columns: true,
+                seed: 109,
+                ..base.clone()
+            },
+        ),
+        c(
+            "lin-6x4-warp",
+            SyntheticSpec {
+                demos: 6,
+                subgoals: 4,
+                time_warp: 0.35,
+                seed: 110,
+                ..base.clone()
+            },
+        ),
+        c(
+            "lin-4x3-all",
+            SyntheticSpec {
+                demos: 4,
+                subgoals: 3,
+                noise: 0.012,
+                noise_columns: 1,
+                constant_columns: 1,
+                velocity_columns: true,
+                time_warp: 0.3,
+                seed: 111,
+                ..base.clone()
+            },
+        ),
+        c(
+            "lin3d-5x3",
+            SyntheticSpec {
+                demos: 5,
+                subgoals: 3,
+                position_dims: 3,
+                seed: 112,
+                ..base.clone()
+            },
+        ),
+        c(
+            "arc-5x3",
+            SyntheticSpec {
+                demos: 5,
+                subgoals: 3,
+                dynamics: Dynamics::Arc,
+                seed: 113,
+                ..base.clone()
+            },
+        ),
+        c(
+            "arc-6x4-warp",
+            SyntheticSpec {
+                demos: 6,
+                subgoals: 4,
+                dynamics: Dynamics::Arc,
+                time_warp: 0.3,
+                noise_columns: 1,
+                seed: 114,
+                ..base.clone()
+            },
+        ),
+        c(
+            "arc-4x2-noisy",
+            SyntheticSpec {
+                demos: 4,
+                subgoals: 2,
+                dynamics: Dynamics::Arc,
+                noise: 0.012,
+                seed: 115,
+                ..base
+            },
+        ),
+    ]
+}
+
+/// A seeded random suite of `n` cases for measuring the pipeline (distinct
+/// seeds from the fixtures): the same ranges as the fixtures.
+pub fn random_suite(n: usize, seed: u64) -> Vec<SyntheticSpec> {
+    let mut rng = swirl_core::seed::rng(seed);
+    (0..n)
+        .map(|i| {
+            let arc = rng.random::<f64>() < 0.3;
+            SyntheticSpec {
+                demos: [3, 4, 5, 6, 8, 10, 15, 20][rng.random_range(0..8)],
+                subgoals: rng.random_range(2..=5),
+                position_dims: if rng.random::<f64>() < 0.2 { 3 } else { 2 },
+                dynamics: if arc { Dynamics::Arc } else { Dynamics::Linear },
+                noise: if rng.random::<bool>() { 0.005 } else { 0.015 },
+                noise_columns: (rng.random::<f64>() < 0.3) as usize,
+                constant_columns: (rng.random::<f64>() < 0.3) as usize,
+                velocity_columns: rng.random::<f64>() < 0.3,
+                time_warp: if rng.random::<bool>() { 0.3 } else { 0.0 },
+                seed: swirl_core::seed::derive(seed, i as u64),
+                ..Default::default()
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use swirl_core::Demonstration;
+
+    #[test]
+    fn same_seed_same_case_and_switches_inside() {
+        for dynamics in [Dynamics::Linear, Dynamics::Arc] {
+            let spec = SyntheticSpec {
+                dynamics,
+                noise_columns: 1,
+                constant_columns: 1,
+                velocity_columns: true,
+                time_warp: 0.3,
+                seed: 4,
+                ..Default::default()
+            };
+            let a = generate(&spec).unwrap();
+            let b = generate(&spec).unwrap();
+            assert_eq!(a.demos, b.demos);
+            for (d, sw) in a.demos.iter().zip(&a.switches) {
+                assert_eq!(sw.len(), 3);
+                assert!(sw.windows(2).all(|w| w[0] < w[1]));
+                assert_eq!(*sw.last().unwrap(), d.len() - 1);
+                assert_eq!(d.dim(), 2 + 1 + 1 + 2);
+                // Constant column is constant; velocity column is the difference.
+                assert!((0..d.len()).all(|t| d.state(t)[3] == 1.5));
+                let t = 5;
+                let v = (d.state(t)[0] - d.state(t - 1)[0]) / spec.dt;
+                assert!((d.state(t)[4] - v).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn linear_switches_are_where_the_waypoint_is_reached() {
+        let spec = SyntheticSpec {
+            jitter: 0.0,
+            ..Default::default()
+        };
+        let c = generate(&spec).unwrap();
+        for (d, sw) in c.demos.iter().zip(&c.switches) {
+            for (i, &t) in sw.iter().enumerate() {
+                let g = &c.waypoints[i * 2..i * 2 + 2];
+                let s = d.state(t);
+                let dist = ((s[0] - g[0]).powi(2) + (s[1] - g[1]).powi(2)).sqrt();
+                assert!(dist < spec.radius, "demo switch {i} at {t}: {dist}");
+                let s = d.state(t - 1);
+                let dist = ((s[0] - g[0]).powi(2) + (s[1] - g[1]).powi(2)).sqrt();
+                assert!(dist >= spec.radius);
+            }
+        }
+    }
+}

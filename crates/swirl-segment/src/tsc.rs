@@ -1,0 +1,1014 @@
+//! The Transition State Clustering pipeline of Phase I.
+use serde_json::json;
+use swirl_core::linalg::Cholesky;
+use swirl_core::{Demonstration, EllipsoidRegion, Segmentation, Segmenter, TransitionRegion};
+
+use crate::dpgmm::{CovarianceType, DpGmm, DpGmmParams};
+use crate::error::{Result, SegmentError};
+use crate::kpca;
+use crate::params::{Kernel, Representation, SegmentParams, TimeSplit, WindowAnchor};
+
+/// Phase I: windows → (kernel PCA) → DP-GMM → transitions → state-then-time
+/// clustering → pruning → ordered regions. See the crate docs.
+#[derive(Clone, Debug)]
+pub struct TscSegmenter {
+    params: SegmentParams,
+}
+
+/// A column left out of the clustering and why.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct DroppedColumn {
+    /// Column name.
+    pub column: String,
+    /// `constant`, `velocity` or `white`.
+    pub reason: &'static str,
+}
+
+/// Column screening and standardization of the pooled states.
+struct Columns {
+    kept: Vec<usize>,
+    dropped: Vec<DroppedColumn>,
+    /// Standardized kept columns per demo, row-major `T × p'`.
+    z: Vec<Vec<f64>>,
+}
+
+struct Transition {
+    demo: usize,
+    t: usize,
+}
+
+fn col_name(demos: &[&dyn Demonstration], j: usize) -> String {
+    demos[0]
+        .columns()
+        .and_then(|c| c.get(j).cloned())
+        .unwrap_or_else(|| format!("x{j}"))
+}
+
+fn source(d: &dyn Demonstration, i: usize) -> String {
+    if d.source().is_empty() {
+        format!("demonstration {i}")
+    } else {
+        d.source().to_string()
+    }
+}
+
+/// Least squares `y ≈ [x, 1] β` with a small ridge; returns β (`(q+1) × r`,
+/// row-major), the residual sum of squares and the Cholesky factor of the
+/// regularized Gram matrix (for leverages).
+fn affine_fit(x: &[f64], y: &[f64], q: usize, r: usize, ridge: f64) -> (Vec<f64>, f64, Cholesky) {
+    let n = x.len() / q.max(1);
+    let m = q + 1;
+    let mut g = vec![0.0; m * m];
+    let mut b = vec![0.0; m * r];
+    let mut row = vec![1.0; m];
+    for i in 0..n {
+        row[..q].copy_from_slice(&x[i * q..(i + 1) * q]);
+        row[q] = 1.0;
+        for a in 0..m {
+            for c in 0..=a {
+                g[a * m + c] += row[a] * row[c];
+            }
+            for c in 0..r {
+                b[a * r + c] += row[a] * y[i * r + c];
+            }
+        }
+    }
+    for a in 0..m {
+        for c in 0..a {
+            g[c * m + a] = g[a * m + c];
+        }
+    }
+    let scale = (0..m).map(|a| g[a * m + a]).fold(0.0, f64::max).max(1.0);
+    let ch = Cholesky::with_ridge(&g, m, ridge * scale)
+        .or_else(|_| Cholesky::with_ridge(&g, m, 1e-6 * scale))
+        .expect("ridge-regularized Gram matrix is positive definite");
+    let mut beta = vec![0.0; m * r];
+    let mut col = vec![0.0; m];
+    for c in 0..r {
+        for a in 0..m {
+            col[a] = b[a * r + c];
+        }
+        ch.solve_in_place(&mut col);
+        for a in 0..m {
+            beta[a * r + c] = col[a];
+        }
+    }
+    let mut sse = 0.0;
+    for i in 0..n {
+        let xi = &x[i * q..(i + 1) * q];
+        for c in 0..r {
+            let mut p = beta[q * r + c];
+            for a in 0..q {
+                p += xi[a] * beta[a * r + c];
+            }
+            sse += (y[i * r + c] - p).powi(2);
+        }
+    }
+    (beta, sse, ch)
+}
+
+/// Leverage `x̃ᵀ G⁻¹ x̃` of `x̃ = [x, 1]`.
+fn leverage(ch: &Cholesky, x: &[f64]) -> f64 {
+    let mut v = x.to_vec();
+    v.push(1.0);
+    ch.mahalanobis_sq(&v)
+}
+
+fn affine_predict(beta: &[f64], x: &[f64], q: usize, r: usize, out: &mut [f64]) {
+    for c in 0..r {
+        let mut p = beta[q * r + c];
+        for a in 0..q {
+            p += x[a] * beta[a * r + c];
+        }
+        out[c] = p;
+    }
+}
+
+impl TscSegmenter {
+    /// Validate the parameters.
+    pub fn new(params: SegmentParams) -> Result<TscSegmenter> {
+        params.validate()?;
+        Ok(TscSegmenter { params })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SegmentParams {
+        &self.params
+    }
+
+    fn check_input(&self, demos: &[&dyn Demonstration]) -> Result<()> {
+        if demos.is_empty() {
+            return Err(SegmentError::input("", "no demonstration given"));
+        }
+        let p = demos[0].dim();
+        let w = self.params.window;
+        for (i, d) in demos.iter().enumerate() {
+            let src = source(*d, i);
+            if d.dim() != p {
+                return Err(SegmentError::input(
+                    src,
+                    format!("has {} columns, the first demonstration has {p}", d.dim()),
+                ));
+            }
+            if p == 0 {
+                return Err(SegmentError::input(src, "has no columns"));
+            }
+            if d.len() < w.max(2) {
+                return Err(SegmentError::input(
+                    src,
+                    format!(
+                        "has {} steps, fewer than the window of {w} (and at least 2 are needed)",
+                        d.len()
+                    ),
+                ));
+            }
+            for t in 0..d.len() {
+                if let Some(j) = d.state(t).iter().position(|v| !v.is_finite()) {
+                    return Err(SegmentError::input(
+                        src,
+                        format!("step {t} column {j} is not finite"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn screen_columns(&self, demos: &[&dyn Demonstration]) -> Columns {
+        let p = demos[0].dim();
+        let prm = &self.params;
+        let total: usize = demos.iter().map(|d| d.len()).sum();
+        let mut mean = vec![0.0; p];
+        let mut lo = vec![f64::INFINITY; p];
+        let mut hi = vec![f64::NEG_INFINITY; p];
+        for d in demos {
+            for t in 0..d.len() {
+                for (j, &v) in d.state(t).iter().enumerate() {
+                    mean[j] += v;
+                    lo[j] = lo[j].min(v);
+                    hi[j] = hi[j].max(v);
+                }
+            }
+        }
+        mean.iter_mut().for_each(|m| *m /= total as f64);
+        let mut var = vec![0.0; p];
+        for d in demos {
+            for t in 0..d.len() {
+                for (j, &v) in d.state(t).iter().enumerate() {
+                    var[j] += (v - mean[j]).powi(2);
+                }
+            }
+        }
+        var.iter_mut().for_each(|v| *v /= total as f64);
+        let sd: Vec<f64> = var.iter().map(|v| v.sqrt()).collect();
+        let mut dropped = Vec::new();
+        let mut kept: Vec<usize> = Vec::new();
+        for j in 0..p {
+            let span = hi[j] - lo[j];
+            if !(span > 1e-12 * hi[j].abs().max(lo[j].abs())) || sd[j] == 0.0 {
+                dropped.push(DroppedColumn {
+                    column: col_name(demos, j),
+                    reason: "constant",
+                });
+            } else {
+                kept.push(j);
+            }
+        }
+        let std = |d: &dyn Demonstration, t: usize, j: usize| (d.state(t)[j] - mean[j]) / sd[j];
+        if prm.drop_white_columns && kept.len() > 1 {
+            let mut white = Vec::new();
+            for &j in &kept {
+                let (mut num, mut den) = (0.0, 0.0);
+                for d in demos {
+                    for t in 0..d.len() {
+                        let a = std(*d, t, j);
+                        den += a * a;
+                        if t > 0 {
+                            num += a * std(*d, t - 1, j);
+                        }
+                    }
+                }
+                let r1 = num / den.max(1e-300);
+                if r1 < prm.white_autocorrelation {
+                    white.push((j, r1));
+                }
+            }
+            // Never leave out every column.
+            if white.len() == kept.len() {
+                white.sort_by(|a, b| b.1.total_cmp(&a.1));
+                white.remove(0);
+            }
+            for (j, _) in white {
+                kept.retain(|&k| k != j);
+                dropped.push(DroppedColumn {
+                    column: col_name(demos, j),
+                    reason: "white",
+                });
+            }
+        }
+        if prm.drop_velocity_columns && kept.len() > 1 {
+            loop {
+                if kept.len() <= 1 {
+                    break;
+                }
+                let mut best: Option<(usize, f64)> = None;
+                for &j in &kept {
+                    let others: Vec<usize> = kept.iter().cloned().filter(|&k| k != j).collect();
+                    let q = 2 * others.len();
+                    let mut x = Vec::with_capacity(total * q);
+                    let mut y = Vec::with_capacity(total);
+                    for d in demos {
+                        for t in 1..d.len() {
+                            for &k in &others {
+                                x.push(std(*d, t, k));
+                            }
+                            for &k in &others {
+                                x.push(std(*d, t - 1, k));
+                            }
+                            y.push(std(*d, t, j));
+                        }
+                    }
+                    let (_, sse, _) = affine_fit(&x, &y, q, 1, 1e-12);
+                    let ym = y.iter().sum::<f64>() / y.len() as f64;
+                    let sst: f64 = y.iter().map(|v| (v - ym).powi(2)).sum();
+                    let r2 = 1.0 - sse / sst.max(1e-300);
+                    if r2 >= prm.velocity_r2 && best.is_none_or(|(_, b)| r2 > b) {
+                        best = Some((j, r2));
+                    }
+                }
+                match best {
+                    Some((j, _)) => {
+                        kept.retain(|&k| k != j);
+                        dropped.push(DroppedColumn {
+                            column: col_name(demos, j),
+                            reason: "velocity",
+                        });
+                    }
+                    None => break,
+                }
+            }
+        }
+        let z = demos
+            .iter()
+            .map(|d| {
+                let mut v = Vec::with_capacity(d.len() * kept.len());
+                for t in 0..d.len() {
+                    for &j in &kept {
+                        v.push(if prm.standardize {
+                            std(*d, t, j)
+                        } else {
+                            d.state(t)[j]
+                        });
+                    }
+                }
+                v
+            })
+            .collect();
+        Columns { kept, dropped, z }
+    }
+
+    /// Window offsets `(left, right)`: the window of `t` covers `t−left ..= t+right`.
+    fn offsets(&self) -> (usize, usize) {
+        let w = self.params.window;
+        match self.params.anchor {
+            WindowAnchor::End => (w - 1, 0),
+            WindowAnchor::Centre => ((w - 1) / 2, w / 2),
+        }
+    }
+
+    fn features(&self, z: &[Vec<f64>], q: usize, lens: &[usize]) -> (Vec<f64>, usize) {
+        let w = self.params.window;
+        let (left, right) = self.offsets();
+        let dim = q * w;
+        // Pooled std of one-step differences, per column.
+        let mut dsd = vec![1.0; q];
+        if self.params.standardize && self.params.representation == Representation::Differences {
+            let mut s = vec![0.0; q];
+            let mut s2 = vec![0.0; q];
+            let mut n = 0.0;
+            for (zd, &len) in z.iter().zip(lens) {
+                for t in 1..len {
+                    for j in 0..q {
+                        let v = zd[t * q + j] - zd[(t - 1) * q + j];
+                        s[j] += v;
+                        s2[j] += v * v;
+                    }
+                    n += 1.0;
+                }
+            }
+            for j in 0..q {
+                let m = s[j] / n;
+                let v = (s2[j] / n - m * m).max(0.0).sqrt();
+                dsd[j] = if v > 1e-12 { v } else { 1.0 };
+            }
+        }
+        let mut f = Vec::new();
+        for (zd, &len) in z.iter().zip(lens) {
+            for t in left..len - right {
+                let s = t - left;
+                let e = t + right;
+                match self.params.representation {
+                    Representation::Stacked => {
+                        for u in s..=e {
+                            f.extend_from_slice(&zd[u * q..(u + 1) * q]);
+                        }
+                    }
+                    Representation::Differences => {
+                        f.extend_from_slice(&zd[t * q..(t + 1) * q]);
+                        for u in s + 1..=e {
+                            for j in 0..q {
+                                f.push((zd[u * q + j] - zd[(u - 1) * q + j]) / dsd[j]);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        (f, dim)
+    }
+
+    fn dpgmm(
+        &self,
+        truncation: usize,
+        cov: CovarianceType,
+        dof: Option<f64>,
+        tag: u64,
+    ) -> Result<DpGmm> {
+        self.dpgmm_with(truncation, cov, dof, tag, None, 1.0)
+    }
+
+    fn dpgmm_with(
+        &self,
+        truncation: usize,
+        cov: CovarianceType,
+        dof: Option<f64>,
+        tag: u64,
+        prior_variance: Option<f64>,
+        mean_precision: f64,
+    ) -> Result<DpGmm> {
+        let p = &self.params;
+        DpGmm::new(DpGmmParams {
+            prior_variance,
+            mean_precision,
+            truncation,
+            concentration: p.concentration,
+            estimate_concentration: p.estimate_concentration,
+            concentration_shape: p.concentration_shape,
+            concentration_rate: p.concentration_rate,
+            dof,
+            covariance: cov,
+            tol: p.tol,
+            max_iter: p.max_iter,
+            seed: swirl_core::seed::derive(p.seed, tag),
+            ..Default::default()
+        })
+    }
+
+    /// Run Phase I.
+    pub fn run(&self, demos: &[&dyn Demonstration]) -> Result<Segmentation> {
+        self.check_input(demos)?;
+        let prm = &self.params;
+        let n_demos = demos.len();
+        let lens: Vec<usize> = demos.iter().map(|d| d.len()).collect();
+        let p_all = demos[0].dim();
+        let cols = self.screen_columns(demos);
+        let q = cols.kept.len();
+        let (left, right) = self.offsets();
+        let mut warnings: Vec<String> = cols
+            .dropped
+            .iter()
+            .map(|c| match c.reason {
+                "constant" => format!("column `{}` is constant; left out of the clustering", c.column),
+                "velocity" => format!(
+                    "column `{}` is a linear function of the others at t and t-1 (a velocity); left out of the clustering",
+                    c.column
+                ),
+                _ => format!("column `{}` is temporally white (noise); left out of the clustering", c.column),
+            })
+            .collect();
+        let mut diag = serde_json::Map::new();
+
+        // Per-demo window labels (window index i ↔ time t = i + left).
+        let mut labels: Vec<Vec<usize>> = Vec::with_capacity(n_demos);
+        if q == 0 {
+            warnings.push(
+                "no informative column: only the ends of the demonstrations are transitions".into(),
+            );
+            for &len in &lens {
+                labels.push(vec![0; len - left - right]);
+            }
+        } else {
+            let (mut feats, mut fdim) = self.features(&cols.z, q, &lens);
+            if let Kernel::Rbf { gamma } = prm.kernel {
+                let e = kpca::embed(
+                    &feats,
+                    fdim,
+                    &kpca::KpcaParams {
+                        gamma,
+                        components: prm.kpca_components.unwrap_or(fdim),
+                        exact_max: prm.kpca_exact_max,
+                        landmarks: prm.kpca_landmarks,
+                        seed: swirl_core::seed::derive_str(prm.seed, "kpca"),
+                    },
+                )?;
+                diag.insert(
+                    "kpca".into(),
+                    json!({"method": e.method, "gamma": e.gamma, "components": e.components, "eigenvalues": e.eigenvalues}),
+                );
+                feats = e.data;
+                fdim = e.components;
+            }
+            let gm = self.dpgmm(
+                prm.truncation,
+                CovarianceType::Full,
+                Some(prm.dof.value(fdim)),
+                1,
+            )?;
+            let fit = gm.fit(&feats, fdim)?;
+            let flat = if prm.weight_mass < 1.0 {
+                fit.labels_within_mass(prm.weight_mass)
+            } else {
+                fit.labels.clone()
+            };
+            diag.insert(
+                "window_dpgmm".into(),
+                json!({
+                    "windows": fit.labels.len(),
+                    "feature_dim": fdim,
+                    "effective_components": fit.effective_components,
+                    "iterations": fit.elbo.len() - 1,
+                    "converged": fit.converged,
+                    "concentration": fit.concentration,
+                    "elbo": fit.elbo.last(),
+                }),
+            );
+            let mut off = 0;
+            for &len in &lens {
+                let nw = len - left - right;
+                labels.push(flat[off..off + nw].to_vec());
+                off += nw;
+            }
+        }
+        if prm.smooth_single_flips {
+            labels.iter_mut().for_each(|l| smooth(l));
+        }
+        if prm.merge && q > 0 {
+            let merges = self.merge(&mut labels, &cols.z, q);
+            diag.insert("merges".into(), json!(merges));
+            if prm.smooth_single_flips {
+                labels.iter_mut().for_each(|l| smooth(l));
+            }
+        }
+        if prm.min_segment > 1 {
+            labels
+                .iter_mut()
+                .for_each(|l| absorb_short(l, prm.min_segment));
+        }
+        let mut distinct: Vec<usize> = labels.iter().flatten().cloned().collect();
+        distinct.sort_unstable();
+        distinct.dedup();
+        diag.insert("window_clusters".into(), json!(distinct.len()));
+
+        // Transitions.
+        let mut trans: Vec<Transition> = Vec::new();
+        for (i, l) in labels.iter().enumerate() {
+            let len = lens[i];
+            for k in 1..l.len().saturating_sub(1) {
+                if l[k] != l[k + 1] {
+                    let t = k + left;
+                    if t + 1 < len {
+                        trans.push(Transition { demo: i, t });
+                    }
+                }
+            }
+            if prm.end_transitions {
+                trans.push(Transition {
+                    demo: i,
+                    t: len - 1,
+                });
+            }
+        }
+        diag.insert(
+            "transitions_detected".into(),
+            json!(
+                (0..n_demos)
+                    .map(|i| trans.iter().filter(|x| x.demo == i).count())
+                    .collect::<Vec<_>>()
+            ),
+        );
+        let (rho, need) = prm.prune_rule(n_demos);
+        diag.insert("prune_fraction".into(), json!(rho));
+        diag.insert("prune_min_demos".into(), json!(need));
+
+        // State clustering of transition states (standardized kept columns).
+        let qs = q.max(1);
+        let tstate = |x: &Transition| -> Vec<f64> {
+            if q == 0 {
+                vec![0.0]
+            } else {
+                cols.z[x.demo][x.t * q..(x.t + 1) * q].to_vec()
+            }
+        };
+        let mut clusters: Vec<Vec<usize>> = Vec::new(); // indices into trans
+        if !trans.is_empty() {
+            let data: Vec<f64> = trans.iter().flat_map(tstate).collect();
+            let sl = if trans.len() == 1 || q == 0 {
+                vec![0; trans.len()]
+            } else {
+                let gm = self.dpgmm_with(
+                    prm.truncation.min(trans.len()),
+                    prm.transition_covariance,
+                    Some(prm.dof.value(qs).max(qs as f64 + 1.0)),
+                    2,
+                    if prm.standardize {
+                        Some(prm.transition_prior_sd.powi(2))
+                    } else {
+                        None
+                    },
+                    if prm.standardize {
+                        prm.transition_mean_precision
+                    } else {
+                        1.0
+                    },
+                )?;
+                gm.fit(&data, qs)?.labels
+            };
+            let ns = sl.iter().max().map_or(0, |m| m + 1);
+            let mut state_clusters: Vec<Vec<usize>> = vec![Vec::new(); ns];
+            for (i, &l) in sl.iter().enumerate() {
+                state_clusters[l].push(i);
+            }
+            state_clusters.retain(|c| !c.is_empty());
+            diag.insert("state_clusters".into(), json!(state_clusters.len()));
+            let mut splits = 0;
+            for (ci, members) in state_clusters.into_iter().enumerate() {
+                let split = match prm.time_split {
+                    TimeSplit::Never => false,
+                    TimeSplit::Always => members.len() > 1,
+                    TimeSplit::Revisit => revisits(&members, &trans, &sl),
+                };
+                if !split {
+                    clusters.push(members);
+                    continue;
+                }
+                splits += 1;
+                // Time DP-GMM, times slightly jittered so the variance is never zero.
+                let mut rng =
+                    swirl_core::seed::rng(swirl_core::seed::derive(prm.seed, 100 + ci as u64));
+                let times: Vec<f64> = members
+                    .iter()
+                    .map(|&m| {
+                        let z: f64 =
+                            rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng);
+                        trans[m].t as f64 + 1e-3 * z
+                    })
+                    .collect();
+                let gm = self.dpgmm(
+                    prm.truncation.min(members.len()),
+                    CovarianceType::Full,
+                    None,
+                    200 + ci as u64,
+                )?;
+                let tl = gm.fit(&times, 1)?.labels;
+                let nt = tl.iter().max().map_or(0, |m| m + 1);
+                let mut sub: Vec<Vec<usize>> = vec![Vec::new(); nt];
+                for (k, &l) in tl.iter().enumerate() {
+                    sub[l].push(members[k]);
+                }
+                clusters.extend(sub.into_iter().filter(|s| !s.is_empty()));
+            }
+            diag.insert("time_splits".into(), json!(splits));
+        }
+
+        // Pruning.
+        let mut pruned = Vec::new();
+        clusters.retain(|c| {
+            let mut ds: Vec<usize> = c.iter().map(|&m| trans[m].demo).collect();
+            ds.sort_unstable();
+            ds.dedup();
+            let keep = ds.len() >= need;
+            if !keep {
+                pruned.push(json!({"transitions": c.len(), "demos": ds.len()}));
+            }
+            keep
+        });
+        diag.insert("pruned".into(), json!(pruned));
+
+        // Per cluster: representatives (one per demo) and order.
+        let mut pooled_mean = vec![0.0; p_all];
+        let mut pooled_var = vec![0.0; p_all];
+        {
+            let total: usize = lens.iter().sum();
+            for d in demos {
+                for t in 0..d.len() {
+                    for (j, v) in d.state(t).iter().enumerate() {
+                        pooled_mean[j] += v / total as f64;
+                    }
+                }
+            }
+            for d in demos {
+                for t in 0..d.len() {
+                    for (j, v) in d.state(t).iter().enumerate() {
+                        pooled_var[j] += (v - pooled_mean[j]).powi(2) / total as f64;
+                    }
+                }
+            }
+        }
+        struct Draft {
+            members: Vec<usize>,
+            reps: Vec<Option<usize>>, // per demo, index into trans
+            order_key: f64,
+        }
+        let mut drafts: Vec<Draft> = Vec::new();
+        for c in clusters {
+            // Cluster centre in the standardized state space.
+            let mut centre = vec![0.0; qs];
+            for &m in &c {
+                for (a, v) in centre.iter_mut().zip(tstate(&trans[m])) {
+                    *a += v / c.len() as f64;
+                }
+            }
+            let mut reps: Vec<Option<usize>> = vec![None; n_demos];
+            for &m in &c {
+                let d = trans[m].demo;
+                let dist = |k: usize| -> f64 {
+                    tstate(&trans[k])
+                        .iter()
+                        .zip(&centre)
+                        .map(|(a, b)| (a - b).powi(2))
+                        .sum()
+                };
+                match reps[d] {
+                    None => reps[d] = Some(m),
+                    Some(o) => {
+                        if dist(m) < dist(o) {
+                            reps[d] = Some(m)
+                        }
+                    }
+                }
+            }
+            let mut ts: Vec<f64> = reps
+                .iter()
+                .flatten()
+                .map(|&m| trans[m].t as f64 / (lens[trans[m].demo] - 1) as f64)
+                .collect();
+            ts.sort_by(|a, b| a.total_cmp(b));
+            let med = if ts.len() % 2 == 1 {
+                ts[ts.len() / 2]
+            } else {
+                0.5 * (ts[ts.len() / 2 - 1] + ts[ts.len() / 2])
+            };
+            drafts.push(Draft {
+                members: c,
+                reps,
+                order_key: med,
+            });
+        }
+        drafts.sort_by(|a, b| a.order_key.total_cmp(&b.order_key));
+
+        // Regions in the original feature space.
+        let chi = swirl_core::stats::chi2_quantile(prm.region_probability, p_all);
+        let mut regions = Vec::with_capacity(drafts.len());
+        for dr in &drafts {
+            let shapes: Vec<usize> = if prm.representative {
+                dr.reps.iter().flatten().cloned().collect()
+            } else {
+                dr.members.clone()
+            };
+            let rows: Vec<f64> = shapes
+                .iter()
+                .flat_map(|&m| demos[trans[m].demo].state(trans[m].t).to_vec())
+                .collect();
+            let mean = swirl_core::stats::mean(&rows, p_all);
+            let mut cov = swirl_core::stats::covariance(&rows, p_all);
+            for j in 0..p_all {
+                cov[j * p_all + j] += prm.region_ridge * pooled_var[j]
+                    + 1e-9 * (pooled_var[j] + pooled_mean[j].powi(2)).max(1e-12);
+            }
+            let times: Vec<f64> = shapes.iter().map(|&m| trans[m].t as f64).collect();
+            let lo = times.iter().cloned().fold(f64::INFINITY, f64::min);
+            let hi = times.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let r = EllipsoidRegion::new(mean, cov, [lo, hi], Some(chi))
+                .map_err(|e| SegmentError::Numeric(e.to_string()))?;
+            regions.push(r);
+        }
+
+        // Per-demo transition times, in region order, non-decreasing.
+        let mut transitions = Vec::with_capacity(n_demos);
+        for (i, d) in demos.iter().enumerate() {
+            let len = d.len();
+            let mut out = Vec::with_capacity(regions.len());
+            let mut prev: Option<usize> = None;
+            for (dr, reg) in drafts.iter().zip(&regions) {
+                let after = prev.map_or(0, |p| p + 1).min(len - 1);
+                let own = if prm.own_transitions {
+                    dr.reps[i].map(|m| trans[m].t).filter(|&t| t >= after)
+                } else {
+                    None
+                };
+                let t = own.unwrap_or_else(|| {
+                    (after..len)
+                        .find(|&t| reg.contains(d.state(t)))
+                        .unwrap_or_else(|| {
+                            // Closest approach after the previous transition.
+                            (after..len)
+                                .min_by(|&a, &b| {
+                                    reg.distance(d.state(a))
+                                        .total_cmp(&reg.distance(d.state(b)))
+                                })
+                                .unwrap_or(len - 1)
+                        })
+                });
+                out.push(t);
+                prev = Some(t);
+            }
+            transitions.push(out);
+        }
+        diag.insert("warnings".into(), json!(warnings));
+        diag.insert("dropped_columns".into(), json!(cols.dropped));
+        diag.insert(
+            "kept_columns".into(),
+            json!(
+                cols.kept
+                    .iter()
+                    .map(|&j| col_name(demos, j))
+                    .collect::<Vec<_>>()
+            ),
+        );
+        diag.insert(
+            "region_support".into(),
+            json!(
+                drafts
+                    .iter()
+                    .map(|d| d.reps.iter().filter(|r| r.is_some()).count())
+                    .collect::<Vec<_>>()
+            ),
+        );
+        diag.insert(
+            "params".into(),
+            serde_json::to_value(prm).unwrap_or_default(),
+        );
+        Ok(Segmentation {
+            regions,
+            transitions,
+            columns: (0..p_all).map(|j| col_name(demos, j)).collect(),
+            lengths: lens,
+            sources: demos.iter().map(|d| d.source().to_string()).collect(),
+            diagnostics: serde_json::Value::Object(diag),
+        })
+    }
+
+    /// Merge adjacent clusters whose affine laws `z_e − z_{e−1} = A z_{e−1} + b`
+    /// agree on the states where their runs meet. Returns the number of merges.
+    fn merge(&self, labels: &mut [Vec<usize>], z: &[Vec<f64>], q: usize) -> usize {
+        let prm = &self.params;
+        let (left, right) = self.offsets();
+        // Step index of window k: e = k + left + right (its last state), pairs (e−1, e).
+        let pair = |k: usize| -> Option<usize> {
+            let e = k + left + right;
+            if e >= 1 { Some(e) } else { None }
+        };
+        let mut merges = 0;
+        loop {
+            let mut ids: Vec<usize> = labels.iter().flatten().cloned().collect();
+            ids.sort_unstable();
+            ids.dedup();
+            if ids.len() < 2 {
+                break;
+            }
+            // Fit a law per cluster.
+            let mut laws = std::collections::BTreeMap::new();
+            for &c in &ids {
+                let mut x = Vec::new();
+                let mut y = Vec::new();
+                for (d, l) in labels.iter().enumerate() {
+                    for (k, &lab) in l.iter().enumerate() {
+                        if lab != c {
+                            continue;
+                        }
+                        if let Some(e) = pair(k) {
+                            x.extend_from_slice(&z[d][(e - 1) * q..e * q]);
+                            for j in 0..q {
+                                y.push(z[d][e * q + j] - z[d][(e - 1) * q + j]);
+                            }
+                        }
+                    }
+                }
+                let n = x.len() / q;
+                let (beta, sse, ch) = affine_fit(&x, &y, q, q, 1e-6);
+                laws.insert(c, (beta, sse, n, ch));
+            }
+            // Disagreement on the meeting states of every adjacent pair.
+            let mut pairs: std::collections::BTreeMap<(usize, usize), (f64, usize)> =
+                Default::default();
+            let m = prm.merge_context;
+            let mut pa = vec![0.0; q];
+            let mut pb = vec![0.0; q];
+            for (d, l) in labels.iter().enumerate() {
+                for k in 0..l.len().saturating_sub(1) {
+                    if l[k] == l[k + 1] {
+                        continue;
+                    }
+                    let (a, b) = (l[k].min(l[k + 1]), l[k].max(l[k + 1]));
+                    let lo = (k + 1).saturating_sub(m);
+                    let hi = (k + m).min(l.len() - 1);
+                    let (la, lb) = (&laws[&a], &laws[&b]);
+                    let sigma2 =
+                        ((la.1 + lb.1) / (((la.2 + lb.2) * q) as f64).max(1.0)).max(1e-300);
+                    let entry = pairs.entry((a, b)).or_insert((0.0, 0));
+                    for kk in lo..=hi {
+                        if let Some(e) = pair(kk) {
+                            let x = &z[d][(e - 1) * q..e * q];
+                            affine_predict(&la.0, x, q, q, &mut pa);
+                            affine_predict(&lb.0, x, q, q, &mut pb);
+                            let diff = pa
+                                .iter()
+                                .zip(&pb)
+                                .map(|(u, v)| (u - v).powi(2))
+                                .sum::<f64>();
+                            let var = if prm.merge_leverage {
+                                1.0 + leverage(&la.3, x) + leverage(&lb.3, x)
+                            } else {
+                                1.0
+                            };
+                            entry.0 += diff / (q as f64 * sigma2 * var);
+                            entry.1 += 1;
+                        }
+                    }
+                }
+            }
+            let mut best: Option<((usize, usize), f64)> = None;
+            for (&(a, b), &(s, cnt)) in &pairs {
+                if cnt == 0 {
+                    continue;
+                }
+                let dis = s / cnt as f64;
+                if best.is_none_or(|(_, v)| dis < v) {
+                    best = Some(((a, b), dis));
+                }
+            }
+            if std::env::var_os("SWIRL_DEBUG_MERGE").is_some() {
+                let all: Vec<String> = pairs
+                    .iter()
+                    .map(|(&(a, b), &(s, cnt))| {
+                        format!(
+                            "{a}-{b}:{:.2}(n{},{})",
+                            s / cnt.max(1) as f64,
+                            laws[&a].2,
+                            laws[&b].2
+                        )
+                    })
+                    .collect();
+                eprintln!("merge candidates {}", all.join(" "));
+            }
+            match best {
+                Some(((a, b), dis)) if dis < prm.merge_threshold => {
+                    for l in labels.iter_mut() {
+                        for v in l.iter_mut() {
+                            if *v == b {
+                                *v = a;
+                            }
+                        }
+                    }
+                    merges += 1;
+                }
+                _ => break,
+            }
+        }
+        merges
+    }
+}
+
+/// Smooth single-step flips `a, b, a → a, a, a` (one left-to-right pass).
+fn smooth(l: &mut [usize]) {
+    for k in 1..l.len().saturating_sub(1) {
+        if l[k - 1] == l[k + 1] && l[k] != l[k - 1] {
+            l[k] = l[k - 1];
+        }
+    }
+}
+
+/// Absorb runs shorter than `min` into the preceding run (the first run into the next).
+fn absorb_short(l: &mut [usize], min: usize) {
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let mut s = 0;
+    for k in 1..=l.len() {
+        if k == l.len() || l[k] != l[s] {
+            runs.push((s, k));
+            s = k;
+        }
+    }
+    for r in 0..runs.len() {
+        let (a, b) = runs[r];
+        if b - a < min && runs.len() > 1 {
+            let v = if r > 0 { l[a - 1] } else { l[runs[1].0] };
+            l[a..b].iter_mut().for_each(|x| *x = v);
+        }
+    }
+}
+
+/// Whether some demonstration has two transitions in `members` with a
+/// transition of another state cluster between them.
+fn revisits(members: &[usize], trans: &[Transition], labels: &[usize]) -> bool {
+    let c = labels[members[0]];
+    let mut by_demo: std::collections::BTreeMap<usize, Vec<(usize, usize)>> = Default::default();
+    for (i, tr) in trans.iter().enumerate() {
+        by_demo.entry(tr.demo).or_default().push((tr.t, labels[i]));
+    }
+    by_demo.values_mut().any(|v| {
+        v.sort_unstable();
+        let mut seen = false;
+        let mut left = false;
+        for &(_, l) in v.iter() {
+            if l == c {
+                if seen && left {
+                    return true;
+                }
+                seen = true;
+                left = false;
+            } else if seen {
+                left = true;
+            }
+        }
+        false
+    })
+}
+
+impl Segmenter for TscSegmenter {
+    fn segment(&self, demos: &[&dyn Demonstration]) -> swirl_core::Result<Segmentation> {
+        self.run(demos).map_err(Into::into)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn smoothing_removes_single_flips_only() {
+        let mut l = vec![0, 1, 0, 0, 2, 2, 0, 3, 3];
+        smooth(&mut l);
+        assert_eq!(l, vec![0, 0, 0, 0, 2, 2, 0, 3, 3]);
+    }
+
+    #[test]
+    fn short_runs_are_absorbed() {
+        let mut l = vec![0, 0, 0, 1, 1, 0, 0, 0, 2, 2, 2];
+        absorb_short(&mut l, 3);
+        assert_eq!(l, vec![0, 0, 0, 0, 0, 0, 0, 0, 2, 2, 2]);
+    }
+
+    #[test]
+    fn affine_fit_recovers_a_known_law() {
+        // y = 2 x0 − x1 + 0.5
+        let x: Vec<f64> = (0..20)
+            .flat_map(|i| [i as f64 * 0.1, (i * i) as f64 * 0.01])
+            .collect();
+        let y: Vec<f64> = x.chunks(2).map(|r| 2.0 * r[0] - r[1] + 0.5).collect();
+        let (b, sse) = affine_fit(&x, &y, 2, 1, 1e-12);
+        assert!(
+            (b[0] - 2.0).abs() < 1e-6 && (b[1] + 1.0).abs() < 1e-6 && (b[2] - 0.5).abs() < 1e-6
+        );
+        assert!(sse < 1e-10);
+    }
+}
