@@ -1005,7 +1005,7 @@ mod tests {
             .flat_map(|i| [i as f64 * 0.1, (i * i) as f64 * 0.01])
             .collect();
         let y: Vec<f64> = x.chunks(2).map(|r| 2.0 * r[0] - r[1] + 0.5).collect();
-        let (b, sse) = affine_fit(&x, &y, 2, 1, 1e-12);
+        let (b, sse, _) = affine_fit(&x, &y, 2, 1, 1e-12);
         assert!(
             (b[0] - 2.0).abs() < 1e-6 && (b[1] + 1.0).abs() < 1e-6 && (b[2] - 0.5).abs() < 1e-6
         );
