@@ -223,6 +223,32 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_threshold: 6.0,
             ..d
         },
+        "u0.1" => SegmentParams {
+            merge_union: Some(0.1),
+            ..d
+        },
+        "u0.25" => SegmentParams {
+            merge_union: Some(0.25),
+            ..d
+        },
+        "u0.5" => SegmentParams {
+            merge_union: Some(0.5),
+            ..d
+        },
+        "u1" => SegmentParams {
+            merge_union: Some(1.0),
+            ..d
+        },
+        "u0.25-ctx5" => SegmentParams {
+            merge_union: Some(0.25),
+            merge_context: 5,
+            ..d
+        },
+        "u0.5-ctx5" => SegmentParams {
+            merge_union: Some(0.5),
+            merge_context: 5,
+            ..d
+        },
         "minseg3" => SegmentParams {
             min_segment: 3,
             ..d

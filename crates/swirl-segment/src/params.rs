@@ -146,6 +146,10 @@ pub struct SegmentParams {
     /// meeting state (`σ²(1 + h_a + h_b)`, `h` the leverages), so poorly
     /// determined laws of small clusters are not mistaken for different laws.
     pub merge_leverage: bool,
+    /// Also require one affine law to explain both clusters: merge only when
+    /// the union's residual sum of squares exceeds the two separate fits'
+    /// by at most this fraction (`None`: no such test).
+    pub merge_union: Option<f64>,
     /// Steps on each side of a boundary on which the two laws are compared.
     pub merge_context: usize,
     /// Runs shorter than this are absorbed into the preceding run (0: off).
@@ -210,6 +214,7 @@ impl Default for SegmentParams {
             merge: true,
             merge_threshold: 4.0,
             merge_leverage: true,
+            merge_union: Some(0.5),
             merge_context: 3,
             min_segment: 0,
             end_transitions: true,

@@ -10,7 +10,10 @@
 //! - [`Dynamics::Arc`]: in segment `i` the point moves at constant angular
 //!   speed along a circular arc from where it is to `g_i` (centre on the
 //!   perpendicular bisector), with a radial correction toward the circle:
-//!   a nonlinear law, no slow-down at the waypoints.
+//!   a nonlinear law, no slow-down at the waypoints. Consecutive arcs bend
+//!   opposite ways (an S-curve at every waypoint): two arcs of nearly one
+//!   circle would leave no trace of the switch in the dynamics, so no
+//!   segmentation could recover it.
 //!
 //! The segment switches at the first step `τ_i` where the point is within
 //! `radius` of `g_i` (linear) or has swept the arc (arc); `τ_i` is the true
@@ -218,9 +221,12 @@ pub fn generate(spec: &SyntheticSpec) -> Result<SyntheticCase> {
         .map(|_| spec.gain * (0.8 + 0.45 * rng.random::<f64>()))
         .collect();
     let rots: Vec<f64> = (0..k).map(|_| 0.5 * (rng.random::<f64>() - 0.5)).collect();
+    // Consecutive arcs bend opposite ways, so every waypoint is a visible
+    // change of the dynamics (two arcs of one circle would be one segment).
+    let first_sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
     let bulges: Vec<f64> = (0..k)
-        .map(|_| {
-            let s = if rng.random::<bool>() { 1.0 } else { -1.0 };
+        .map(|i| {
+            let s = if i % 2 == 0 { first_sign } else { -first_sign };
             s * (0.35 + 0.4 * rng.random::<f64>())
         })
         .collect();

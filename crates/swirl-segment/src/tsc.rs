@@ -405,8 +405,57 @@ impl TscSegmenter {
     }
 
     /// Run Phase I.
+    ///
+    /// The demonstrations are processed in a canonical order (by length,
+    /// then by a hash of their values), so permuting the input permutes
+    /// `transitions` and changes nothing else.
     pub fn run(&self, demos: &[&dyn Demonstration]) -> Result<Segmentation> {
         self.check_input(demos)?;
+        let keys: Vec<(usize, u64)> = demos
+            .iter()
+            .map(|d| {
+                let mut h: u64 = 0xCBF2_9CE4_8422_2325;
+                for t in 0..d.len() {
+                    for v in d.state(t) {
+                        h ^= v.to_bits();
+                        h = h.wrapping_mul(0x0000_0100_0000_01B3);
+                    }
+                }
+                (d.len(), h)
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..demos.len()).collect();
+        order.sort_by_key(|&i| (keys[i], i));
+        let sorted: Vec<&dyn Demonstration> = order.iter().map(|&i| demos[i]).collect();
+        let mut seg = self.run_ordered(&sorted)?;
+        // Back to the caller's order.
+        let mut transitions = vec![Vec::new(); demos.len()];
+        let mut detected = vec![serde_json::Value::Null; demos.len()];
+        let det = seg
+            .diagnostics
+            .get("transitions_detected")
+            .and_then(|v| v.as_array())
+            .cloned()
+            .unwrap_or_default();
+        for (k, &i) in order.iter().enumerate() {
+            transitions[i] = std::mem::take(&mut seg.transitions[k]);
+            if let Some(v) = det.get(k) {
+                detected[i] = v.clone();
+            }
+        }
+        seg.transitions = transitions;
+        seg.lengths = demos.iter().map(|d| d.len()).collect();
+        seg.sources = demos.iter().map(|d| d.source().to_string()).collect();
+        if let Some(o) = seg.diagnostics.as_object_mut() {
+            o.insert(
+                "transitions_detected".into(),
+                serde_json::Value::Array(detected),
+            );
+        }
+        Ok(seg)
+    }
+
+    fn run_ordered(&self, demos: &[&dyn Demonstration]) -> Result<Segmentation> {
         let prm = &self.params;
         let n_demos = demos.len();
         let lens: Vec<usize> = demos.iter().map(|d| d.len()).collect();
@@ -817,13 +866,12 @@ impl TscSegmenter {
                 break;
             }
             // Fit a law per cluster.
-            let mut laws = std::collections::BTreeMap::new();
-            for &c in &ids {
+            let collect = |cs: &[usize]| -> (Vec<f64>, Vec<f64>) {
                 let mut x = Vec::new();
                 let mut y = Vec::new();
                 for (d, l) in labels.iter().enumerate() {
                     for (k, &lab) in l.iter().enumerate() {
-                        if lab != c {
+                        if !cs.contains(&lab) {
                             continue;
                         }
                         if let Some(e) = pair(k) {
@@ -834,6 +882,11 @@ impl TscSegmenter {
                         }
                     }
                 }
+                (x, y)
+            };
+            let mut laws = std::collections::BTreeMap::new();
+            for &c in &ids {
+                let (x, y) = collect(&[c]);
                 let n = x.len() / q;
                 let (beta, sse, ch) = affine_fit(&x, &y, q, q, 1e-6);
                 laws.insert(c, (beta, sse, n, ch));
@@ -883,6 +936,18 @@ impl TscSegmenter {
                     continue;
                 }
                 let dis = s / cnt as f64;
+                if dis >= prm.merge_threshold {
+                    continue;
+                }
+                if let Some(tau) = prm.merge_union {
+                    // One law must explain both clusters' steps.
+                    let (x, y) = collect(&[a, b]);
+                    let (_, sse_u, _) = affine_fit(&x, &y, q, q, 1e-6);
+                    let sep = laws[&a].1 + laws[&b].1;
+                    if sse_u > (1.0 + tau) * sep {
+                        continue;
+                    }
+                }
                 if best.is_none_or(|(_, v)| dis < v) {
                     best = Some(((a, b), dis));
                 }
