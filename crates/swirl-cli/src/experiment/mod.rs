@@ -1,11 +1,419 @@
-//! Not built yet.
+//! `swirl experiment`: run an experiment of the paper (an `envs/NAME.ron`
+//! file) or `table1` (the six domains of Table 1).
+//!
+//! Layout: [`spec`] parses and checks experiment files, [`engine`] runs the
+//! units of work (point, method, seed) in parallel and resumably against a
+//! [`engine::Lab`], [`lab`] is the shipped lab of the paper's domains and
+//! methods, [`report`] and [`plot`] write the outputs.
+use std::path::{Path, PathBuf};
+
+use swirl_core::{Error, Segmentation, Trajectory, io};
+
 use crate::CliResult;
 
-/// Arguments.
-#[derive(clap::Args)]
-pub struct Args {}
+pub mod engine;
+pub mod lab;
+pub mod plot;
+pub mod report;
+pub mod spec;
+#[cfg(test)]
+mod tests;
 
-/// Run.
-pub fn run(_args: Args) -> CliResult {
-    Err("this subcommand is not built yet".into())
+use engine::Plan;
+use report::{Summary, SweepLabel};
+use spec::{Experiment, Method, Overrides};
+
+/// Arguments of `swirl experiment`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// An experiment name (`envs/NAME.ron`), a path to a `.ron` experiment
+    /// file, or `table1` (GridWorld, GridWorld-2, Two-Bridges, PP-FO, PP-PO, Acrobot).
+    pub experiment: String,
+    /// Seeds per method (default: the file's, at least 10 in the shipped files).
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    /// Learning steps per unit (default: the file's budget); the evaluation
+    /// schedule keeps its number of points.
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Base seed (default: the file's `base_seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: every core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// A small budget and few seeds (the file's `quick` section), for a look in seconds.
+    #[arg(long)]
+    pub quick: bool,
+    /// Output directory (default `results/NAME`, or `results/NAME-quick` with `--quick`;
+    /// for `table1`, the directory holding one sub-directory per domain).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The workspace this binary was built from (fallback for `envs/NAME.ron`).
+fn workspace_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// `NAME` → `envs/NAME.ron` (current directory first, then the workspace);
+/// anything that looks like a path is taken as it is.
+pub fn resolve(name: &str) -> Result<PathBuf, Error> {
+    let p = Path::new(name);
+    if name.ends_with(".ron") || name.contains('/') || name.contains(std::path::MAIN_SEPARATOR) {
+        if p.is_file() {
+            return Ok(p.to_path_buf());
+        }
+        return Err(Error::input(name, "no such experiment file"));
+    }
+    let rel = Path::new("envs").join(format!("{name}.ron"));
+    if rel.is_file() {
+        return Ok(rel);
+    }
+    let ws = workspace_dir().join(&rel);
+    if ws.is_file() {
+        return Ok(ws);
+    }
+    let mut known: Vec<String> = ["envs".into(), workspace_dir().join("envs")]
+        .iter()
+        .filter_map(|d: &PathBuf| std::fs::read_dir(d).ok())
+        .flatten()
+        .filter_map(|e| {
+            let p = e.ok()?.path();
+            if p.extension()? != "ron" {
+                return None;
+            }
+            Some(p.file_stem()?.to_string_lossy().into_owned())
+        })
+        .collect();
+    known.sort();
+    known.dedup();
+    Err(Error::Invalid(format!(
+        "unknown experiment `{name}`: expected one of table1, {} or a path to a .ron file",
+        known.join(", ")
+    )))
+}
+
+fn overrides(args: &Args) -> Overrides {
+    Overrides {
+        seeds: args.seeds,
+        steps: args.steps,
+        base_seed: args.seed,
+        quick: args.quick,
+    }
+}
+
+fn threads(args: &Args) -> usize {
+    args.threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1)
+}
+
+/// Run `swirl experiment`.
+pub fn run(args: Args) -> CliResult {
+    if args.threads == Some(0) {
+        return Err("--threads must be at least 1".into());
+    }
+    if args.experiment == "table1" {
+        return table1(&args);
+    }
+    let path = resolve(&args.experiment)?;
+    let exp = spec::load(&path, &overrides(&args))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&exp.name, args.quick));
+    let done = run_experiment(&exp, &out, threads(&args), !args.quiet)?;
+    if !args.quiet {
+        print!(
+            "{}",
+            std::fs::read_to_string(out.join("table.md")).unwrap_or_default()
+        );
+        println!(
+            "\n{} units ({} computed now) -> {}",
+            done.units,
+            done.computed,
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+fn default_out(name: &str, quick: bool) -> PathBuf {
+    let dir = if quick {
+        format!("{name}-quick")
+    } else {
+        name.to_string()
+    };
+    Path::new("results").join(dir)
+}
+
+/// What one finished experiment reports.
+pub struct Done {
+    /// Its summary.
+    pub summary: Summary,
+    /// Number of units.
+    pub units: usize,
+    /// Units computed in this run.
+    pub computed: usize,
+}
+
+/// Run one experiment into `out` (resuming finished units).
+pub fn run_experiment(
+    exp: &Experiment,
+    out: &Path,
+    threads: usize,
+    progress: bool,
+) -> Result<Done, Error> {
+    let lab = lab::PaperLab::new(exp.file.clone(), &exp.path)?;
+    let f = &exp.file;
+    let plan = Plan {
+        name: exp.name.clone(),
+        methods: f.methods.iter().map(|m| m.name().to_string()).collect(),
+        seeds: f.seeds,
+        base_seed: f.base_seed,
+        points: lab.points(),
+        budget: f.budget.train_budget(),
+        fingerprint: engine::fingerprint(&f.fingerprint_text()),
+        threads,
+        progress,
+    };
+    let outcome = engine::run_units(&lab, &plan, out)?;
+    for p in outcome
+        .phase_one
+        .iter()
+        .filter(|p| p.segmenter_key != "none")
+    {
+        let file = out
+            .join("phase1")
+            .join(format!("set{}-{}.json", p.demo_set, p.segmenter_key));
+        io::write_value(&file, &p.segmentation, None)?;
+    }
+    let sweep = f.sweep.as_ref().map(|s| SweepLabel {
+        param: s.param.clone(),
+        label: s.label.clone().unwrap_or_else(|| s.param.clone()),
+    });
+    let summary = report::write_outputs(&plan, &f.title, sweep.as_ref(), &outcome.units, out)?;
+    figure_two(&lab, exp, out);
+    Ok(Done {
+        summary,
+        units: outcome.units.len(),
+        computed: outcome.computed,
+    })
+}
+
+/// The demonstrations with the learned sub-goals (Figure 2), drawn by the
+/// domain, from the first demonstration set's Phase I result on disk.
+fn figure_two(lab: &lab::PaperLab, exp: &Experiment, out: &Path) {
+    let uses_tsc = exp
+        .file
+        .methods
+        .iter()
+        .any(|m| matches!(m, Method::SwirlMb | Method::SwirlMf));
+    let seg_file = out.join("phase1").join("set0-tsc.json");
+    let regions = if uses_tsc {
+        match io::read_value::<Segmentation>(&seg_file) {
+            Ok(s) => s.regions,
+            Err(_) => return,
+        }
+    } else {
+        vec![]
+    };
+    let demos: Vec<Trajectory> = match engine::Lab::demos(lab, 0) {
+        Ok(d) => d,
+        Err(_) => return,
+    };
+    let svg = lab.demo_domain().render_svg(&demos, &regions);
+    if let Err(e) = io::atomic_write(&out.join("domain.svg"), svg.as_bytes()) {
+        eprintln!("swirl: warning: {e}");
+    }
+}
+
+/// The Table 1 domains: (experiment name, column title, paper's numbers per
+/// row: Q-learning, MaxEnt-IRL, SWIRL (MF), SWIRL (MB) as (Max, AUC)).
+pub const TABLE1: [(&str, &str, [(f64, f64); 4]); 6] = [
+    (
+        "gridworld",
+        "GridWorld",
+        [
+            (0.984, 10.976),
+            (0.987, 299.556),
+            (1.830, 322.125),
+            (1.835, 514.113),
+        ],
+    ),
+    (
+        "gridworld2",
+        "GridWorld-2",
+        [
+            (0.861, 15.440),
+            (0.861, 16.956),
+            (1.764, 14.070),
+            (1.827, 28.632),
+        ],
+    ),
+    (
+        "two-bridges",
+        "Two-Bridges",
+        [
+            (1.090, 16.270),
+            (0.759, 16.270),
+            (1.751, 18.953),
+            (1.577, 17.141),
+        ],
+    ),
+    (
+        "pp-fo",
+        "PP(FO)",
+        [
+            (0.911, 109.76),
+            (0.950, 299.556),
+            (0.991, 164.127),
+            (0.965, 514.113),
+        ],
+    ),
+    (
+        "pp-po",
+        "PP(PO)",
+        [
+            (0.311, 27.419),
+            (0.444, 33.128),
+            (0.934, 123.115),
+            (0.958, 333.897),
+        ],
+    ),
+    (
+        "acrobot",
+        "Acrobot",
+        [
+            (0.944, 3.447),
+            (0.920, 44.111),
+            (0.906, 20.935),
+            (0.987, 65.512),
+        ],
+    ),
+];
+
+/// The rows of Table 1.
+pub const TABLE1_ROWS: [(&str, &str); 4] = [
+    ("q-learning", "Q-Learning"),
+    ("maxent-irl", "MaxEnt-IRL"),
+    ("swirl-mf", "SWIRL (MF)"),
+    ("swirl-mb", "SWIRL (MB)"),
+];
+
+fn table1(args: &Args) -> CliResult {
+    let root = args.out.clone().unwrap_or_else(|| PathBuf::from("results"));
+    let mut summaries = vec![];
+    for (name, _, _) in TABLE1 {
+        let path = resolve(name)?;
+        let exp = spec::load(&path, &overrides(args))?;
+        let out = root.join(if args.quick {
+            format!("{name}-quick")
+        } else {
+            name.to_string()
+        });
+        let start = std::time::Instant::now();
+        let done = run_experiment(&exp, &out, threads(args), !args.quiet)?;
+        if !args.quiet {
+            eprintln!(
+                "{name}: {} units ({} computed) in {:.1} s -> {}",
+                done.units,
+                done.computed,
+                start.elapsed().as_secs_f64(),
+                out.display()
+            );
+        }
+        summaries.push((exp, done.summary));
+    }
+    let text = table1_md(&summaries, args.quick);
+    let dir = root.join(if args.quick { "table1-quick" } else { "table1" });
+    io::atomic_write(&dir.join("table.md"), text.as_bytes())?;
+    let json: serde_json::Map<String, serde_json::Value> = summaries
+        .iter()
+        .map(|(e, s)| (e.name.clone(), serde_json::to_value(s).unwrap_or_default()))
+        .collect();
+    let mut j = serde_json::to_string_pretty(&json)?;
+    j.push('\n');
+    io::atomic_write(&dir.join("summary.json"), j.as_bytes())?;
+    if !args.quiet {
+        print!("{text}");
+        println!("\n-> {}", dir.display());
+    }
+    Ok(())
+}
+
+/// The combined Table 1 in the paper's layout, measured and as printed.
+pub fn table1_md(summaries: &[(Experiment, Summary)], quick: bool) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from("# Table 1: convergence rate (AUC) and max reward (Max)\n\n");
+    if quick {
+        s.push_str("**Quick run** (`--quick`): tiny budgets and 2 seeds, for a look only; these numbers say nothing about the paper's claims.\n\n");
+    }
+    s.push_str("Max is the best point of the seed's learning curve (mean true return of 10 greedy episodes), AUC the sum of its points; both are averaged over seeds. ");
+    s.push_str("Our AUC sums the evaluation points of the schedule below (the paper's 20 per budget); the paper does not say how many points its AUC sums, so compare AUC between methods, not across the two tables.\n\n");
+    let head = |s: &mut String| {
+        s.push_str("| |");
+        for (_, title, _) in TABLE1 {
+            let _ = write!(s, " {title} Max | {title} AUC |");
+        }
+        s.push_str("\n|---|");
+        for _ in TABLE1 {
+            s.push_str("---|---|");
+        }
+        s.push('\n');
+    };
+    s.push_str("## Measured (mean over seeds)\n\n");
+    head(&mut s);
+    for (key, label) in TABLE1_ROWS {
+        let _ = write!(s, "| {label} |");
+        for (name, _, _) in TABLE1 {
+            match summaries
+                .iter()
+                .find(|(e, _)| e.name == name)
+                .and_then(|(_, sm)| sm.methods.get(key))
+            {
+                Some(m) => {
+                    let _ = write!(
+                        s,
+                        " {} | {} |",
+                        report::fmt3(m.max.mean),
+                        report::fmt3(m.auc.mean)
+                    );
+                }
+                None => s.push_str(" - | - |"),
+            }
+        }
+        s.push('\n');
+    }
+    s.push_str("\n## The paper's Table 1\n\n");
+    head(&mut s);
+    for (row, (_, label)) in TABLE1_ROWS.iter().enumerate() {
+        let _ = write!(s, "| {label} |");
+        for (_, _, paper) in TABLE1 {
+            let _ = write!(s, " {} | {} |", paper[row].0, paper[row].1);
+        }
+        s.push('\n');
+    }
+    s.push_str("\n## Measured, with 95% intervals over seeds\n\n| domain | method | seeds | steps | Max | AUC | final success |\n|---|---|---|---|---|---|---|\n");
+    for (e, sm) in summaries {
+        for (key, label) in TABLE1_ROWS {
+            if let Some(m) = sm.methods.get(key) {
+                let _ = writeln!(
+                    s,
+                    "| {} | {label} | {} | {} | {} | {} | {} |",
+                    e.name,
+                    sm.seeds,
+                    sm.steps,
+                    m.max.show(),
+                    m.auc.show(),
+                    m.final_success.show()
+                );
+            }
+        }
+    }
+    s
 }

@@ -1,0 +1,261 @@
+//! The shipped [`Lab`]: the paper's domains (swirl-envs) and methods
+//! (swirl-segment, swirl-reward, swirl-policy) as an experiment file names them.
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use swirl_core::{
+    Env, Error, Model, NoSegments, Result, SingleSegment, TaskReward, Trajectory, io,
+};
+use swirl_envs::DomainConfig;
+use swirl_policy::{Kernel, QLearner, SvmLearner, SvmParams};
+use swirl_reward::{MaxEntLearner, QuadraticLearner};
+use swirl_segment::TscSegmenter;
+
+use super::engine::{Lab, Pipeline, Point};
+use super::spec::{Demonstrations, ExperimentFile, Method};
+
+/// Name of the sweep parameter that varies the number of demonstrations.
+pub const DEMO_SWEEP: &str = "demonstrations";
+
+/// The paper's lab for one experiment file.
+pub struct PaperLab {
+    file: ExperimentFile,
+    /// Directory relative paths of the file are resolved against.
+    base: PathBuf,
+    /// Per sweep point, the policy domain.
+    domains: Vec<DomainConfig>,
+    /// Per demonstration set, how many demonstrations it uses.
+    set_counts: Vec<usize>,
+    points: Vec<Point>,
+    all_demos: OnceLock<std::result::Result<Vec<Trajectory>, String>>,
+}
+
+/// A number as `DomainConfig::set` reads it.
+fn value_text(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v}")
+    }
+}
+
+impl PaperLab {
+    /// The lab of `file` (read from `path`).
+    pub fn new(file: ExperimentFile, path: &Path) -> Result<PaperLab> {
+        let src = path.display().to_string();
+        let base = path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
+        let max_count = match &file.demonstrations {
+            Demonstrations::Fixture { count, .. } => *count,
+            Demonstrations::Generate { count, .. } => Some(*count),
+        };
+        let mut domains = vec![];
+        let mut points = vec![];
+        let mut set_counts = vec![];
+        match &file.sweep {
+            None => {
+                domains.push(file.domain.clone());
+                points.push(Point {
+                    value: None,
+                    demo_set: 0,
+                });
+                set_counts.push(max_count.unwrap_or(usize::MAX));
+            }
+            Some(s) if s.param == DEMO_SWEEP => {
+                for (i, &v) in s.values.iter().enumerate() {
+                    let n = v as usize;
+                    if let Some(m) = max_count {
+                        if n > m {
+                            return Err(Error::input(
+                                &src,
+                                format!(
+                                    "the sweep asks for {n} demonstrations but `demonstrations.count` is {m}"
+                                ),
+                            ));
+                        }
+                    }
+                    domains.push(file.domain.clone());
+                    points.push(Point {
+                        value: Some(v),
+                        demo_set: i,
+                    });
+                    set_counts.push(n);
+                }
+            }
+            Some(s) => {
+                for &v in &s.values {
+                    let mut d = file.domain.clone();
+                    d.set(&s.param, &value_text(v)).map_err(|e| {
+                        Error::input(&src, format!("sweep of `{}` = {v}: {e}", s.param))
+                    })?;
+                    domains.push(d);
+                    points.push(Point {
+                        value: Some(v),
+                        demo_set: 0,
+                    });
+                }
+                set_counts.push(max_count.unwrap_or(usize::MAX));
+            }
+        }
+        for d in domains
+            .iter()
+            .chain(&file.reward_domain)
+            .chain(&file.demo_domain)
+        {
+            d.validate()
+                .map_err(|e| Error::input(&src, format!("domain `{}`: {e}", d.name())))?;
+        }
+        Ok(PaperLab {
+            file,
+            base,
+            domains,
+            set_counts,
+            points,
+            all_demos: OnceLock::new(),
+        })
+    }
+
+    /// The sweep points.
+    pub fn points(&self) -> Vec<Point> {
+        self.points.clone()
+    }
+
+    /// The domain the demonstrations come from.
+    pub fn demo_domain(&self) -> &DomainConfig {
+        self.file
+            .demo_domain
+            .as_ref()
+            .or(self.file.reward_domain.as_ref())
+            .unwrap_or(&self.file.domain)
+    }
+
+    fn reward_domain(&self) -> &DomainConfig {
+        self.file
+            .reward_domain
+            .as_ref()
+            .unwrap_or(&self.file.domain)
+    }
+
+    /// Every demonstration the experiment may use (loaded or generated once).
+    pub fn all_demos(&self) -> Result<Vec<Trajectory>> {
+        self.all_demos
+            .get_or_init(|| self.load_demos().map_err(|e| e.to_string()))
+            .clone()
+            .map_err(Error::Invalid)
+    }
+
+    fn load_demos(&self) -> Result<Vec<Trajectory>> {
+        match &self.file.demonstrations {
+            Demonstrations::Fixture { dir, count } => {
+                let p = self.base.join(dir);
+                let mut d = io::read_demos(&[p.clone()])?;
+                if let Some(n) = count {
+                    if d.len() < *n {
+                        return Err(Error::input(
+                            p.display().to_string(),
+                            format!("holds {} demonstrations, {n} wanted", d.len()),
+                        ));
+                    }
+                    d.truncate(*n);
+                }
+                Ok(d)
+            }
+            Demonstrations::Generate { seed, count } => {
+                Ok(self.demo_domain().demonstrate(*count, *seed)?)
+            }
+        }
+    }
+
+    fn q(&self) -> QLearner {
+        QLearner {
+            params: self.file.q.clone(),
+        }
+    }
+}
+
+impl Lab for PaperLab {
+    fn pipeline(&self, method: &str) -> Result<Pipeline> {
+        let m = Method::from_name(method)
+            .ok_or_else(|| Error::Invalid(format!("unknown method `{method}`")))?;
+        let f = &self.file;
+        let tsc = || -> Result<Box<dyn swirl_core::Segmenter>> {
+            Ok(Box::new(TscSegmenter::new(f.segment.clone())?))
+        };
+        Ok(match m {
+            Method::SwirlMb => Pipeline {
+                segmenter_key: "tsc".into(),
+                segmenter: tsc()?,
+                reward_learner: Box::new(MaxEntLearner::new(f.maxent.clone())?),
+                policy_learner: Box::new(self.q()),
+                needs_model: true,
+            },
+            Method::SwirlMf => Pipeline {
+                segmenter_key: "tsc".into(),
+                segmenter: tsc()?,
+                reward_learner: Box::new(QuadraticLearner::new(f.quadratic)?),
+                policy_learner: Box::new(self.q()),
+                needs_model: false,
+            },
+            Method::QLearning => Pipeline {
+                segmenter_key: "none".into(),
+                segmenter: Box::new(NoSegments),
+                reward_learner: Box::new(TaskReward),
+                policy_learner: Box::new(self.q()),
+                needs_model: false,
+            },
+            Method::MaxentIrl => Pipeline {
+                segmenter_key: "single".into(),
+                segmenter: Box::new(SingleSegment::default()),
+                reward_learner: Box::new(MaxEntLearner::new(f.maxent.clone())?),
+                policy_learner: Box::new(self.q()),
+                needs_model: true,
+            },
+            Method::Svm => Pipeline {
+                segmenter_key: "none".into(),
+                segmenter: Box::new(NoSegments),
+                reward_learner: Box::new(TaskReward),
+                policy_learner: Box::new(SvmLearner {
+                    params: f.svm.clone(),
+                }),
+                needs_model: false,
+            },
+            Method::SvmRbf => Pipeline {
+                segmenter_key: "none".into(),
+                segmenter: Box::new(NoSegments),
+                reward_learner: Box::new(TaskReward),
+                policy_learner: Box::new(SvmLearner {
+                    params: f.svm_rbf.clone().unwrap_or_else(|| SvmParams {
+                        kernel: Kernel::Rbf { gamma: None },
+                        ..f.svm.clone()
+                    }),
+                }),
+                needs_model: false,
+            },
+        })
+    }
+
+    fn demos(&self, set: usize) -> Result<Vec<Trajectory>> {
+        let mut d = self.all_demos()?;
+        let n = self.set_counts[set];
+        if n != usize::MAX {
+            if d.len() < n {
+                return Err(Error::Invalid(format!(
+                    "{n} demonstrations wanted, {} available",
+                    d.len()
+                )));
+            }
+            d.truncate(n);
+        }
+        Ok(d)
+    }
+
+    fn env(&self, point: usize) -> Result<Box<dyn Env>> {
+        Ok(self.domains[point].build_env()?)
+    }
+
+    fn model(&self) -> Result<Option<Box<dyn Model>>> {
+        Ok(self.reward_domain().build_model()?)
+    }
+}
