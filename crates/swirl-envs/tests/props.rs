@@ -1,0 +1,91 @@
+//! Property tests of every domain: reproducibility, bounds, determinism
+//! without noise, and PP-PO = PP-FO without the speed.
+use proptest::prelude::*;
+use swirl_core::Env;
+use swirl_envs::{DomainConfig, names};
+
+fn domain() -> impl Strategy<Value = &'static str> {
+    prop::sample::select(names().to_vec())
+}
+
+/// Run `actions` (taken modulo the action count) from `reset(Some(seed))`,
+/// resetting (stream continued) when an episode ends; returns all observations.
+fn run(env: &mut dyn Env, seed: u64, actions: &[usize]) -> Vec<f64> {
+    let mut out = env.reset(Some(seed)).to_vec();
+    for &a in actions {
+        let o = env.step(a % env.n_actions());
+        out.extend_from_slice(env.observation());
+        if o.terminated || o.truncated {
+            out.extend_from_slice(env.reset(None));
+        }
+    }
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn same_seed_same_trajectory(name in domain(), seed in any::<u64>(), actions in prop::collection::vec(0usize..9, 1..300)) {
+        let c = DomainConfig::from_name(name).unwrap();
+        let mut a = c.build_env().unwrap();
+        let mut b = c.build_env().unwrap();
+        prop_assert_eq!(run(a.as_mut(), seed, &actions), run(b.as_mut(), seed, &actions));
+        // A clone mid-episode continues identically.
+        let mut x = c.build_env().unwrap();
+        x.reset(Some(seed));
+        x.step(actions[0] % x.n_actions());
+        let mut y = x.clone_box();
+        for &k in &actions {
+            let (ox, oy) = (x.step(k % x.n_actions()), y.step(k % y.n_actions()));
+            prop_assert_eq!(ox, oy);
+            prop_assert_eq!(x.observation(), y.observation());
+            if ox.terminated || ox.truncated { break; }
+        }
+    }
+
+    #[test]
+    fn observations_stay_in_bounds(name in domain(), seed in any::<u64>(), actions in prop::collection::vec(0usize..9, 1..400)) {
+        let c = DomainConfig::from_name(name).unwrap();
+        let mut e = c.build_env().unwrap();
+        let bounds = e.obs_bounds();
+        prop_assert_eq!(bounds.len(), e.obs_dim());
+        prop_assert_eq!(e.obs_names().len(), e.obs_dim());
+        let obs = run(e.as_mut(), seed, &actions);
+        for row in obs.chunks(e.obs_dim()) {
+            for (v, (lo, hi)) in row.iter().zip(&bounds) {
+                prop_assert!(v.is_finite() && *v >= *lo && *v <= *hi, "{} {:?} outside {:?}", name, row, bounds);
+            }
+        }
+    }
+
+    #[test]
+    fn noise_off_is_deterministic(name in domain(), s1 in any::<u64>(), s2 in any::<u64>(), actions in prop::collection::vec(0usize..9, 1..200)) {
+        let mut c = DomainConfig::from_name(name).unwrap();
+        c.set("noise", "0").unwrap();
+        let mut a = c.build_env().unwrap();
+        let mut b = c.build_env().unwrap();
+        a.reset(Some(s1));
+        b.reset(Some(s2));
+        let start = a.state().to_vec();
+        b.set_state(&start).unwrap();
+        a.set_state(&start).unwrap();
+        for &k in &actions {
+            let (oa, ob) = (a.step(k % a.n_actions()), b.step(k % b.n_actions()));
+            prop_assert_eq!(oa, ob);
+            prop_assert_eq!(a.state(), b.state());
+            if oa.terminated || oa.truncated { break; }
+        }
+    }
+
+    #[test]
+    fn pp_po_observes_pp_fo_without_speed(seed in any::<u64>(), actions in prop::collection::vec(0usize..9, 1..250)) {
+        let mut fo = DomainConfig::from_name("pp-fo").unwrap().build_env().unwrap();
+        let mut po = DomainConfig::from_name("pp-po").unwrap().build_env().unwrap();
+        let a = run(fo.as_mut(), seed, &actions);
+        let b = run(po.as_mut(), seed, &actions);
+        let stripped: Vec<f64> = a.chunks(4).flat_map(|r| r[..3].to_vec()).collect();
+        prop_assert_eq!(stripped, b);
+        prop_assert_eq!(fo.state(), po.state());
+    }
+}
