@@ -249,6 +249,18 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_context: 5,
             ..d
         },
+        "-leader" => SegmentParams {
+            transition_leader_init: None,
+            ..d
+        },
+        "leader0.5" => SegmentParams {
+            transition_leader_init: Some(0.5),
+            ..d
+        },
+        "leader2" => SegmentParams {
+            transition_leader_init: Some(2.0),
+            ..d
+        },
         "minseg3" => SegmentParams {
             min_segment: 3,
             ..d
@@ -275,6 +287,29 @@ fn main() {
             v => names.push(v.to_string()),
         }
         i += 1;
+    }
+    if let Ok(sp) = std::env::var("EVAL_SPEEDS") {
+        let speeds: Vec<f64> = sp.split(',').map(|v| v.parse().unwrap()).collect();
+        let case = generate(&SyntheticSpec {
+            demos: speeds.len(),
+            subgoals: std::env::var("EVAL_K").map_or(3, |v| v.parse().unwrap()),
+            speeds: Some(speeds),
+            seed: std::env::var("EVAL_SEED").map_or(9, |v| v.parse().unwrap()),
+            time_warp: 0.3,
+            noise_columns: 1,
+            constant_columns: 1,
+            ..Default::default()
+        })
+        .unwrap();
+        let s = TscSegmenter::new(SegmentParams::default())
+            .unwrap()
+            .run(&as_dyn(&case.demos))
+            .unwrap();
+        println!(
+            "truth {:?}\nfound {:?}\n{}",
+            case.switches, s.transitions, s.diagnostics
+        );
+        return;
     }
     if names.is_empty() {
         names.push("default".into());
@@ -364,3 +399,7 @@ fn main() {
         );
     }
 }
+
+/// Debug helper: print a case's transitions and truth (`EVAL_SPEEDS=0.4,1,2.5`).
+#[allow(dead_code)]
+fn debug_speeds() {}

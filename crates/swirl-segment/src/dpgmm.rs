@@ -80,6 +80,12 @@ pub struct DpGmmParams {
     pub max_iter: usize,
     /// Lloyd iterations of the k-means initialization.
     pub kmeans_iter: usize,
+    /// Initialize by leader clustering at this radius instead of k-means++
+    /// with `T` centres: points visited in a seeded order join the nearest
+    /// leader within the radius or become leaders. Suits a few points whose
+    /// cluster scale is known (transition states); k-means++ with `T`
+    /// centres would start every point in its own component.
+    pub leader_radius: Option<f64>,
     /// Seed of the initialization.
     pub seed: u64,
 }
@@ -101,6 +107,7 @@ impl Default for DpGmmParams {
             tol: 1e-5,
             max_iter: 300,
             kmeans_iter: 10,
+            leader_radius: None,
             seed: 0,
         }
     }
@@ -290,7 +297,10 @@ impl DpGmm {
         let prior = Prior::new(p, &cov, d, nu0, m0)?;
 
         // Initialization: k-means++ and Lloyd, hard responsibilities.
-        let labels0 = kmeans(data, d, k, p.kmeans_iter, p.seed);
+        let labels0 = match p.leader_radius {
+            Some(r) => leader(data, d, k, r, p.seed),
+            None => kmeans(data, d, k, p.kmeans_iter, p.seed),
+        };
         let mut resp = vec![0.0; n * k];
         for (i, &l) in labels0.iter().enumerate() {
             resp[i * k + l] = 1.0;
@@ -923,6 +933,39 @@ pub fn kmeans(data: &[f64], d: usize, k: usize, iters: usize, seed: u64) -> Vec<
             break;
         }
         labels = new;
+    }
+    labels
+}
+
+/// Seeded leader clustering: labels in `0..min(k, leaders)`; once `k`
+/// leaders exist, points join the nearest one.
+pub fn leader(data: &[f64], d: usize, k: usize, radius: f64, seed: u64) -> Vec<usize> {
+    use rand::seq::SliceRandom;
+    let n = data.len() / d;
+    let mut order: Vec<usize> = (0..n).collect();
+    order.shuffle(&mut swirl_core::seed::rng(seed));
+    let row = |i: usize| &data[i * d..(i + 1) * d];
+    let r2 = radius * radius;
+    let mut leaders: Vec<usize> = Vec::new();
+    let mut labels = vec![0; n];
+    for &i in &order {
+        let mut best = (f64::INFINITY, 0);
+        for (c, &l) in leaders.iter().enumerate() {
+            let v: f64 = row(i)
+                .iter()
+                .zip(row(l))
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum();
+            if v < best.0 {
+                best = (v, c);
+            }
+        }
+        if best.0 <= r2 || leaders.len() >= k {
+            labels[i] = best.1;
+        } else {
+            labels[i] = leaders.len();
+            leaders.push(i);
+        }
     }
     labels
 }

@@ -165,6 +165,9 @@ pub struct SegmentParams {
     /// Prior mean precision `β₀` of the transition-state DP-GMM (small: the
     /// sub-goals may lie anywhere).
     pub transition_mean_precision: f64,
+    /// Initialize the transition-state DP-GMM by leader clustering at this
+    /// multiple of `transition_prior_sd` (`None`: k-means++ with `T` centres).
+    pub transition_leader_init: Option<f64>,
     /// Time split of state clusters.
     pub time_split: TimeSplit,
     /// Pruning fraction ρ: keep a cluster holding transitions of at least
@@ -221,6 +224,7 @@ impl Default for SegmentParams {
             transition_covariance: CovarianceType::Spherical,
             transition_prior_sd: 0.5,
             transition_mean_precision: 1e-3,
+            transition_leader_init: Some(1.0),
             time_split: TimeSplit::Revisit,
             prune: None,
             representative: true,
@@ -249,6 +253,7 @@ impl SegmentParams {
             merge: false,
             end_transitions: false,
             transition_covariance: CovarianceType::Full,
+            transition_leader_init: None,
             time_split: TimeSplit::Always,
             prune: Some(0.9),
             representative: false,

@@ -387,7 +387,12 @@ impl TscSegmenter {
         mean_precision: f64,
     ) -> Result<DpGmm> {
         let p = &self.params;
+        let leader_radius = match (prior_variance, p.transition_leader_init) {
+            (Some(v), Some(f)) => Some(f * v.sqrt()),
+            _ => None,
+        };
         DpGmm::new(DpGmmParams {
+            leader_radius,
             prior_variance,
             mean_precision,
             truncation,
@@ -682,6 +687,15 @@ impl TscSegmenter {
             keep
         });
         diag.insert("pruned".into(), json!(pruned));
+        // Every demonstration ends at the task's goal: when the end states
+        // were split into clusters that were all pruned, they form one.
+        if prm.end_transitions {
+            let is_end = |m: usize| trans[m].t + 1 == lens[trans[m].demo];
+            if !clusters.iter().any(|c| c.iter().any(|&m| is_end(m))) {
+                clusters.push((0..trans.len()).filter(|&m| is_end(m)).collect());
+                diag.insert("end_cluster_restored".into(), json!(true));
+            }
+        }
 
         // Per cluster: representatives (one per demo) and order.
         let mut pooled_mean = vec![0.0; p_all];

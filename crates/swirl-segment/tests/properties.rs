@@ -1,0 +1,169 @@
+//! Property tests of Phase I invariants on seeded synthetic demonstrations.
+use proptest::prelude::*;
+use swirl_core::{Demonstration, Trajectory, TransitionRegion, as_dyn};
+use swirl_segment::synthetic::{Dynamics, SyntheticSpec, generate};
+use swirl_segment::{SegmentParams, TscSegmenter};
+
+fn case(seed: u64, demos: usize, subgoals: usize, arc: bool, extra: bool) -> Vec<Trajectory> {
+    generate(&SyntheticSpec {
+        demos,
+        subgoals,
+        dynamics: if arc { Dynamics::Arc } else { Dynamics::Linear },
+        noise_columns: extra as usize,
+        constant_columns: extra as usize,
+        time_warp: 0.3,
+        seed,
+        ..Default::default()
+    })
+    .unwrap()
+    .demos
+}
+
+fn seg(seed: u64) -> TscSegmenter {
+    TscSegmenter::new(SegmentParams {
+        seed,
+        ..Default::default()
+    })
+    .unwrap()
+}
+
+const REGION_TOL: f64 = 1e-9;
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn same_seed_same_output(seed in 0u64..1000, n in 2usize..6, k in 2usize..4, arc in any::<bool>(), extra in any::<bool>()) {
+        let demos = case(seed, n, k, arc, extra);
+        let a = seg(seed).run(&as_dyn(&demos)).unwrap();
+        let b = seg(seed).run(&as_dyn(&demos)).unwrap();
+        prop_assert_eq!(a, b);
+    }
+
+    #[test]
+    fn transitions_inside_ordered_and_regions_ordered(seed in 0u64..1000, n in 1usize..6, k in 1usize..5, arc in any::<bool>(), extra in any::<bool>()) {
+        let demos = case(seed, n, k, arc, extra);
+        let s = seg(seed).run(&as_dyn(&demos)).unwrap();
+        s.check_against(&as_dyn(&demos)).unwrap();
+        prop_assert!(!s.regions.is_empty());
+        for (tr, d) in s.transitions.iter().zip(&demos) {
+            prop_assert_eq!(tr.len(), s.regions.len());
+            prop_assert!(tr.iter().all(|&t| t < d.len()));
+            prop_assert!(tr.windows(2).all(|w| w[0] <= w[1]));
+        }
+        // Regions are ordered by (median) time: their intervals' midpoints
+        // relative to the demonstrations never go backwards by much, and the
+        // per-demonstration times are ordered (checked above).
+        for w in s.regions.windows(2) {
+            let (a, b) = (w[0].time(), w[1].time());
+            prop_assert!(a[0] <= b[1], "region intervals out of order: {:?} then {:?}", a, b);
+        }
+    }
+
+    #[test]
+    fn permuting_demos_permutes_transitions(seed in 0u64..1000, n in 2usize..6, k in 2usize..4, arc in any::<bool>(), rot in 1usize..5) {
+        let demos = case(seed, n, k, arc, false);
+        let a = seg(seed).run(&as_dyn(&demos)).unwrap();
+        let r = rot % n;
+        let mut perm: Vec<usize> = (0..n).collect();
+        perm.rotate_left(r);
+        perm.swap(0, n - 1);
+        let shuffled: Vec<Trajectory> = perm.iter().map(|&i| demos[i].clone()).collect();
+        let b = seg(seed).run(&as_dyn(&shuffled)).unwrap();
+        prop_assert_eq!(&a.regions, &b.regions);
+        for (j, &i) in perm.iter().enumerate() {
+            prop_assert_eq!(&b.transitions[j], &a.transitions[i]);
+        }
+    }
+
+    #[test]
+    fn scaling_a_feature_changes_nothing_but_its_units(seed in 0u64..1000, n in 2usize..6, k in 2usize..4, col in 0usize..3, exp in -6i32..7) {
+        let demos = case(seed, n, k, false, true);
+        let factor = 2f64.powi(exp);
+        let p = demos[0].dim();
+        let col = col % p;
+        let scaled: Vec<Trajectory> = demos
+            .iter()
+            .map(|d| {
+                let data: Vec<f64> = d
+                    .data()
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| if i % p == col { v * factor } else { *v })
+                    .collect();
+                Trajectory::new(d.column_names().to_vec(), data, None).unwrap()
+            })
+            .collect();
+        let a = seg(seed).run(&as_dyn(&demos)).unwrap();
+        let b = seg(seed).run(&as_dyn(&scaled)).unwrap();
+        prop_assert_eq!(&a.transitions, &b.transitions);
+        prop_assert_eq!(a.regions.len(), b.regions.len());
+        for (ra, rb) in a.regions.iter().zip(&b.regions) {
+            for j in 0..p {
+                let f = if j == col { factor } else { 1.0 };
+                let (ma, mb) = (ra.center()[j], rb.center()[j]);
+                prop_assert!((ma * f - mb).abs() <= REGION_TOL * (1.0 + mb.abs()), "mean {} {} {}", j, ma, mb);
+            }
+            prop_assert_eq!(ra.time(), rb.time());
+        }
+    }
+}
+
+#[test]
+fn single_demo_and_very_different_lengths_work() {
+    let one = case(3, 1, 3, false, false);
+    let s = seg(0).run(&as_dyn(&one)).unwrap();
+    assert_eq!(s.len(), 3, "{:?}", s.transitions);
+    let demos = generate(&SyntheticSpec {
+        demos: 3,
+        subgoals: 3,
+        speeds: Some(vec![0.4, 1.0, 2.5]),
+        seed: 9,
+        ..Default::default()
+    })
+    .unwrap();
+    let lens: Vec<usize> = demos.demos.iter().map(|d| d.len()).collect();
+    assert!(
+        lens.iter().max().unwrap() > &(3 * lens.iter().min().unwrap()),
+        "{lens:?}"
+    );
+    let s = seg(0).run(&as_dyn(&demos.demos)).unwrap();
+    s.check_against(&as_dyn(&demos.demos)).unwrap();
+    // Every true sub-goal is found (a speed ratio of 6 may add a region:
+    // see docs/SEGMENTATION.md, "Limits").
+    let sc = swirl_segment::score::score(&s.transitions, &demos.switches, &lens);
+    assert!(s.len() >= 3, "{:?}", s.transitions);
+    assert!(sc.recall >= 0.75, "{sc:?}");
+}
+
+#[test]
+fn constant_columns_are_left_out_with_a_warning() {
+    let demos = case(5, 4, 3, false, true);
+    let s = seg(0).run(&as_dyn(&demos)).unwrap();
+    let w = s.diagnostics["warnings"].as_array().unwrap();
+    assert!(
+        w.iter()
+            .any(|m| m.as_str().unwrap().contains("`c0` is constant")),
+        "{w:?}"
+    );
+    assert_eq!(s.regions[0].dim(), demos[0].dim());
+}
+
+#[test]
+fn window_longer_than_a_demo_is_an_error_naming_it() {
+    let d = Trajectory::from_rows(1, vec![0.0, 1.0, 2.0], None)
+        .unwrap()
+        .with_source("short.csv");
+    let e = TscSegmenter::new(SegmentParams {
+        window: 5,
+        ..Default::default()
+    })
+    .unwrap()
+    .run(&as_dyn(&[d]))
+    .unwrap_err();
+    let msg = swirl_core::Error::from(e).to_string();
+    assert!(
+        msg.starts_with("short.csv: ") && msg.contains("window"),
+        "{msg}"
+    );
+}
