@@ -325,16 +325,24 @@ impl Policy for QPolicy {
     }
 }
 
-/// `q[a] = Σᵢ φᵢ·w[i·A + a]`.
+/// `q[a] = Σᵢ φᵢ·w[i·A + a]`. Each `q[a]` is summed in a register and
+/// stored once (zeroing `q` first costs a store-forwarding stall per step).
 #[inline]
 pub(crate) fn q_values(w: &[f64], f: &SparseFeatures, q: &mut [f64]) {
     let na = q.len();
-    q.iter_mut().for_each(|x| *x = 0.0);
-    for (&i, &v) in f.idx.iter().zip(&f.val) {
-        let row = &w[i as usize * na..i as usize * na + na];
+    if let ([i], [v]) = (f.idx.as_slice(), f.val.as_slice()) {
+        let row = &w[*i as usize * na..*i as usize * na + na];
         for a in 0..na {
-            q[a] += v * row[a];
+            q[a] = v * row[a];
         }
+        return;
+    }
+    for a in 0..na {
+        let mut s = 0.0;
+        for (&i, &v) in f.idx.iter().zip(&f.val) {
+            s += v * w[i as usize * na + a];
+        }
+        q[a] = s;
     }
 }
 
