@@ -128,7 +128,8 @@ proptest! {
     /// tabular learner unchanged: on a random 4-state MDP with a 1-segment
     /// reward sequence, plain and shaped Q-learning (2M steps each) pick the
     /// value-iteration optimal action in every (state, stage) whose optimal
-    /// action beats the runner-up by at least 0.3 in Q*.
+    /// action beats the runner-up by at least 0.3 in Q* (stage 1: the
+    /// states reachable from the region).
     #[test]
     fn shaping_preserves_the_greedy_policy(s in 0u64..1000) {
         let gamma = 0.9;
@@ -165,7 +166,23 @@ proptest! {
             }
             greedy.push(g);
         }
+        // Stage 1 only exists if some transition enters the region (state 1;
+        // a start there does not count), then in the states reachable from it.
+        let mut reach = [false; 4];
+        let entered = env.mdp.transitions.iter().flatten().any(|t| t.0 == 1 && t.1 > 0.0);
+        let mut todo = if entered { vec![1usize] } else { vec![] };
+        while let Some(x) = todo.pop() {
+            if !reach[x] {
+                reach[x] = true;
+                for a in 0..2 {
+                    todo.extend(env.mdp.transitions[x * 2 + a].iter().filter(|t| t.1 > 0.0).map(|t| t.0));
+                }
+            }
+        }
         for (st, x, a) in greedy[0].iter().chain(&greedy[1]).copied() {
+            if st == 1 && !reach[x] {
+                continue;
+            }
             let q = &q_star[x * 2..x * 2 + 2];
             let best = argmax_first(q);
             if (q[0] - q[1]).abs() >= 0.3 {
