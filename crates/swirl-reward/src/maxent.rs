@@ -286,53 +286,86 @@ pub fn soft_backward_into(
     out.n_actions = na;
     out.values.resize(horizon * ns, 0.0);
     out.policy.resize(horizon * ns * na, 0.0);
-    let mut q = vec![0.0; na];
     for k in 1..=horizon {
         let (done, rest) = out.values.split_at_mut((k - 1) * ns);
         let prev: &[f64] = if k == 1 { &[] } else { &done[(k - 2) * ns..] };
         let cur = &mut rest[..ns];
         let pol = &mut out.policy[(k - 1) * ns * na..k * ns * na];
-        for s in 0..ns {
-            let mut m = f64::NEG_INFINITY;
-            for a in 0..na {
-                let sa = s * na + a;
-                let mut v = reward_sa[sa];
-                if k > 1 {
-                    let (next, prob) = dynamics.row(sa);
-                    let mut ev = 0.0;
-                    for (&n, &p) in next.iter().zip(prob) {
-                        ev += p * prev[n as usize];
-                    }
-                    v += ev;
+        // Q_k(s, a) = r(s, a) + E[V_{k-1}(s')], written into the policy slice.
+        if k == 1 {
+            pol.copy_from_slice(reward_sa);
+        } else {
+            for (sa, q) in pol.iter_mut().enumerate() {
+                let (next, prob) = dynamics.row(sa);
+                let mut ev = 0.0;
+                for (&n, &p) in next.iter().zip(prob) {
+                    ev += p * prev[n as usize];
                 }
-                q[a] = v;
-                if v > m {
-                    m = v;
-                }
+                *q = reward_sa[sa] + ev;
             }
-            let p = &mut pol[s * na..(s + 1) * na];
+        }
+        // Guarded log-sum-exp over actions: subtract the maximum, exponentiate
+        // (one flat, vectorizable loop), normalise.
+        for s in 0..ns {
+            let q = &mut pol[s * na..(s + 1) * na];
+            let m = q.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
             if m.is_finite() {
-                let mut z = 0.0;
-                for a in 0..na {
-                    let e = (q[a] - m).exp();
-                    p[a] = e;
-                    z += e;
-                }
-                let inv = 1.0 / z;
-                p.iter_mut().for_each(|x| *x *= inv);
-                cur[s] = m + z.ln();
+                q.iter_mut().for_each(|v| *v -= m);
+                cur[s] = m;
             } else {
-                // All actions at −∞ (or a NaN reward): keep the policy a
+                // All actions at −∞, or +∞ / NaN rewards: keep the policy a
                 // distribution and let the value carry the problem.
-                p.iter_mut().for_each(|x| *x = 1.0 / na as f64);
                 cur[s] = if q.iter().any(|x| x.is_nan()) {
                     f64::NAN
                 } else {
                     m
                 };
+                q.iter_mut().for_each(|v| *v = 0.0);
+            }
+        }
+        pol.iter_mut().for_each(|v| *v = exp_nonpositive(*v));
+        for s in 0..ns {
+            let p = &mut pol[s * na..(s + 1) * na];
+            let z: f64 = p.iter().sum();
+            let inv = 1.0 / z;
+            p.iter_mut().for_each(|x| *x *= inv);
+            if cur[s].is_finite() {
+                cur[s] += z.ln();
             }
         }
     }
+}
+
+/// `exp(x)` for `x ≤ 0` (arguments below −708 give `exp(−708) ≈ 3e−308`),
+/// relative error below 1e-15: `x = k ln 2 + r` with `|r| ≤ ln2/2`, a
+/// degree-13 Taylor polynomial of `e^r`, and `2^k` built from its exponent
+/// bits. Branch-free so the loop over a whole step vectorizes; the log-sum-exp
+/// only ever exponentiates `q − max q ≤ 0`.
+#[inline(always)]
+fn exp_nonpositive(x: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_0e-10;
+    let x = x.clamp(-708.0, 0.0);
+    let t = x * std::f64::consts::LOG2_E + MAGIC;
+    let kf = t - MAGIC;
+    let r = (x - kf * LN2_HI) - kf * LN2_LO;
+    let mut p = 1.0 / 6_227_020_800.0;
+    p = p * r + 1.0 / 479_001_600.0;
+    p = p * r + 1.0 / 39_916_800.0;
+    p = p * r + 1.0 / 3_628_800.0;
+    p = p * r + 1.0 / 362_880.0;
+    p = p * r + 1.0 / 40_320.0;
+    p = p * r + 1.0 / 5_040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    let k = t.to_bits().wrapping_sub(MAGIC.to_bits()) as i64;
+    p * f64::from_bits(((k + 1023) as u64) << 52)
 }
 
 /// The start of one group of demonstrations: their length and the start
@@ -879,4 +912,23 @@ impl<'a> MaxEntProblem<'a> {
 
 fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::exp_nonpositive;
+
+    #[test]
+    fn fast_exp_matches_std_exp() {
+        let mut worst = 0.0f64;
+        for i in 0..=200_000 {
+            let x = -(i as f64) * 3.5e-3;
+            let (a, b) = (exp_nonpositive(x), x.exp());
+            worst = worst.max(((a - b) / b).abs());
+        }
+        assert!(worst < 2e-15, "worst relative error {worst:e}");
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        assert!(exp_nonpositive(-1e6) < 1e-300 && exp_nonpositive(-1e6) > 0.0);
+        assert!(exp_nonpositive(f64::NEG_INFINITY) >= 0.0);
+    }
 }
