@@ -54,7 +54,7 @@ impl Default for GridParams {
     fn default() -> Self {
         GridParams {
             resolution: Vec::new(),
-            cells: 6,
+            cells: 5,
             samples_per_cell: 8,
             seed: 0,
             max_cells: 20_000,

@@ -17,14 +17,15 @@ pub struct MaxEntParams {
     pub features: FeatureKind,
     /// Optimizer (default L-BFGS with memory 10).
     pub optimizer: Optimizer,
-    /// Stop when the per-step feature mismatch `‖f̄ − E[f] − λθ‖_∞ / T̄` is
+    /// Stop when the per-step feature mismatch `‖(f̄ − E[f])/T̄ − λθ‖_∞` is
     /// at most this (default 1e-4).
     pub tolerance: f64,
     /// Iteration cap (default 500).
     pub max_iters: usize,
-    /// L2 penalty λ on θ (default 1e-3): keeps θ finite when the
-    /// demonstrations' feature counts lie on the edge of what the model can
-    /// produce (e.g. every demonstration takes the one shortest path).
+    /// Per-step L2 penalty λ on θ (default 1e-2): keeps θ finite and of a
+    /// usable scale when the demonstrations' feature counts lie on (or
+    /// beyond, after discretization) the edge of what the model can produce,
+    /// e.g. when every demonstration takes the one shortest path.
     pub l2: f64,
     /// Discretization of continuous domains (ignored when the model is tabular).
     pub grid: GridParams,

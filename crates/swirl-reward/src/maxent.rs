@@ -28,16 +28,18 @@
 //!   Visitation is summed over time (never normalised per step), so the
 //!   state occupancy of one demonstration sums to its length.
 //! - **Objective**: the dual of the maximum causal entropy problem,
-//!   `L(θ) = θᵀ f̄ − Σ_i w_i Σ_s p_i(s) V_{L_i}(s) − (λ/2)‖θ‖²`, with `f̄`
-//!   the mean empirical feature counts and `p_i` the start distribution of
-//!   demonstration `i` (weight `w_i = 1/N`). It is concave; its gradient is
-//!   `f̄ − E_θ[f] − λθ`, empirical minus expected feature counts.
+//!   `L(θ) = θᵀ f̄ − Σ_i w_i Σ_s p_i(s) V_{L_i}(s) − (λ T̄/2)‖θ‖²`, with `f̄`
+//!   the mean empirical feature counts, `p_i` the start distribution of
+//!   demonstration `i` (weight `w_i = 1/N`) and `T̄` the mean demonstration
+//!   length (so λ is in per-step feature units, whatever the horizon). It is
+//!   concave; its gradient is `f̄ − E_θ[f] − λT̄θ`, empirical minus expected
+//!   feature counts (minus the penalty).
 //! - **Optimizer** ([`Optimizer`]): L-BFGS (default, memory 10) with an
 //!   Armijo backtracking line search on `L`, or plain gradient ascent with a
 //!   fixed step (what most public implementations do; kept for comparison
 //!   and benchmarks).
 //! - **Stopping rule**: stop when the per-step feature mismatch
-//!   `‖f̄ − E_θ[f] − λθ‖_∞ / T̄ ≤ tolerance` (`T̄` the mean demonstration
+//!   `‖(f̄ − E_θ[f])/T̄ − λθ‖_∞ ≤ tolerance` (`T̄` the mean demonstration
 //!   length), or after `max_iters` iterations (then `converged = false`).
 use std::collections::VecDeque;
 
@@ -514,7 +516,7 @@ pub struct FitOptions {
     pub tolerance: f64,
     /// Iteration cap.
     pub max_iters: usize,
-    /// L2 penalty λ on θ.
+    /// L2 penalty λ on θ, per step: the objective subtracts `λ T̄ ‖θ‖²/2`.
     pub l2: f64,
 }
 
@@ -524,7 +526,7 @@ impl Default for FitOptions {
             optimizer: Optimizer::default(),
             tolerance: 1e-4,
             max_iters: 500,
-            l2: 1e-3,
+            l2: 1e-2,
         }
     }
 }
@@ -562,7 +564,7 @@ pub struct MaxEntFit {
     pub iterations: usize,
     /// Whether the stopping tolerance was reached.
     pub converged: bool,
-    /// Final per-step mismatch `‖f̄ − E_θ[f] − λθ‖_∞ / T̄`.
+    /// Final per-step mismatch `‖(f̄ − E_θ[f])/T̄ − λθ‖_∞`.
     pub gap: f64,
     /// Final objective `L(θ)`.
     pub objective: f64,
@@ -747,7 +749,7 @@ impl<'a> MaxEntProblem<'a> {
     ) -> f64 {
         self.features.reward(theta, rbuf);
         soft_backward_into(self.dynamics, rbuf, self.horizon, pol);
-        let mut v = dot(theta, &self.empirical) - 0.5 * l2 * dot(theta, theta);
+        let mut v = dot(theta, &self.empirical) - 0.5 * l2 * self.mean_length * dot(theta, theta);
         for st in &self.starts {
             for &(s, w) in &st.mass {
                 if w != 0.0 {
@@ -758,19 +760,25 @@ impl<'a> MaxEntProblem<'a> {
         v
     }
 
-    /// The objective `L(θ)` (log-likelihood dual, with the L2 penalty `l2`).
+    /// The objective `L(θ)` (log-likelihood dual, with the per-step L2 penalty `l2`).
     pub fn objective(&self, theta: &[f64], l2: f64) -> f64 {
         let mut r = Vec::new();
         let mut pol = SoftPolicy::default();
         self.objective_into(theta, l2, &mut r, &mut pol)
     }
 
-    /// Gradient of the objective: `f̄ − E_θ[f] − l2·θ`.
+    /// Gradient of the objective: `f̄ − E_θ[f] − l2·T̄·θ`.
     pub fn gradient(&self, theta: &[f64], l2: f64) -> Vec<f64> {
         let e = self.expected_counts(theta);
+        let l2 = l2 * self.mean_length;
         (0..theta.len())
             .map(|i| self.empirical[i] - e[i] - l2 * theta[i])
             .collect()
+    }
+
+    /// Mean demonstration length `T̄`.
+    pub fn mean_length(&self) -> f64 {
+        self.mean_length
     }
 
     /// Fit θ from `theta0` (zeros when `None`).
@@ -789,6 +797,7 @@ impl<'a> MaxEntProblem<'a> {
         };
         let l2 = options.l2;
         let scale = self.mean_length.max(1.0);
+        let l2_counts = l2 * self.mean_length;
         let mut rbuf = Vec::new();
         let mut pol = SoftPolicy::default();
         let mut trial = SoftPolicy::default();
@@ -796,7 +805,7 @@ impl<'a> MaxEntProblem<'a> {
         let mut expected = self.expected_with(&pol);
         let grad = |x: &[f64], e: &[f64]| -> Vec<f64> {
             (0..k)
-                .map(|i| self.empirical[i] - e[i] - l2 * x[i])
+                .map(|i| self.empirical[i] - e[i] - l2_counts * x[i])
                 .collect::<Vec<f64>>()
         };
         let mut g = grad(&x, &expected);
