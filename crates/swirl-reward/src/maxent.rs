@@ -57,6 +57,11 @@ pub struct Dynamics {
     row_ptr: Vec<usize>,
     next: Vec<u32>,
     prob: Vec<f64>,
+    // The transpose: for each successor state, the (state·|A| + action) rows
+    // leading to it, so the forward pass gathers instead of scattering.
+    in_ptr: Vec<usize>,
+    in_sa: Vec<u32>,
+    in_prob: Vec<f64>,
 }
 
 impl Dynamics {
@@ -84,12 +89,39 @@ impl Dynamics {
             }
             row_ptr.push(next.len());
         }
+        if mdp.transitions.len() > u32::MAX as usize {
+            return Err(RewardError::Invalid(
+                "the model has too many state-action pairs".into(),
+            ));
+        }
+        let ns = mdp.n_states;
+        let mut in_ptr = vec![0usize; ns + 1];
+        for &n in &next {
+            in_ptr[n as usize + 1] += 1;
+        }
+        for i in 0..ns {
+            in_ptr[i + 1] += in_ptr[i];
+        }
+        let mut fill = in_ptr.clone();
+        let mut in_sa = vec![0u32; next.len()];
+        let mut in_prob = vec![0.0; next.len()];
+        for sa in 0..mdp.transitions.len() {
+            for i in row_ptr[sa]..row_ptr[sa + 1] {
+                let n = next[i] as usize;
+                in_sa[fill[n]] = sa as u32;
+                in_prob[fill[n]] = prob[i];
+                fill[n] += 1;
+            }
+        }
         Ok(Dynamics {
             n_states: mdp.n_states,
             n_actions: mdp.n_actions,
             row_ptr,
             next,
             prob,
+            in_ptr,
+            in_sa,
+            in_prob,
         })
     }
 
@@ -288,6 +320,7 @@ pub fn soft_backward_into(
     out.n_actions = na;
     out.values.resize(horizon * ns, 0.0);
     out.policy.resize(horizon * ns * na, 0.0);
+    let mut zs = vec![0.0; ns];
     for k in 1..=horizon {
         let (done, rest) = out.values.split_at_mut((k - 1) * ns);
         let prev: &[f64] = if k == 1 { &[] } else { &done[(k - 2) * ns..] };
@@ -297,13 +330,17 @@ pub fn soft_backward_into(
         if k == 1 {
             pol.copy_from_slice(reward_sa);
         } else {
-            for (sa, q) in pol.iter_mut().enumerate() {
-                let (next, prob) = dynamics.row(sa);
+            let (next, prob) = (&dynamics.next[..], &dynamics.prob[..]);
+            for ((q, w), &r) in pol
+                .iter_mut()
+                .zip(dynamics.row_ptr.windows(2))
+                .zip(reward_sa)
+            {
                 let mut ev = 0.0;
-                for (&n, &p) in next.iter().zip(prob) {
+                for (&n, &p) in next[w[0]..w[1]].iter().zip(&prob[w[0]..w[1]]) {
                     ev += p * prev[n as usize];
                 }
-                *q = reward_sa[sa] + ev;
+                *q = r + ev;
             }
         }
         // Guarded log-sum-exp over actions: subtract the maximum, exponentiate
@@ -326,21 +363,22 @@ pub fn soft_backward_into(
             }
         }
         pol.iter_mut().for_each(|v| *v = exp_nonpositive(*v));
-        for s in 0..ns {
-            let p = &mut pol[s * na..(s + 1) * na];
-            let z: f64 = p.iter().sum();
-            let inv = 1.0 / z;
+        for (p, z) in pol.chunks_exact_mut(na).zip(zs.iter_mut()) {
+            let sum: f64 = p.iter().sum();
+            let inv = 1.0 / sum;
             p.iter_mut().for_each(|x| *x *= inv);
-            if cur[s].is_finite() {
-                cur[s] += z.ln();
-            }
+            *z = sum;
+        }
+        // z ∈ [1, |A|]: V = max + ln z, on finite maxima only.
+        for (v, &z) in cur.iter_mut().zip(zs.iter()) {
+            *v += ln_at_least_one(z);
         }
     }
 }
 
 /// `exp(x)` for `x ≤ 0` (arguments below −708 give `exp(−708) ≈ 3e−308`),
-/// relative error below 1e-15: `x = k ln 2 + r` with `|r| ≤ ln2/2`, a
-/// degree-13 Taylor polynomial of `e^r`, and `2^k` built from its exponent
+/// relative error below 1e-14: `x = k ln 2 + r` with `|r| ≤ ln2/2`, a
+/// degree-11 Taylor polynomial of `e^r`, and `2^k` built from its exponent
 /// bits. Branch-free so the loop over a whole step vectorizes; the log-sum-exp
 /// only ever exponentiates `q − max q ≤ 0`.
 #[inline(always)]
@@ -352,9 +390,7 @@ fn exp_nonpositive(x: f64) -> f64 {
     let t = x * std::f64::consts::LOG2_E + MAGIC;
     let kf = t - MAGIC;
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
-    let mut p = 1.0 / 6_227_020_800.0;
-    p = p * r + 1.0 / 479_001_600.0;
-    p = p * r + 1.0 / 39_916_800.0;
+    let mut p = 1.0 / 39_916_800.0;
     p = p * r + 1.0 / 3_628_800.0;
     p = p * r + 1.0 / 362_880.0;
     p = p * r + 1.0 / 40_320.0;
@@ -412,6 +448,7 @@ pub fn occupancy(
     };
     let mut cur = vec![0.0; ns];
     let mut nxt = vec![0.0; ns];
+    let mut w = vec![0.0; ns * na];
     for k in (1..=horizon).rev() {
         for st in starts.iter().filter(|s| s.length == k) {
             for &(s, w) in &st.mass {
@@ -419,28 +456,31 @@ pub fn occupancy(
             }
         }
         let pol = &policy.policy[(k - 1) * ns * na..k * ns * na];
-        for s in 0..ns {
-            let m = cur[s];
-            if m == 0.0 {
-                continue;
-            }
-            occ.states[s] += m;
-            let p = &pol[s * na..(s + 1) * na];
+        for (o, &m) in occ.states.iter_mut().zip(&cur) {
+            *o += m;
+        }
+        // Mass on every state-action pair: D_k(s) π_k(a|s).
+        for (s, &m) in cur.iter().enumerate() {
             for a in 0..na {
-                let w = m * p[a];
-                if state_actions {
-                    occ.state_actions[s * na + a] += w;
+                w[s * na + a] = m * pol[s * na + a];
+            }
+        }
+        if state_actions {
+            for (o, &x) in occ.state_actions.iter_mut().zip(&w) {
+                *o += x;
+            }
+        }
+        if k > 1 {
+            let (src, prob) = (&dynamics.in_sa[..], &dynamics.in_prob[..]);
+            for (v, r) in nxt.iter_mut().zip(dynamics.in_ptr.windows(2)) {
+                let mut acc = 0.0;
+                for (&sa, &q) in src[r[0]..r[1]].iter().zip(&prob[r[0]..r[1]]) {
+                    acc += q * w[sa as usize];
                 }
-                if k > 1 {
-                    let (next, prob) = dynamics.row(s * na + a);
-                    for (&n, &q) in next.iter().zip(prob) {
-                        nxt[n as usize] += w * q;
-                    }
-                }
+                *v = acc;
             }
         }
         std::mem::swap(&mut cur, &mut nxt);
-        nxt.iter_mut().for_each(|v| *v = 0.0);
     }
     occ
 }
@@ -923,9 +963,53 @@ fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
 
+/// `ln z` for finite `z ≥ 1` (relative error below 1e-15; `z = 2^e m` with
+/// `m ∈ [√½, √2)`, then `ln m = 2 atanh((m−1)/(m+1))` by its series to the
+/// 21st power). Branch-free so a whole step's values vectorize.
+#[inline(always)]
+fn ln_at_least_one(z: f64) -> f64 {
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_0e-10;
+    let bits = z.to_bits();
+    let mut e = ((bits >> 52) & 0x7ff) as f64 - 1023.0;
+    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    let big = m > std::f64::consts::SQRT_2;
+    m = if big { 0.5 * m } else { m };
+    e += if big { 1.0 } else { 0.0 };
+    let u = (m - 1.0) / (m + 1.0);
+    let u2 = u * u;
+    let mut p = 1.0 / 21.0;
+    p = p * u2 + 1.0 / 19.0;
+    p = p * u2 + 1.0 / 17.0;
+    p = p * u2 + 1.0 / 15.0;
+    p = p * u2 + 1.0 / 13.0;
+    p = p * u2 + 1.0 / 11.0;
+    p = p * u2 + 1.0 / 9.0;
+    p = p * u2 + 1.0 / 7.0;
+    p = p * u2 + 1.0 / 5.0;
+    p = p * u2 + 1.0 / 3.0;
+    p = p * u2 + 1.0;
+    e * LN2_HI + (2.0 * u * p + e * LN2_LO)
+}
+
 #[cfg(test)]
 mod tests {
-    use super::exp_nonpositive;
+    use super::{exp_nonpositive, ln_at_least_one};
+
+    #[test]
+    fn fast_ln_matches_std_ln() {
+        let mut worst = 0.0f64;
+        for i in 0..=200_000 {
+            let z = 1.0 + i as f64 * 5e-4;
+            let (a, b) = (ln_at_least_one(z), z.ln());
+            worst = worst.max((a - b).abs() / b.max(1e-300));
+        }
+        for z in [1e3, 1e10, 1e100, 1e300] {
+            assert!((ln_at_least_one(z) - z.ln()).abs() < 1e-14 * z.ln());
+        }
+        assert!(worst < 2e-15, "worst relative error {worst:e}");
+        assert_eq!(ln_at_least_one(1.0), 0.0);
+    }
 
     #[test]
     fn fast_exp_matches_std_exp() {
@@ -935,7 +1019,7 @@ mod tests {
             let (a, b) = (exp_nonpositive(x), x.exp());
             worst = worst.max(((a - b) / b).abs());
         }
-        assert!(worst < 2e-15, "worst relative error {worst:e}");
+        assert!(worst < 1e-14, "worst relative error {worst:e}");
         assert_eq!(exp_nonpositive(0.0), 1.0);
         assert!(exp_nonpositive(-1e6) < 1e-300 && exp_nonpositive(-1e6) > 0.0);
         assert!(exp_nonpositive(f64::NEG_INFINITY) >= 0.0);
