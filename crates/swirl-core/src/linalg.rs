@@ -105,8 +105,13 @@ impl Cholesky {
     /// Squared Mahalanobis norm `dᵀ A⁻¹ d`.
     pub fn mahalanobis_sq(&self, d: &[f64]) -> f64 {
         let mut y = d.to_vec();
-        self.solve_lower_in_place(&mut y);
-        y.iter().map(|v| v * v).sum()
+        self.mahalanobis_sq_in_place(&mut y)
+    }
+
+    /// Squared Mahalanobis norm `dᵀ A⁻¹ d`, overwriting `d` (no allocation).
+    pub fn mahalanobis_sq_in_place(&self, d: &mut [f64]) -> f64 {
+        self.solve_lower_in_place(d);
+        d.iter().map(|v| v * v).sum()
     }
 
     /// `A⁻¹`, row-major.

@@ -181,8 +181,20 @@ impl TransitionRegion for EllipsoidRegion {
         &self.mean
     }
     fn distance(&self, x: &[f64]) -> f64 {
-        let d: Vec<f64> = x.iter().zip(&self.mean).map(|(a, b)| a - b).collect();
-        self.chol.mahalanobis_sq(&d)
+        // Stack buffer for the usual small dimensions: this runs once per
+        // learning step in Phase III.
+        const STACK: usize = 16;
+        let d = self.mean.len();
+        if d <= STACK {
+            let mut buf = [0.0; STACK];
+            for i in 0..d {
+                buf[i] = x[i] - self.mean[i];
+            }
+            self.chol.mahalanobis_sq_in_place(&mut buf[..d])
+        } else {
+            let mut diff: Vec<f64> = x.iter().zip(&self.mean).map(|(a, b)| a - b).collect();
+            self.chol.mahalanobis_sq_in_place(&mut diff)
+        }
     }
     fn contains(&self, x: &[f64]) -> bool {
         self.distance(x) <= self.threshold
