@@ -17,7 +17,8 @@ state after the last action included); the counts here use the first
 `horizon` rows, the states that earn reward, which is the convention of the
 Rust code, so the final theta of both can be compared.
 
-Usage: python tools/bench_reward.py [--impl imitation|numpy] [--repeats 5]
+Usage: OPENBLAS_NUM_THREADS=1 python tools/bench_reward.py [--impl imitation|numpy] [--repeats 5]
+(one BLAS thread: the Rust code is single-threaded)
 """
 import argparse
 import time
@@ -87,17 +88,19 @@ def main():
     goal, w = np.array([8.0, 3.0]), 0.8
     truth = np.concatenate([2 * w * (goal - center) / scale, [-w, -w]])
     emp = phi.T @ passes(env, phi @ truth)
-    times = []
+    times, cpu = [], []
     for _ in range(args.repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         theta = np.zeros(4)
         for _ in range(STEPS):
             exp = phi.T @ passes(env, phi @ theta)
             theta = theta + LR * (emp - exp)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     grad = emp - phi.T @ passes(env, phi @ theta)
     print(f"impl={args.impl} 200 gradient steps: best {min(times)*1e3:.1f} ms, "
-          f"median {sorted(times)[len(times)//2]*1e3:.1f} ms over {args.repeats} runs")
+          f"median {sorted(times)[len(times)//2]*1e3:.1f} ms over {args.repeats} runs; "
+          f"CPU time best {min(cpu)*1e3:.1f} ms")
     print("theta =", np.array2string(theta, precision=12, separator=", "))
     print("gap =", np.abs(grad).max() / H)
     print("empirical =", np.array2string(emp, precision=12, separator=", "))
