@@ -143,6 +143,23 @@ pub struct PhaseOne {
     pub segmenter_key: String,
 }
 
+/// Run `f`, turning a panic inside a phase into an error `"{what} panicked: .."`
+/// (a phase crate's bug then ends the run with one line, not a backtrace
+/// from a worker thread); `f`'s own errors are prefixed with `what`.
+fn guarded<T>(what: &dyn Fn() -> String, f: impl FnOnce() -> Result<T>) -> Result<T> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(r) => r.map_err(|e| Error::Invalid(format!("{}: {e}", what()))),
+        Err(payload) => {
+            let msg = payload
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(Error::Invalid(format!("{} panicked: {msg}", what())))
+        }
+    }
+}
+
 /// The seed of a unit: depends only on what the unit is.
 pub fn unit_seed(base: u64, method: &str, seed_index: usize, point: usize) -> u64 {
     seed::derive(
@@ -372,12 +389,8 @@ fn compute(lab: &dyn Lab, plan: &Plan, out: &Path, pending: &[UnitKey]) -> Resul
         .par_iter()
         .map(|((s, key), m)| {
             let d = as_dyn(&demos[s]);
-            pipelines[*m].segmenter.segment(&d).map_err(|e| {
-                Error::Invalid(format!(
-                    "{}: Phase I ({key}, demonstration set {s}): {e}",
-                    plan.name
-                ))
-            })
+            let what = || format!("{}: Phase I ({key}, demonstration set {s})", plan.name);
+            guarded(&what, || pipelines[*m].segmenter.segment(&d))
         })
         .collect::<Result<_>>()?;
     let seg_of: HashMap<(usize, String), &Segmentation> = seg_jobs
@@ -408,16 +421,14 @@ fn compute(lab: &dyn Lab, plan: &Plan, out: &Path, pending: &[UnitKey]) -> Resul
             } else {
                 None
             };
-            let rewards = p
-                .reward_learner
-                .learn(&dd, &pseg, model)
-                .map_err(|e| {
-                    Error::Invalid(format!(
-                        "{}: Phase II ({}, demonstration set {s}): {e}",
-                        plan.name, plan.methods[m]
-                    ))
-                })?
-                .map(Arc::from);
+            let what = || {
+                format!(
+                    "{}: Phase II ({}, demonstration set {s})",
+                    plan.name, plan.methods[m]
+                )
+            };
+            let rewards =
+                guarded(&what, || p.reward_learner.learn(&dd, &pseg, model))?.map(Arc::from);
             let segments = rewards.as_ref().map_or(0, |r: &Arc<dyn RewardSeq>| r.len());
             Ok(Prepared {
                 demos: pd,
@@ -438,7 +449,13 @@ fn compute(lab: &dyn Lab, plan: &Plan, out: &Path, pending: &[UnitKey]) -> Resul
             if failed.load(Ordering::Relaxed) {
                 return Ok(());
             }
-            let r = run_unit(lab, plan, out, &pipelines, &prep_of, k);
+            let what = || {
+                format!(
+                    "{}: {}, seed {}, point {}",
+                    plan.name, plan.methods[k.method], k.seed_index, k.point
+                )
+            };
+            let r = guarded(&what, || run_unit(lab, plan, out, &pipelines, &prep_of, k));
             if r.is_err() {
                 failed.store(true, Ordering::Relaxed);
             }
@@ -482,24 +499,15 @@ fn run_unit(
         budget: plan.budget,
         seed,
     };
-    let context = |e: Error| {
-        Error::Invalid(format!(
-            "{}: {method}, seed {}, point {}: {e}",
-            plan.name, k.seed_index, k.point
-        ))
-    };
     let mut trained = pipelines[k.method]
         .policy_learner
-        .learn(env.as_mut(), &task)
-        .map_err(context)?;
-    let metrics = lab
-        .unit_metrics(
-            k.point,
-            env.as_mut(),
-            trained.policy.as_mut(),
-            seed::derive_str(seed, "metrics"),
-        )
-        .map_err(context)?;
+        .learn(env.as_mut(), &task)?;
+    let metrics = lab.unit_metrics(
+        k.point,
+        env.as_mut(),
+        trained.policy.as_mut(),
+        seed::derive_str(seed, "metrics"),
+    )?;
     let unit = UnitResult {
         point: k.point,
         method: method.clone(),

@@ -1,12 +1,14 @@
 //! The shipped [`Lab`]: the paper's domains (swirl-envs) and methods
 //! (swirl-segment, swirl-reward, swirl-policy) as an experiment file names them.
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use swirl_core::{
-    Env, Error, Model, NoSegments, Result, SingleSegment, TaskReward, Trajectory, io,
+    Env, Error, Model, NoSegments, Policy, Result, SingleSegment, TaskReward, Trajectory, io,
 };
 use swirl_envs::DomainConfig;
+use swirl_envs::cutting::cutting_errors;
 use swirl_policy::{Kernel, QLearner, SvmLearner, SvmParams};
 use swirl_reward::{MaxEntLearner, QuadraticLearner};
 use swirl_segment::TscSegmenter;
@@ -28,6 +30,16 @@ pub struct PaperLab {
     set_counts: Vec<usize>,
     points: Vec<Point>,
     all_demos: OnceLock<std::result::Result<Vec<Trajectory>, String>>,
+    /// Where generated demonstrations are cached (`results/NAME/demos.json`).
+    cache: Option<PathBuf>,
+}
+
+/// The demonstration cache file: demonstrations with the fingerprint of
+/// what produced them.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct DemoCache {
+    fingerprint: String,
+    demos: Vec<Trajectory>,
 }
 
 /// A number as `DomainConfig::set` reads it.
@@ -49,7 +61,9 @@ impl PaperLab {
             .unwrap_or_else(|| PathBuf::from("."));
         let max_count = match &file.demonstrations {
             Demonstrations::Fixture { count, .. } => *count,
-            Demonstrations::Generate { count, .. } => Some(*count),
+            Demonstrations::Generate { count, .. } | Demonstrations::Rollout { count, .. } => {
+                Some(*count)
+            }
         };
         let mut domains = vec![];
         let mut points = vec![];
@@ -114,7 +128,21 @@ impl PaperLab {
             set_counts,
             points,
             all_demos: OnceLock::new(),
+            cache: None,
         })
+    }
+
+    /// Cache generated demonstrations in `path` (reused while the
+    /// demonstrations' description and domain are unchanged).
+    pub fn with_cache(mut self, path: PathBuf) -> Self {
+        self.cache = Some(path);
+        self
+    }
+
+    fn demo_fingerprint(&self) -> String {
+        let text = serde_json::to_string(&(&self.file.demonstrations, self.demo_domain()))
+            .unwrap_or_default();
+        super::engine::fingerprint(&text)
     }
 
     /// The sweep points.
@@ -141,9 +169,32 @@ impl PaperLab {
     /// Every demonstration the experiment may use (loaded or generated once).
     pub fn all_demos(&self) -> Result<Vec<Trajectory>> {
         self.all_demos
-            .get_or_init(|| self.load_demos().map_err(|e| e.to_string()))
+            .get_or_init(|| self.cached_demos().map_err(|e| e.to_string()))
             .clone()
             .map_err(Error::Invalid)
+    }
+
+    fn cached_demos(&self) -> Result<Vec<Trajectory>> {
+        let cache = match (&self.cache, &self.file.demonstrations) {
+            (Some(c), Demonstrations::Generate { .. } | Demonstrations::Rollout { .. }) => c,
+            _ => return self.load_demos(),
+        };
+        let fp = self.demo_fingerprint();
+        if let Ok(text) = std::fs::read_to_string(cache) {
+            if let Ok(c) = serde_json::from_str::<DemoCache>(&text) {
+                if c.fingerprint == fp {
+                    return Ok(c.demos);
+                }
+            }
+        }
+        let demos = self.load_demos()?;
+        let c = DemoCache {
+            fingerprint: fp,
+            demos,
+        };
+        let text = serde_json::to_string(&c).map_err(|e| Error::Invalid(e.to_string()))?;
+        io::atomic_write(cache, text.as_bytes())?;
+        Ok(c.demos)
     }
 
     fn load_demos(&self) -> Result<Vec<Trajectory>> {
@@ -164,6 +215,35 @@ impl PaperLab {
             }
             Demonstrations::Generate { seed, count } => {
                 Ok(self.demo_domain().demonstrate(*count, *seed)?)
+            }
+            Demonstrations::Rollout {
+                seed,
+                count,
+                train_steps,
+                q,
+            } => {
+                let trainer = QLearner {
+                    params: q.clone().unwrap_or_else(|| self.file.q.clone()),
+                };
+                let mut env = self.demo_domain().build_env()?;
+                let no_demos: Vec<&dyn swirl_core::Demonstration> = vec![];
+                let task = swirl_core::PolicyTask {
+                    demos: &no_demos,
+                    rewards: None,
+                    budget: swirl_core::TrainBudget {
+                        steps: *train_steps,
+                        eval_every: *train_steps,
+                        eval_episodes: 1,
+                    },
+                    seed: swirl_core::seed::derive_str(*seed, "demonstrator"),
+                };
+                let mut trained = swirl_core::PolicyLearner::learn(&trainer, env.as_mut(), &task)?;
+                Ok(swirl_envs::demos::rollout_demos(
+                    env.as_mut(),
+                    trained.policy.as_mut(),
+                    *count,
+                    *seed,
+                )?)
             }
         }
     }
@@ -257,5 +337,47 @@ impl Lab for PaperLab {
 
     fn model(&self) -> Result<Option<Box<dyn Model>>> {
         Ok(self.reward_domain().build_model()?)
+    }
+
+    fn unit_metrics(
+        &self,
+        point: usize,
+        env: &mut dyn Env,
+        policy: &mut dyn Policy,
+        seed: u64,
+    ) -> Result<BTreeMap<String, f64>> {
+        let DomainConfig::Cutting(p) = &self.domains[point] else {
+            return Ok(BTreeMap::new());
+        };
+        // Table 2: position and tracking errors of greedy rollouts.
+        let line = p.line();
+        let episodes = self.file.budget.eval_episodes;
+        let (mut pos, mut track, mut wins) = (0.0, 0.0, 0.0);
+        for e in 0..episodes {
+            env.reset(Some(swirl_core::seed::derive(seed, e as u64)));
+            policy.reset();
+            let mut data = env.observation().to_vec();
+            loop {
+                let a = policy.act(env.observation());
+                let o = env.step(a);
+                data.extend_from_slice(env.observation());
+                if o.terminated || o.truncated {
+                    break;
+                }
+            }
+            let t = Trajectory::new(env.obs_names(), data, None)?;
+            let err = cutting_errors(&line, &t);
+            pos += err.position;
+            track += err.tracking;
+            wins += env.success() as u8 as f64;
+        }
+        let n = episodes.max(1) as f64;
+        Ok([
+            ("position_error_cm".to_string(), pos / n),
+            ("tracking_error_cm".to_string(), track / n),
+            ("task_success".to_string(), wins / n),
+        ]
+        .into_iter()
+        .collect())
     }
 }

@@ -49,6 +49,9 @@ pub struct Args {
     /// for `table1`, the directory holding one sub-directory per domain).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Check the experiment file and print its units without running them.
+    #[arg(long)]
+    pub dry_run: bool,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -122,6 +125,20 @@ pub fn run(args: Args) -> CliResult {
     }
     let path = resolve(&args.experiment)?;
     let exp = spec::load(&path, &overrides(&args))?;
+    if args.dry_run {
+        let lab = lab::PaperLab::new(exp.file.clone(), &exp.path)?;
+        let f = &exp.file;
+        println!(
+            "{}: {} point(s) x {} method(s) x {} seed(s) = {} units of {} steps",
+            exp.name,
+            lab.points().len(),
+            f.methods.len(),
+            f.seeds,
+            lab.points().len() * f.methods.len() * f.seeds,
+            f.budget.steps
+        );
+        return Ok(());
+    }
     let out = args
         .out
         .clone()
@@ -168,7 +185,7 @@ pub fn run_experiment(
     threads: usize,
     progress: bool,
 ) -> Result<Done, Error> {
-    let lab = lab::PaperLab::new(exp.file.clone(), &exp.path)?;
+    let lab = lab::PaperLab::new(exp.file.clone(), &exp.path)?.with_cache(out.join("demos.json"));
     let f = &exp.file;
     let plan = Plan {
         name: exp.name.clone(),

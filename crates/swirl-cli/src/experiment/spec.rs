@@ -103,6 +103,23 @@ pub enum Demonstrations {
         #[serde(default)]
         count: Option<usize>,
     },
+    /// Rollouts of a policy trained with Q-learning on the task's own reward
+    /// (the paper's Acrobot demonstrations: "training the Q-Learning
+    /// baseline to convergence and then sampling from the learned policy").
+    /// The trainer uses the experiment's `q` hyper-parameters; only
+    /// successful rollouts are kept.
+    Rollout {
+        /// Seed of the training and of the rollouts.
+        seed: u64,
+        /// Number of demonstrations.
+        count: usize,
+        /// Q-learning steps of the demonstrator.
+        train_steps: u64,
+        /// The demonstrator's Q-learning hyper-parameters (default: the
+        /// experiment's `q`; `--quick` does not change them).
+        #[serde(default)]
+        q: Option<QParams>,
+    },
     /// Generated with the domain's demonstrator.
     Generate {
         /// Demonstrator seed.
@@ -360,6 +377,9 @@ impl ExperimentFile {
             self.budget.eval_episodes = q.eval_episodes;
             self.seeds = q.seeds;
             if let Some(p) = q.q {
+                if let Demonstrations::Rollout { q: dq @ None, .. } = &mut self.demonstrations {
+                    *dq = Some(self.q.clone());
+                }
                 self.q = p;
             }
             if let Some(p) = q.maxent {
@@ -407,7 +427,18 @@ impl ExperimentFile {
 pub fn load(path: &Path, overrides: &Overrides) -> Result<Experiment> {
     let src = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let mut file: ExperimentFile = from_str(&text, Format::Ron, &src)?;
+    let mut file: ExperimentFile = from_str(&text, Format::Ron, &src).map_err(|e| match e {
+        Error::Input {
+            file,
+            line,
+            message,
+        } if message.contains("Integer is out of bounds") => Error::Input {
+            file,
+            line,
+            message: format!("{message}: expected a non-negative whole number"),
+        },
+        e => e,
+    })?;
     file.validate(&src)?;
     file.apply(overrides);
     file.validate(&src)?;

@@ -1,0 +1,248 @@
+//! End-to-end tests of `swirl experiment` through the binary.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_swirl");
+
+fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("swirl-exp-e2e-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn swirl(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("the swirl binary runs")
+}
+
+fn ok(args: &[&str]) -> Output {
+    let o = swirl(args);
+    assert!(
+        o.status.success(),
+        "swirl {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+const FINAL: [&str; 3] = ["curves.csv", "summary.json", "table.md"];
+
+#[test]
+fn one_and_two_threads_give_identical_files() {
+    let d = tmp("threads");
+    let (a, b) = (d.join("a"), d.join("b"));
+    // PP-PO exercises the RBF learner, the projection of PP-FO's
+    // demonstrations and every method.
+    for (out, t) in [(&a, "1"), (&b, "2")] {
+        ok(&[
+            "experiment",
+            "pp-po",
+            "--quick",
+            "--seeds",
+            "3",
+            "--threads",
+            t,
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+    }
+    for f in FINAL {
+        assert_eq!(
+            read(&a.join(f)),
+            read(&b.join(f)),
+            "{f} differs between 1 and 2 threads"
+        );
+    }
+    let csv = String::from_utf8(read(&a.join("curves.csv"))).unwrap();
+    assert!(csv.starts_with("method,seed,step,mean_return,success_rate\n"));
+    let s: serde_json::Value = serde_json::from_slice(&read(&a.join("summary.json"))).unwrap();
+    for m in ["swirl-mb", "swirl-mf", "q-learning", "maxent-irl", "svm"] {
+        let auc = &s["methods"][m]["auc"];
+        assert!(
+            auc["lo"].as_f64().unwrap() <= auc["mean"].as_f64().unwrap(),
+            "{m}"
+        );
+        assert_eq!(s["methods"][m]["final_success"]["n"], 3, "{m}");
+    }
+    // Figure 2: the parking domain with its demonstrations and sub-goals.
+    let svg = String::from_utf8(read(&a.join("domain.svg"))).unwrap();
+    assert!(svg.starts_with("<svg"));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_killed_run_resumes_to_the_same_files() {
+    let d = tmp("resume");
+    let (full, cut) = (d.join("full"), d.join("cut"));
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "experiment",
+            "gridworld",
+            "--seeds",
+            "12",
+            "--steps",
+            "30000",
+            "--threads",
+            "1",
+            "--quiet",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.display().to_string()])
+        .collect()
+    };
+    let a = args(&full);
+    ok(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    // Start the same run and kill it once some units are written.
+    let b = args(&cut);
+    let mut child = Command::new(BIN).args(&b).spawn().unwrap();
+    let units = cut.join("units");
+    let start = Instant::now();
+    let mut killed = false;
+    while start.elapsed() < Duration::from_secs(60) {
+        let n = std::fs::read_dir(&units).map(|r| r.count()).unwrap_or(0);
+        if n >= 3 {
+            killed = child.kill().is_ok();
+            break;
+        }
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let _ = child.wait();
+    // Whether or not the kill landed before the end, drop some units and
+    // the final files, as an interrupted run would have left them.
+    for f in [
+        "swirl-mb-s003.json",
+        "q-learning-s007.json",
+        "svm-s011.json",
+    ] {
+        let _ = std::fs::remove_file(units.join(f));
+    }
+    for f in FINAL {
+        let _ = std::fs::remove_file(cut.join(f));
+    }
+    ok(&b.iter().map(String::as_str).collect::<Vec<_>>());
+    for f in FINAL {
+        assert_eq!(
+            read(&full.join(f)),
+            read(&cut.join(f)),
+            "{f} differs after resuming (killed: {killed})"
+        );
+    }
+    // No temporary files are left behind.
+    for e in std::fs::read_dir(&units).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(name.ends_with(".json") && !name.starts_with('.'), "{name}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+fn malformed(tag: &str, text: &str) -> String {
+    let d = tmp(tag);
+    let f = d.join(format!("{tag}.ron"));
+    std::fs::write(&f, text).unwrap();
+    let o = swirl(&[
+        "experiment",
+        f.to_str().unwrap(),
+        "--out",
+        d.join("out").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success(), "{tag} was accepted");
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "one line expected: {err}");
+    assert!(err.contains(&format!("{tag}.ron:")), "{err}");
+    assert!(!d.join("out").join("curves.csv").exists());
+    let _ = std::fs::remove_dir_all(&d);
+    err
+}
+
+const GOOD: &str = r#"(
+    title: "t",
+    domain: GridWorld(()),
+    demonstrations: Generate(seed: 1, count: 3),
+    methods: ["q-learning", "swirl-mb"],
+    budget: (steps: 1000),
+    seeds: 2,
+)"#;
+
+#[test]
+fn malformed_experiment_files_get_one_line_with_the_position() {
+    // The good file runs.
+    let d = tmp("good");
+    let f = d.join("good.ron");
+    std::fs::write(&f, GOOD).unwrap();
+    ok(&[
+        "experiment",
+        f.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        d.join("out").to_str().unwrap(),
+    ]);
+    assert!(d.join("out/summary.json").exists());
+
+    let e = malformed("domain", &GOOD.replace("GridWorld(())", "GridWorld9(())"));
+    assert!(
+        e.contains("domain.ron:3:") && e.contains("GridWorld2"),
+        "{e}"
+    );
+    let e = malformed("method", &GOOD.replace("\"swirl-mb\"", "\"swirl-xx\""));
+    assert!(
+        e.contains("method.ron:5:") && e.contains("swirl-xx") && e.contains("`swirl-mb`"),
+        "{e}"
+    );
+    let e = malformed(
+        "field",
+        &GOOD.replace("seeds: 2,", "seeds: 2,\n    colour: 3,"),
+    );
+    assert!(e.contains("field.ron:8:") && e.contains("colour"), "{e}");
+    let e = malformed("negative", &GOOD.replace("steps: 1000", "steps: -1000"));
+    assert!(
+        e.contains("negative.ron:6:") && e.contains("non-negative"),
+        "{e}"
+    );
+    let e = malformed("zero", &GOOD.replace("steps: 1000", "steps: 0"));
+    assert!(e.contains("must be positive"), "{e}");
+    let e = malformed(
+        "param",
+        &GOOD.replace("seeds: 2,", "seeds: 2,\n    q: (epsilon: 3.0),"),
+    );
+    assert!(e.contains("epsilon"), "{e}");
+    let o = swirl(&["experiment", "no-such-experiment"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        err.contains("unknown experiment") && err.contains("pp-po"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn every_shipped_experiment_file_parses() {
+    let envs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../envs");
+    let mut n = 0;
+    for e in std::fs::read_dir(&envs).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "ron") {
+            let o = ok(&["experiment", p.to_str().unwrap(), "--dry-run"]);
+            let line = String::from_utf8(o.stdout).unwrap();
+            assert!(line.contains("x 10 seed(s)"), "{}: {line}", p.display());
+            let o = ok(&["experiment", p.to_str().unwrap(), "--dry-run", "--quick"]);
+            assert!(String::from_utf8(o.stdout).unwrap().contains("x 2 seed(s)"));
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "{n} experiment files");
+}
