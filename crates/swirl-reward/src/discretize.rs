@@ -78,7 +78,7 @@ impl GridParams {
                 ),
             ));
         };
-        if res.iter().any(|&n| n == 0) {
+        if res.contains(&0) {
             return Err(RewardError::param(
                 "grid.resolution",
                 "every dimension needs at least one cell",

@@ -202,10 +202,12 @@ impl FeatureMap {
 /// demonstrations' observations (a constant column gets scale 1).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[derive(Default)]
 pub enum FeatureKind {
     /// [`FeatureMap::Linear`].
     Linear,
     /// [`FeatureMap::Quadratic`] (default).
+    #[default]
     Quadratic,
     /// [`FeatureMap::Rbf`] with `per_dim` centres per observation dimension
     /// on a regular grid over ±2 standard deviations, width = the grid
@@ -214,12 +216,6 @@ pub enum FeatureKind {
         /// Centres per dimension (`≥ 2`); the map has `per_dim^d` features.
         per_dim: usize,
     },
-}
-
-impl Default for FeatureKind {
-    fn default() -> Self {
-        FeatureKind::Quadratic
-    }
 }
 
 /// Most RBF features a map may have.
@@ -247,7 +243,7 @@ impl FeatureKind {
     /// (dimension `d`, at least one row).
     pub fn build(&self, rows: &[f64], d: usize) -> Result<FeatureMap> {
         self.validate(d)?;
-        if d == 0 || rows.is_empty() || rows.len() % d != 0 {
+        if d == 0 || rows.is_empty() || !rows.len().is_multiple_of(d) {
             return Err(RewardError::Invalid(
                 "no observations to standardize the features on".into(),
             ));

@@ -59,10 +59,10 @@ impl MaxEntParams {
     pub fn validate(&self) -> Result<()> {
         self.fit_options().validate()?;
         self.grid.validate()?;
-        if let FeatureKind::Rbf { per_dim } = self.features {
-            if per_dim < 2 {
-                return Err(RewardError::param("features.per_dim", "must be at least 2"));
-            }
+        if let FeatureKind::Rbf { per_dim } = self.features
+            && per_dim < 2
+        {
+            return Err(RewardError::param("features.per_dim", "must be at least 2"));
         }
         Ok(())
     }

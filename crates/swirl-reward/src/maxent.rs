@@ -384,8 +384,8 @@ pub fn soft_backward_into(
 #[inline(always)]
 fn exp_nonpositive(x: f64) -> f64 {
     const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
-    const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_700_0e-10;
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     let x = x.clamp(-708.0, 0.0);
     let t = x * std::f64::consts::LOG2_E + MAGIC;
     let kf = t - MAGIC;
@@ -968,8 +968,8 @@ fn inf_norm(v: &[f64]) -> f64 {
 /// 21st power). Branch-free so a whole step's values vectorize.
 #[inline(always)]
 fn ln_at_least_one(z: f64) -> f64 {
-    const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_700_0e-10;
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     let bits = z.to_bits();
     let mut e = ((bits >> 52) & 0x7ff) as f64 - 1023.0;
     let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);

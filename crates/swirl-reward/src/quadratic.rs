@@ -43,7 +43,7 @@ const SINGULAR_PIVOT: f64 = 1e-12;
 /// `R(x) = −(x − μ)ᵀ (Q + λI)⁻¹ (x − μ)`, `Q` the (maximum-likelihood)
 /// covariance of the states.
 pub fn quadratic_reward(states: &[f64], d: usize, mean: &[f64], ridge: f64) -> Result<LocalReward> {
-    if d == 0 || mean.len() != d || states.len() % d != 0 {
+    if d == 0 || mean.len() != d || !states.len().is_multiple_of(d) {
         return Err(RewardError::Invalid(
             "segment states and target have different dimensions".into(),
         ));

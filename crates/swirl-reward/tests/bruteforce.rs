@@ -87,7 +87,7 @@ fn deterministic_trajectory_distribution_is_exp_return_over_z() {
         let p0 = random_vec(ns, 0.1, 1.0, 400 + case as u64);
         let z0: f64 = p0.iter().sum();
         let p0: Vec<f64> = p0.iter().map(|p| p / z0).collect();
-        let mut want_counts = vec![0.0; 3];
+        let mut want_counts = [0.0; 3];
         for s0 in 0..ns {
             let trajs = enumerate_det(&mdp, s0, horizon);
             let returns: Vec<f64> = trajs
