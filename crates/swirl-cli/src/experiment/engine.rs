@@ -282,6 +282,7 @@ pub fn project_segmentation(s: &Segmentation, idx: &[usize]) -> Result<Segmentat
 /// in parallel, and return all units' results read back from disk.
 pub fn run_units(lab: &dyn Lab, plan: &Plan, out: &Path) -> Result<Outcome> {
     budget_check(plan)?;
+    remove_stale_temporaries(&out.join("units"));
     let mut keys = Vec::new();
     for point in 0..plan.points.len() {
         for method in 0..plan.methods.len() {
@@ -323,6 +324,20 @@ pub fn run_units(lab: &dyn Lab, plan: &Plan, out: &Path) -> Result<Outcome> {
         phase_one,
         computed: pending.len(),
     })
+}
+
+/// A run killed while writing a unit leaves `.<name>.tmp<pid>`; such a file
+/// is never read, and is removed when the next run starts.
+fn remove_stale_temporaries(units: &Path) {
+    let Ok(dir) = std::fs::read_dir(units) else {
+        return;
+    };
+    for e in dir.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.contains(".tmp") {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
 
 fn budget_check(plan: &Plan) -> Result<()> {
