@@ -1,1 +1,68 @@
-fn main() {}
+//! Raw stepping speed of the domains (no learning): `cargo bench -p swirl-benches --bench envs`.
+//!
+//! Each iteration takes 1000 steps with a fixed cyclic action pattern,
+//! resetting when an episode ends, so the figure is steps per second of
+//! `Env::step` (plus the rare reset).
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use std::hint::black_box;
+use swirl_core::Env;
+use swirl_envs::DomainConfig;
+
+const STEPS: u64 = 1000;
+
+fn run(env: &mut dyn Env, n_actions: usize) -> f64 {
+    let mut acc = 0.0;
+    for t in 0..STEPS as usize {
+        let o = env.step(black_box((t * 7 + t / 3) % n_actions));
+        acc += o.reward;
+        if o.terminated || o.truncated {
+            env.reset(None);
+        }
+    }
+    acc + env.observation()[0]
+}
+
+fn bench_domain<E: Env + Clone + 'static>(c: &mut Criterion, label: &str, mut env: E) {
+    let mut g = c.benchmark_group("env_step");
+    g.throughput(Throughput::Elements(STEPS));
+    env.reset(Some(1));
+    let n = env.n_actions();
+    g.bench_function(label, |b| b.iter(|| black_box(run(&mut env, n))));
+    g.finish();
+}
+
+fn envs(c: &mut Criterion) {
+    use swirl_envs::{
+        Acrobot, AcrobotParams, GridMap, GridParams, GridWorld, Parking, ParkingParams,
+        ParkingVariant,
+    };
+    let map = GridMap::parse(swirl_envs::grid::GRIDWORLD_MAP, "gridworld").unwrap();
+    bench_domain(
+        c,
+        "gridworld",
+        GridWorld::new("gridworld", map, GridParams::default()).unwrap(),
+    );
+    bench_domain(
+        c,
+        "pp-fo",
+        Parking::new(ParkingVariant::FullObs, &ParkingParams::default()).unwrap(),
+    );
+    bench_domain(
+        c,
+        "acrobot",
+        Acrobot::new(&AcrobotParams::default()).unwrap(),
+    );
+    // Through the boxed trait object, as the learners see it.
+    let mut g = c.benchmark_group("env_step_dyn");
+    g.throughput(Throughput::Elements(STEPS));
+    for name in ["gridworld", "pp-fo", "acrobot", "cutting"] {
+        let mut env = DomainConfig::from_name(name).unwrap().build_env().unwrap();
+        env.reset(Some(1));
+        let n = env.n_actions();
+        g.bench_function(name, |b| b.iter(|| black_box(run(env.as_mut(), n))));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, envs);
+criterion_main!(benches);

@@ -14,7 +14,8 @@ use crate::rrt::{self, RrtParams};
 /// `n` parking demonstrations: demonstration `i` starts from a state drawn
 /// with the seed `derive(seed, i)` from the start distribution and follows
 /// an RRT plan on the noise-free dynamics of `variant` (the steering bias
-/// of the transfer variant included). The plan is replayed in the
+/// of the transfer variant included); when the planner gives up it is run
+/// again (at most twice) with the streams `derive(derive(seed, i), k)`. The plan is replayed in the
 /// noise-free environment, which must report success; each demonstration
 /// holds the observations from the start to the parked state and the
 /// action at each step (the parked state repeats the last action).
@@ -35,7 +36,16 @@ pub fn parking_demos(
     for i in 0..n {
         let mut rng = seed::rng(seed::derive(seed_value, i as u64));
         let start = Parking::sample_start(&mut rng);
-        let actions = rrt::plan(&dynamics, start, rrt_params, &mut rng)?;
+        // Up to three planner runs, each with its own derived stream.
+        let mut plan = rrt::plan(&dynamics, start, rrt_params, &mut rng);
+        for attempt in 1..3u64 {
+            if plan.is_ok() {
+                break;
+            }
+            let mut retry = seed::rng(seed::derive(seed::derive(seed_value, i as u64), attempt));
+            plan = rrt::plan(&dynamics, start, rrt_params, &mut retry);
+        }
+        let actions = plan?;
         env.reset(Some(0));
         env.set_state(&start)
             .map_err(|e| EnvError::Demo(e.to_string()))?;
@@ -86,7 +96,7 @@ pub fn parking_demo_ok(dynamics: &ParkingDynamics, demo: &dyn Demonstration) -> 
         if a >= 9 || is_parked(&s) {
             return false;
         }
-        let (n, hit) = dynamics.advance(&s, a, 0.0);
+        let (n, hit) = dynamics.advance_branch(&s, a, 0);
         if hit {
             return false;
         }
@@ -168,8 +178,8 @@ mod tests {
         let demos = parking_demos(
             ParkingVariant::FullObs,
             &params,
+            2,
             3,
-            17,
             &RrtParams::default(),
         )
         .unwrap();

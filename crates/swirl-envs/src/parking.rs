@@ -170,6 +170,8 @@ pub struct ParkingDynamics {
     pub max_steps: usize,
     /// Variant.
     pub variant: ParkingVariant,
+    /// `tan` of the steering angle per steering command and noise branch.
+    tan_table: [[f64; 3]; 3],
 }
 
 impl ParkingDynamics {
@@ -183,12 +185,20 @@ impl ParkingDynamics {
             } else {
                 0.0
             });
+        let (noise_angle, bias) = (params.noise_angle.to_radians(), bias.to_radians());
+        let mut tan_table = [[0.0; 3]; 3];
+        for (j, row) in tan_table.iter_mut().enumerate() {
+            for (b, eps) in [0.0, noise_angle, -noise_angle].into_iter().enumerate() {
+                row[b] = (steer_of(j) + bias + eps).tan();
+            }
+        }
         Ok(ParkingDynamics {
             noise: params.noise,
-            noise_angle: params.noise_angle.to_radians(),
-            bias: bias.to_radians(),
+            noise_angle,
+            bias,
             max_steps: params.max_steps,
             variant,
+            tan_table,
         })
     }
 
@@ -196,7 +206,20 @@ impl ParkingDynamics {
     /// Returns the next state and whether the car collided on the way.
     #[inline]
     pub fn advance(&self, s: &[f64; 4], action: usize, eps: f64) -> ([f64; 4], bool) {
-        let n = kinematics(s, accel_of(action), steer_of(action) + self.bias + eps);
+        let tan_phi = (steer_of(action) + self.bias + eps).tan();
+        self.advance_tan(s, action, tan_phi)
+    }
+
+    /// [`advance`](Self::advance) on noise branch `b` (0: none, 1: +noise_angle,
+    /// 2: −noise_angle), with the steering tangents precomputed.
+    #[inline]
+    pub fn advance_branch(&self, s: &[f64; 4], action: usize, b: usize) -> ([f64; 4], bool) {
+        self.advance_tan(s, action, self.tan_table[action % 3][b])
+    }
+
+    #[inline]
+    fn advance_tan(&self, s: &[f64; 4], action: usize, tan_phi: f64) -> ([f64; 4], bool) {
+        let n = kinematics_tan(s, accel_of(action), tan_phi);
         let mid = [
             0.5 * (s[0] + n[0]),
             0.5 * (s[1] + n[1]),
@@ -232,11 +255,17 @@ pub fn wrap_angle(a: f64) -> f64 {
 /// The deterministic bicycle step with steering angle `steer` (rad).
 #[inline]
 pub fn kinematics(s: &[f64; 4], accel: f64, steer: f64) -> [f64; 4] {
+    kinematics_tan(s, accel, steer.tan())
+}
+
+/// [`kinematics`] given `tan(steer)`.
+#[inline]
+pub fn kinematics_tan(s: &[f64; 4], accel: f64, tan_steer: f64) -> [f64; 4] {
     let [x, y, h, v] = *s;
     let (sh, ch) = h.sin_cos();
     let nx = x + v * ch * DT;
     let ny = y + v * sh * DT;
-    let nh = wrap_angle(h + v / CAR_LENGTH * steer.tan() * DT);
+    let nh = wrap_angle(h + v / CAR_LENGTH * tan_steer * DT);
     let mut nv = (v + accel * ACCELERATION * DT).clamp(-MAX_SPEED, MAX_SPEED);
     if nv.abs() < ZERO_SPEED {
         nv = 0.0;
@@ -259,9 +288,24 @@ pub fn corners(x: f64, y: f64, h: f64) -> [[f64; 2]; 4] {
     ]
 }
 
+/// Half the car's diagonal: the radius of its bounding circle.
+const CAR_RADIUS: f64 = 0.167_705_098_312_484_23; // sqrt(0.15² + 0.075²)
+
 /// Whether the car at this pose overlaps a parked car or leaves the room.
 #[inline]
 pub fn pose_collides(x: f64, y: f64, h: f64) -> bool {
+    // Bounding-circle prefilter: far from every wall and obstacle, no overlap.
+    let r = CAR_RADIUS + 1e-9;
+    if x.abs() + r < ROOM_X
+        && y.abs() + r < ROOM_Y
+        && OBSTACLES.iter().all(|o| {
+            let dx = (o[0] - x).max(x - o[1]).max(0.0);
+            let dy = (o[2] - y).max(y - o[3]).max(0.0);
+            dx * dx + dy * dy > r * r
+        })
+    {
+        return false;
+    }
     let k = corners(x, y, h);
     if k.iter().any(|p| p[0].abs() > ROOM_X || p[1].abs() > ROOM_Y) {
         return true;
@@ -409,16 +453,16 @@ impl Env for Parking {
     fn step(&mut self, action: usize) -> StepOutcome {
         assert!(action < 9, "parking action {action} out of range 0..9");
         let d = &self.dynamics;
-        let mut eps = 0.0;
+        let mut branch = 0;
         if d.noise > 0.0 {
             let u: f64 = self.rng.random();
             if u < 0.5 * d.noise {
-                eps = d.noise_angle;
+                branch = 1;
             } else if u < d.noise {
-                eps = -d.noise_angle;
+                branch = 2;
             }
         }
-        let (n, hit) = d.advance(&self.state, action, eps);
+        let (n, hit) = d.advance_branch(&self.state, action, branch);
         self.state = n;
         self.t += 1;
         self.refresh_obs();
@@ -527,9 +571,9 @@ impl Model for ParkingModel {
         } else {
             &[(0.0, 1.0)]
         };
-        for &(eps, p) in branches {
+        for (b, &(_, p)) in branches.iter().enumerate() {
             if p > 0.0 {
-                out.push((d.advance(&s, action, eps).0.to_vec(), p));
+                out.push((d.advance_branch(&s, action, b).0.to_vec(), p));
             }
         }
     }
@@ -634,6 +678,34 @@ mod tests {
             assert_eq!(sat, inside, "pose ({x}, {y}, {h})");
         }
         assert!(checked > 1000);
+    }
+
+    #[test]
+    fn bounding_circle_prefilter_is_conservative() {
+        // Against the exact test without the prefilter, over random poses.
+        let mut rng = seed::rng(4);
+        for _ in 0..20_000 {
+            let (x, y, h) = (
+                rng.random_range(-1.6..1.6),
+                rng.random_range(-1.1..1.1),
+                rng.random_range(-3.2..3.2),
+            );
+            let k = corners(x, y, h);
+            let exact = k.iter().any(|p| p[0].abs() > ROOM_X || p[1].abs() > ROOM_Y)
+                || OBSTACLES.iter().any(|o| rect_overlaps(&k, x, y, h, o));
+            assert_eq!(pose_collides(x, y, h), exact, "({x}, {y}, {h})");
+        }
+    }
+
+    #[test]
+    fn branch_table_matches_direct_angles() {
+        let d = ParkingDynamics::new(ParkingVariant::Transfer, &ParkingParams::default()).unwrap();
+        let s = [0.1, -0.2, 0.4, 0.21];
+        for a in 0..9 {
+            for (b, eps) in [0.0, d.noise_angle, -d.noise_angle].into_iter().enumerate() {
+                assert_eq!(d.advance_branch(&s, a, b), d.advance(&s, a, eps));
+            }
+        }
     }
 
     #[test]

@@ -3,6 +3,7 @@
 //!
 //! The tree grows in the full state `(x, y, heading, speed)`. Each
 //! iteration samples a target (the slot with probability `goal_bias`,
+//! at a small backward speed when `reverse_in`,
 //! else uniformly over the state bounds), finds the nearest node in the
 //! weighted metric `dx² + dy² + (0.3·dθ)² + dv²` (heading difference
 //! wrapped), and extends it by the best of the 9 actions held for a random
@@ -11,7 +12,11 @@
 //! and the end of each step, as the environment checks). After each
 //! extension that ends near the slot, a *goal connection* tries to stop the
 //! car in place (braking straight ahead until the speed is exactly zero)
-//! and accepts the plan when the stopped state is parked. Plans longer
+//! and accepts the plan when the stopped state is parked. With
+//! `reverse_in` (the default) only plans whose last motion is backward
+//! are accepted: the car positions itself, then reverses into the slot, as
+//! in the paper's demonstrations ("orienting the car correctly before
+//! reversing"); without it the planner also finds forward entries. Plans longer
 //! than `max_steps` are never extended.
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
@@ -32,6 +37,9 @@ pub struct RrtParams {
     pub max_hold: usize,
     /// Longest plan, in steps (default 190, under the 200-step episode limit).
     pub max_steps: usize,
+    /// Accept only plans that end by reversing into the slot, as a driver
+    /// parallel-parks (default true).
+    pub reverse_in: bool,
 }
 
 impl Default for RrtParams {
@@ -41,6 +49,7 @@ impl Default for RrtParams {
             goal_bias: 0.2,
             max_hold: 4,
             max_steps: 190,
+            reverse_in: true,
         }
     }
 }
@@ -94,15 +103,26 @@ enum Hold {
 }
 
 /// Simulate holding `action` for `hold` steps without noise.
-fn hold_action(d: &ParkingDynamics, s: &[f64; 4], action: usize, hold: usize) -> Hold {
+fn hold_action(
+    d: &ParkingDynamics,
+    s: &[f64; 4],
+    action: usize,
+    hold: usize,
+    reverse_in: bool,
+) -> Hold {
     let mut s = *s;
     for k in 0..hold {
-        let (n, hit) = d.advance(&s, action, 0.0);
+        let (n, hit) = d.advance_branch(&s, action, 0);
         if hit {
             return Hold::Hit;
         }
         if is_parked(&n) {
-            return Hold::Parked(k + 1);
+            // Parked from a backward motion, or from any motion when allowed.
+            return if !reverse_in || s[3] < 0.0 {
+                Hold::Parked(k + 1)
+            } else {
+                Hold::Hit
+            };
         }
         s = n;
     }
@@ -130,7 +150,7 @@ fn stop(d: &ParkingDynamics, s: &[f64; 4]) -> Option<(Vec<usize>, bool)> {
     while s[3] != 0.0 {
         // Action 1: accel −1, steer 0; action 7: accel +1, steer 0.
         let a = if s[3] > 0.0 { 1 } else { 7 };
-        let (n, hit) = d.advance(&s, a, 0.0);
+        let (n, hit) = d.advance_branch(&s, a, 0);
         if hit || acts.len() > 12 {
             return None;
         }
@@ -169,7 +189,11 @@ pub fn plan(
                 rng.random_range(-0.1..0.1),
                 rng.random_range(-0.9..-0.85),
                 rng.random_range(-0.1..0.1),
-                0.0,
+                if params.reverse_in {
+                    rng.random_range(-0.1..0.0)
+                } else {
+                    0.0
+                },
             ]
         } else {
             [
@@ -192,7 +216,7 @@ pub fn plan(
         let from = nodes[near].state;
         let mut best: Option<(usize, [f64; 4], f64)> = None;
         for a in 0..9 {
-            match hold_action(d, &from, a, hold) {
+            match hold_action(d, &from, a, hold, params.reverse_in) {
                 Hold::Hit => {}
                 Hold::Parked(k) => {
                     let mut actions = path_to(&nodes, near);
@@ -222,6 +246,7 @@ pub fn plan(
             && s[0] > SLOT[0]
             && s[0] < SLOT[1]
             && s[3].abs() <= 0.12
+            && (!params.reverse_in || s[3] < 0.0)
             && let Some((brake, true)) = stop(d, &s)
             && depth + brake.len() <= params.max_steps
         {

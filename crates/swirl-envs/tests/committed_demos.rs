@@ -1,0 +1,88 @@
+//! Every committed demonstration under `fixtures/demos/` satisfies its
+//! domain's success condition, and the grid and cutting sets are exactly
+//! what the demonstrators produce from the seed in `fixtures/demos/README.md`.
+use std::path::PathBuf;
+
+use swirl_core::{Demonstration, io};
+use swirl_envs::cutting::{CuttingParams, cutting_demo_ok};
+use swirl_envs::demos::parking_demo_ok;
+use swirl_envs::grid::grid_demo_ok;
+use swirl_envs::parking::{ParkingDynamics, ParkingParams, ParkingVariant};
+use swirl_envs::{DomainConfig, GridMap};
+
+/// The seed recorded in fixtures/demos/README.md.
+const SEED: u64 = 1;
+
+fn dir(domain: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/demos")
+        .join(domain)
+}
+
+fn load(domain: &str) -> Vec<swirl_core::Trajectory> {
+    io::read_demos(&[dir(domain)]).unwrap()
+}
+
+#[test]
+fn grid_demos_reach_the_goals_in_order_and_regenerate() {
+    for (domain, n) in [("gridworld", 3), ("gridworld2", 4), ("two-bridges", 4)] {
+        let c = DomainConfig::from_name(domain).unwrap();
+        let map: GridMap = c.grid_map().unwrap().unwrap();
+        let demos = load(domain);
+        assert_eq!(demos.len(), n, "{domain}");
+        for d in &demos {
+            assert!(grid_demo_ok(&map, d), "{}", d.source());
+        }
+        let again = c.demonstrate(n, SEED).unwrap();
+        for (a, b) in demos.iter().zip(&again) {
+            assert_eq!(a.data(), b.data(), "{domain}");
+            assert_eq!(a.actions(), b.actions(), "{domain}");
+        }
+    }
+}
+
+#[test]
+fn parking_demos_park_without_collision() {
+    let quiet = ParkingParams {
+        noise: 0.0,
+        ..Default::default()
+    };
+    for (domain, v, dim) in [
+        ("pp-fo", ParkingVariant::FullObs, 4),
+        ("pp-po", ParkingVariant::PartialObs, 3),
+    ] {
+        let d = ParkingDynamics::new(v, &quiet).unwrap();
+        let demos = load(domain);
+        assert_eq!(demos.len(), 5);
+        for demo in &demos {
+            assert_eq!(demo.dim(), dim);
+            assert!(parking_demo_ok(&d, demo), "{}", demo.source());
+        }
+    }
+    // PP-PO's set is PP-FO's without the speed.
+    let (fo, po) = (load("pp-fo"), load("pp-po"));
+    for (a, b) in fo.iter().zip(&po) {
+        assert_eq!(a.len(), b.len());
+        for t in 0..a.len() {
+            assert_eq!(&a.state(t)[..3], b.state(t));
+        }
+        assert_eq!(a.actions(), b.actions());
+    }
+}
+
+#[test]
+fn cutting_demos_start_on_the_line_and_stay_within_1cm() {
+    let p = CuttingParams::default();
+    let demos = load("cutting");
+    assert_eq!(demos.len(), 5);
+    for d in &demos {
+        assert!(cutting_demo_ok(&p, d), "{}", d.source());
+    }
+    let again = DomainConfig::from_name("cutting")
+        .unwrap()
+        .demonstrate(5, SEED)
+        .unwrap();
+    for (a, b) in demos.iter().zip(&again) {
+        assert_eq!(a.data(), b.data());
+    }
+}
