@@ -24,7 +24,7 @@
 //! over cells only.
 use std::sync::Arc;
 
-use rand::RngExt;
+use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 use swirl_core::{Env, Model, StepOutcome, TabularMdp, seed};
 
@@ -345,6 +345,10 @@ pub struct GridWorld {
     done: bool,
     success: bool,
     rng: seed::Rng,
+    /// `next[(r·cols + c)·4 + a]` = the cell `(r, c)` moves to under `a`.
+    next: Arc<Vec<[u16; 2]>>,
+    /// Noise as a threshold on a uniform `u64`.
+    noise_threshold: u64,
 }
 
 impl GridWorld {
@@ -356,8 +360,30 @@ impl GridWorld {
         } else {
             params.max_steps
         };
+        if map.rows > u16::MAX as usize || map.cols > u16::MAX as usize {
+            return Err(EnvError::MapFile {
+                file: map.source.clone(),
+                message: "maps are limited to 65535 rows and columns".into(),
+            });
+        }
         let (r, c) = map.start;
+        let mut next = Vec::with_capacity(map.rows * map.cols * 4);
+        for r in 0..map.rows {
+            for c in 0..map.cols {
+                for a in 0..4 {
+                    let (nr, nc) = map.next(r, c, a);
+                    next.push([nr as u16, nc as u16]);
+                }
+            }
+        }
+        let noise_threshold = if params.noise >= 1.0 {
+            u64::MAX
+        } else {
+            (params.noise * 18_446_744_073_709_551_616.0) as u64
+        };
         Ok(GridWorld {
+            next: Arc::new(next),
+            noise_threshold,
             name: name.to_string(),
             map: Arc::new(map),
             params,
@@ -435,10 +461,16 @@ impl Env for GridWorld {
     fn step(&mut self, action: usize) -> StepOutcome {
         assert!(action < 4, "grid action {action} out of range 0..4");
         let mut a = action;
-        if self.params.noise > 0.0 && self.rng.random::<f64>() < self.params.noise {
-            a = self.rng.random_range(0..4usize);
+        if self.noise_threshold > 0 {
+            // One draw: below the threshold (probability `noise`) the action
+            // is replaced by the draw's two low bits, uniform over the four.
+            let x = self.rng.next_u64();
+            if x < self.noise_threshold {
+                a = (x & 3) as usize;
+            }
         }
-        let (r, c) = self.map.next(self.r, self.c, a);
+        let [r, c] = self.next[(self.r * self.map.cols + self.c) * 4 + a];
+        let (r, c) = (r as usize, c as usize);
         self.r = r;
         self.c = c;
         self.t += 1;
