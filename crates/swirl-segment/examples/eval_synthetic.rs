@@ -261,6 +261,8 @@ fn variant(name: &str) -> Option<SegmentParams> {
             transition_leader_init: Some(2.0),
             ..d
         },
+        "tol1e-4" => SegmentParams { tol: 1e-4, ..d },
+        "tol1e-3" => SegmentParams { tol: 1e-3, ..d },
         "minseg3" => SegmentParams {
             min_segment: 3,
             ..d
@@ -287,6 +289,43 @@ fn main() {
             v => names.push(v.to_string()),
         }
         i += 1;
+    }
+    if std::env::var_os("EVAL_BENCH").is_some() {
+        for (n, t, p) in [(5, 200, 4), (20, 1000, 6)] {
+            let demos = swirl_segment::synthetic::bench_demos(n, t, p, 1);
+            let tol: f64 = std::env::var("EVAL_TOL").map_or(1e-5, |v| v.parse().unwrap());
+            let seg = TscSegmenter::new(SegmentParams {
+                tol,
+                ..Default::default()
+            })
+            .unwrap();
+            let t0 = std::time::Instant::now();
+            let (f, d) = seg.window_features(&as_dyn(&demos)).unwrap();
+            let t1 = t0.elapsed();
+            let gm = swirl_segment::dpgmm::DpGmm::new(swirl_segment::dpgmm::DpGmmParams::default())
+                .unwrap();
+            let t0 = std::time::Instant::now();
+            let fit = gm.fit(&f, d).unwrap();
+            let t2 = t0.elapsed();
+            let t0 = std::time::Instant::now();
+            let s = seg.run(&as_dyn(&demos)).unwrap();
+            let t3 = t0.elapsed();
+            println!(
+                "counts {:?}",
+                fit.counts
+                    .iter()
+                    .map(|c| format!("{c:.2e}"))
+                    .collect::<Vec<_>>()
+            );
+            println!(
+                "{n}x{t}x{p}: features {t1:?}, dpgmm {t2:?} ({} iters, {} used), run {t3:?}, k={} {}",
+                fit.elbo.len(),
+                fit.effective_components,
+                s.len(),
+                s.diagnostics["window_dpgmm"]
+            );
+        }
+        return;
     }
     if let Ok(sp) = std::env::var("EVAL_SPEEDS") {
         let speeds: Vec<f64> = sp.split(',').map(|v| v.parse().unwrap()).collect();

@@ -21,11 +21,13 @@
 //! Initialization is deterministic given the seed: k-means++ seeding with
 //! `min(T, n)` centres, a few Lloyd iterations, hard responsibilities.
 //!
-//! The E-step and the sufficient statistics run in fixed-size chunks with
-//! rayon and are reduced in chunk order, so results do not depend on the
-//! number of threads.
+//! Everything runs sequentially in a fixed order (no thread-dependent
+//! reductions), so results do not depend on the number of threads.
+//! Speed comes from dropping dead components (soft count below
+//! `dead_mass · n`) from the E-step for good, and from leaving
+//! responsibilities below 1e-10 out of the sufficient statistics.
 use rand::RngExt;
-use rayon::prelude::*;
+
 use serde::{Deserialize, Serialize};
 use swirl_core::linalg::Cholesky;
 use swirl_core::stats::{digamma, ln_gamma, log_sum_exp};
@@ -34,6 +36,7 @@ use crate::error::{Result, SegmentError};
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 const CHUNK: usize = 512;
+const RESP_FLOOR: f64 = 1e-10;
 
 /// Shape of the component covariances.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -86,6 +89,9 @@ pub struct DpGmmParams {
     /// cluster scale is known (transition states); k-means++ with `T`
     /// centres would start every point in its own component.
     pub leader_radius: Option<f64>,
+    /// Components whose soft count falls below this share of the points
+    /// leave the E-step for good (their responsibilities are then exactly 0).
+    pub dead_mass: f64,
     /// Seed of the initialization.
     pub seed: u64,
 }
@@ -108,6 +114,7 @@ impl Default for DpGmmParams {
             max_iter: 300,
             kmeans_iter: 10,
             leader_radius: None,
+            dead_mass: 1e-9,
             seed: 0,
         }
     }
@@ -148,6 +155,9 @@ impl DpGmmParams {
         }
         if self.max_iter == 0 {
             return Err(SegmentError::param("max_iter", "must be at least 1"));
+        }
+        if !(self.dead_mass >= 0.0 && self.dead_mass < 1.0) {
+            return Err(SegmentError::param("dead_mass", "must be in [0, 1)"));
         }
         Ok(())
     }
@@ -316,11 +326,18 @@ impl DpGmm {
         self.m_step(&prior, &stats, d, k, &mut sticks, &mut comps, &mut alpha)?;
         let mut elbo = vec![self.elbo(&prior, &stats, d, k, &sticks, &comps, &alpha)];
         let mut converged = false;
+        let mut active = vec![true; k];
         for _ in 0..p.max_iter {
+            // Components holding (numerically) nothing leave the E-step for good.
+            for c in 0..k {
+                if stats.n[c] < p.dead_mass * n as f64 {
+                    active[c] = false;
+                }
+            }
             let eln_pi = expected_ln_pi(&sticks, k);
-            self.e_step(data, d, k, &comps, &eln_pi, &mut resp);
+            self.e_step(data, d, k, &comps, &eln_pi, &active, &mut resp);
             let rlnr = resp
-                .par_chunks(CHUNK * k)
+                .chunks(CHUNK * k)
                 .map(|c| {
                     c.iter()
                         .filter(|&&r| r > 0.0)
@@ -389,8 +406,8 @@ impl DpGmm {
         let full = self.params.covariance == CovarianceType::Full;
         let sxx_len = if full { k * d * d } else { k };
         let parts: Vec<Stats> = data
-            .par_chunks(CHUNK * d)
-            .zip(resp.par_chunks(CHUNK * k))
+            .chunks(CHUNK * d)
+            .zip(resp.chunks(CHUNK * k))
             .map(|(x, r)| {
                 let mut s = Stats {
                     n: vec![0.0; k],
@@ -401,7 +418,10 @@ impl DpGmm {
                 for (xi, ri) in x.chunks_exact(d).zip(r.chunks_exact(k)) {
                     for c in 0..k {
                         let w = ri[c];
-                        if w == 0.0 {
+                        // Negligible responsibilities (below 1e-10) are left out of
+                        // the statistics: a relative change of the bound far below
+                        // the convergence threshold, and most of the cost.
+                        if w < RESP_FLOOR {
                             continue;
                         }
                         s.n[c] += w;
@@ -565,6 +585,7 @@ impl DpGmm {
         k: usize,
         comps: &[Comp],
         eln_pi: &[f64],
+        active: &[bool],
         resp: &mut [f64],
     ) {
         let full = self.params.covariance == CovarianceType::Full;
@@ -576,23 +597,23 @@ impl DpGmm {
                 eln_pi[c] + 0.5 * cp.ln_det_prec - 0.5 * df * LN_2PI - 0.5 * df / cp.beta
             })
             .collect();
-        data.par_chunks(CHUNK * d)
-            .zip(resp.par_chunks_mut(CHUNK * k))
+        data.chunks(CHUNK * d)
+            .zip(resp.chunks_mut(CHUNK * k))
             .for_each(|(x, r)| {
                 let mut diff = vec![0.0; d];
                 for (xi, ri) in x.chunks_exact(d).zip(r.chunks_exact_mut(k)) {
                     for (c, cp) in comps.iter().enumerate() {
+                        if !active[c] {
+                            ri[c] = f64::NEG_INFINITY;
+                            continue;
+                        }
                         for j in 0..d {
                             diff[j] = xi[j] - cp.mean[j];
                         }
                         let q = if full {
                             let mut q = 0.0;
-                            for a in 0..d {
-                                let row = &cp.linv[a * d..a * d + a + 1];
-                                let mut y = 0.0;
-                                for b in 0..=a {
-                                    y += row[b] * diff[b];
-                                }
+                            for (a, row) in cp.linv.chunks_exact(d).enumerate() {
+                                let y = dot(&row[..=a], &diff[..=a]);
                                 q += y * y;
                             }
                             cp.nu * q
@@ -809,6 +830,27 @@ fn expected_pi(sticks: &[(f64, f64)], k: usize) -> Vec<f64> {
     out
 }
 
+/// Dot product with four independent accumulators (vectorizes).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        s += x * y;
+    }
+    s
+}
+
 fn argmax(r: &[f64]) -> usize {
     let mut best = 0;
     for (i, &v) in r.iter().enumerate() {
@@ -892,8 +934,8 @@ pub fn kmeans(data: &[f64], d: usize, k: usize, iters: usize, seed: u64) -> Vec<
         centers.extend_from_slice(&c);
     }
     let assign = |centers: &[f64]| -> Vec<usize> {
-        data.par_chunks(CHUNK * d)
-            .flat_map_iter(|x| {
+        data.chunks(CHUNK * d)
+            .flat_map(|x| {
                 x.chunks_exact(d)
                     .map(|xi| {
                         let mut bi = 0;

@@ -211,7 +211,7 @@ impl Default for SegmentParams {
             concentration_rate: 1.0,
             dof: Dof::DPlus2,
             weight_mass: 1.0,
-            tol: 1e-5,
+            tol: 1e-3,
             max_iter: 300,
             smooth_single_flips: true,
             merge: true,

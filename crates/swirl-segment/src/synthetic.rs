@@ -374,6 +374,31 @@ pub fn generate(spec: &SyntheticSpec) -> Result<SyntheticCase> {
     })
 }
 
+/// Fixed-size demonstrations for benchmarks: `demos` runs of exactly
+/// `steps` states in `dims` dimensions, following 4 waypoints under linear
+/// feedback, switching at equal fractions of the run.
+pub fn bench_demos(demos: usize, steps: usize, dims: usize, seed: u64) -> Vec<Trajectory> {
+    let mut rng = swirl_core::seed::rng(seed);
+    let k = 4;
+    let goals: Vec<f64> = (0..k * dims)
+        .map(|_| rng.random::<f64>() * 2.0 - 1.0)
+        .collect();
+    (0..demos)
+        .map(|_| {
+            let mut x: Vec<f64> = (0..dims).map(|_| -1.0 + 0.02 * normal(&mut rng)).collect();
+            let mut data = Vec::with_capacity(steps * dims);
+            for t in 0..steps {
+                data.extend_from_slice(&x);
+                let i = (t * k / steps).min(k - 1);
+                for j in 0..dims {
+                    x[j] += 0.08 * (goals[i * dims + j] - x[j]) + 0.005 * normal(&mut rng);
+                }
+            }
+            Trajectory::from_rows(dims, data, None).expect("finite")
+        })
+        .collect()
+}
+
 /// A named case of the committed fixture suite.
 #[derive(Clone, Debug)]
 pub struct NamedSpec {

@@ -409,6 +409,16 @@ impl TscSegmenter {
         })
     }
 
+    /// The window features the window DP-GMM clusters (before any kernel
+    /// PCA): row-major `n_windows × dim`, pooled over the demonstrations in
+    /// the given order. For side-by-side measurements.
+    pub fn window_features(&self, demos: &[&dyn Demonstration]) -> Result<(Vec<f64>, usize)> {
+        self.check_input(demos)?;
+        let cols = self.screen_columns(demos);
+        let lens: Vec<usize> = demos.iter().map(|d| d.len()).collect();
+        Ok(self.features(&cols.z, cols.kept.len(), &lens))
+    }
+
     /// Run Phase I.
     ///
     /// The demonstrations are processed in a canonical order (by length,
@@ -416,14 +426,36 @@ impl TscSegmenter {
     /// `transitions` and changes nothing else.
     pub fn run(&self, demos: &[&dyn Demonstration]) -> Result<Segmentation> {
         self.check_input(demos)?;
+        // The key hashes each demonstration's values standardized by its own
+        // mean and deviation: independent of the other demonstrations and of
+        // their order, and unchanged when a column is rescaled (exactly, by a
+        // power of two).
         let keys: Vec<(usize, u64)> = demos
             .iter()
             .map(|d| {
+                let p = d.dim();
+                let n = d.len() as f64;
+                let mut mean = vec![0.0; p];
+                for t in 0..d.len() {
+                    for (j, v) in d.state(t).iter().enumerate() {
+                        mean[j] += v;
+                    }
+                }
+                mean.iter_mut().for_each(|m| *m /= n);
+                let mut sd = vec![0.0; p];
+                for t in 0..d.len() {
+                    for (j, v) in d.state(t).iter().enumerate() {
+                        sd[j] += (v - mean[j]).powi(2);
+                    }
+                }
+                sd.iter_mut().for_each(|v| *v = (*v / n).sqrt());
                 let mut h: u64 = 0xCBF2_9CE4_8422_2325;
                 for t in 0..d.len() {
-                    for v in d.state(t) {
-                        h ^= v.to_bits();
-                        h = h.wrapping_mul(0x0000_0100_0000_01B3);
+                    for (j, v) in d.state(t).iter().enumerate() {
+                        if sd[j] > 0.0 {
+                            h ^= ((v - mean[j]) / sd[j]).to_bits();
+                            h = h.wrapping_mul(0x0000_0100_0000_01B3);
+                        }
                     }
                 }
                 (d.len(), h)
