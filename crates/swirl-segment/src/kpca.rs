@@ -16,7 +16,8 @@
 //!   landmarks it reproduces the exact embedding (tested).
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd;
-use faer::{Mat, Par};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, Par};
 use rand::seq::index::sample;
 use serde::{Deserialize, Serialize};
 
@@ -180,42 +181,44 @@ pub fn embed(data: &[f64], q: usize, p: &KpcaParams) -> Result<Embedding> {
             t[a * r + c] = u[(a, i)] * s;
         }
     }
-    let mut phi = vec![0.0; n * r];
-    let mut krow = vec![0.0; l];
-    for i in 0..n {
-        for (a, &j) in idx.iter().enumerate() {
-            krow[a] = (-gamma * sqdist(row(i), row(j))).exp();
-        }
-        let out = &mut phi[i * r..(i + 1) * r];
-        for a in 0..l {
-            let ka = krow[a];
-            let tr = &t[a * r..(a + 1) * r];
-            for c in 0..r {
-                out[c] += ka * tr[c];
-            }
-        }
-    }
-    // PCA of the features.
-    let mean = swirl_core::stats::mean(&phi, r);
-    for i in 0..n {
-        for c in 0..r {
-            phi[i * r + c] -= mean[c];
+    // φ = K_nL T and its scatter, as dense products (faer, sequential).
+    let knl = Mat::<f64>::from_fn(n, l, |i, a| (-gamma * sqdist(row(i), row(idx[a]))).exp());
+    let tm = Mat::<f64>::from_fn(l, r, |a, c| t[a * r + c]);
+    let mut phim = Mat::<f64>::zeros(n, r);
+    matmul(
+        phim.as_mut(),
+        Accum::Replace,
+        knl.as_ref(),
+        tm.as_ref(),
+        1.0,
+        Par::Seq,
+    );
+    for c in 0..r {
+        let m = (0..n).map(|i| phim[(i, c)]).sum::<f64>() / n as f64;
+        for i in 0..n {
+            phim[(i, c)] -= m;
         }
     }
     let mut scat = Mat::<f64>::zeros(r, r);
-    for i in 0..n {
-        let x = &phi[i * r..(i + 1) * r];
-        for a in 0..r {
-            for b in 0..=a {
-                scat[(a, b)] += x[a] * x[b];
-            }
-        }
-    }
+    matmul(
+        scat.as_mut(),
+        Accum::Replace,
+        phim.transpose(),
+        phim.as_ref(),
+        1.0,
+        Par::Seq,
+    );
     for a in 0..r {
         for b in 0..a {
-            scat[(b, a)] = scat[(a, b)];
+            let v = 0.5 * (scat[(a, b)] + scat[(b, a)]);
+            scat[(a, b)] = v;
+            scat[(b, a)] = v;
         }
     }
+    let phi: Vec<f64> = (0..n)
+        .flat_map(|i| (0..r).map(move |c| (i, c)))
+        .map(|(i, c)| phim[(i, c)])
+        .collect();
     let (sv, su) = sym_eigen(&scat)?;
     let m = m.min(r);
     let mut out = vec![0.0; n * m];
