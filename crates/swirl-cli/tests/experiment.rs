@@ -246,3 +246,40 @@ fn every_shipped_experiment_file_parses() {
     }
     assert!(n >= 10, "{n} experiment files");
 }
+
+#[test]
+#[ignore = "blocked by swirl-core: Segmentation::segment_ranges returns an out-of-range range when a demonstration reaches two regions at its last step, which the Acrobot segmentation does (Phase II panics); run with --ignored once fixed"]
+fn table1_quick_runs_end_to_end() {
+    let d = tmp("table1");
+    let o = ok(&[
+        "experiment",
+        "table1",
+        "--quick",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8(read(&d.join("table1-quick/table.md"))).unwrap();
+    assert_eq!(
+        String::from_utf8(o.stdout).unwrap().contains("# Table 1"),
+        true
+    );
+    // The paper's own numbers sit beside ours.
+    assert!(text.contains("| SWIRL (MB) |") && text.contains("514.113") && text.contains("65.512"));
+    for name in [
+        "gridworld",
+        "gridworld2",
+        "two-bridges",
+        "pp-fo",
+        "pp-po",
+        "acrobot",
+    ] {
+        let s: serde_json::Value =
+            serde_json::from_slice(&read(&d.join(format!("{name}-quick/summary.json")))).unwrap();
+        assert!(
+            s["methods"]["swirl-mb"]["max"]["mean"].is_number(),
+            "{name}"
+        );
+        assert!(text.contains(&format!("| {name} | SWIRL (MB) |")), "{name}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
