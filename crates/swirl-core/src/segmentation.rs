@@ -46,13 +46,20 @@ impl Segmentation {
     }
 
     /// The step ranges `[start, end)` of every segment of demonstration `i`.
+    ///
+    /// Every range is non-empty and inside the demonstration (its recorded
+    /// length): a segment that a demonstration passes through in no step at
+    /// all (it reaches two regions at the same step, typically its last) is
+    /// given the single state at which it reached its region.
     pub fn segment_ranges(&self, i: usize) -> Vec<std::ops::Range<usize>> {
+        let len = self.lengths.get(i).copied().unwrap_or(usize::MAX).max(1);
         let mut start = 0;
         self.transitions[i]
             .iter()
             .map(|&t| {
-                let r = start..(t + 1).max(start + 1);
-                start = r.end;
+                let end = (t + 1).max(start + 1).min(len);
+                let r = start.min(end - 1)..end;
+                start = end;
                 r
             })
             .collect()
@@ -174,5 +181,25 @@ mod tests {
             diagnostics: serde_json::Value::Null,
         };
         assert_eq!(s.segment_ranges(0), vec![0..4, 4..10]);
+    }
+
+    #[test]
+    fn regions_reached_at_the_same_last_step_get_non_empty_ranges() {
+        let r = EllipsoidRegion::new(vec![0.0], vec![1.0], [0.0, 1.0], None).unwrap();
+        let s = Segmentation {
+            regions: vec![r.clone(), r.clone(), r],
+            transitions: vec![vec![3, 9, 9], vec![9, 9, 9]],
+            columns: vec![],
+            lengths: vec![10, 10],
+            sources: vec![],
+            diagnostics: serde_json::Value::Null,
+        };
+        assert_eq!(s.segment_ranges(0), vec![0..4, 4..10, 9..10]);
+        assert_eq!(s.segment_ranges(1), vec![0..10, 9..10, 9..10]);
+        for i in 0..2 {
+            for r in s.segment_ranges(i) {
+                assert!(!r.is_empty() && r.end <= 10);
+            }
+        }
     }
 }
