@@ -248,7 +248,6 @@ fn every_shipped_experiment_file_parses() {
 }
 
 #[test]
-#[ignore = "blocked by swirl-core: Segmentation::segment_ranges returns an out-of-range range when a demonstration reaches two regions at its last step, which the Acrobot segmentation does (Phase II panics); run with --ignored once fixed"]
 fn table1_quick_runs_end_to_end() {
     let d = tmp("table1");
     let o = ok(&[
