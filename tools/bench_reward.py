@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Side-by-side measurement for docs/performance/reward.md.
+"""Side-by-side measurement for docs/PERFORMANCE.md.
 
 The problem of `benches/benches/reward.rs`: MaxEnt-IRL on an open 11x10 grid
 (110 states, actions N, S, E, W, border cells stay, slip 0.1), horizon 50,
