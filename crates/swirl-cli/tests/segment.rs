@@ -1,24 +1,10 @@
 //! End-to-end tests of `swirl segment` and `swirl inspect` through the binary.
+mod common;
+use common::swirl;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn swirl(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_swirl"))
-        .args(args)
-        .output()
-        .expect("run swirl");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("swirl-seg-e2e-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmp("seg", name)
 }
 
 fn fixture(case: &str) -> String {

@@ -1,6 +1,7 @@
 //! End-to-end tests of `swirl train` through the binary.
+mod common;
+use common::swirl;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use swirl_core::io::{Format, write_demo, write_value};
 use swirl_core::{EllipsoidRegion, Trajectory};
@@ -8,22 +9,7 @@ use swirl_envs::DomainConfig;
 use swirl_reward::{LearnedRewards, LocalReward, SegmentReward};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("swirl-train-e2e-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn swirl(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_swirl"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    common::tmp("train", name)
 }
 
 fn p(path: &Path) -> &str {
