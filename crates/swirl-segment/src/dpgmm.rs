@@ -123,16 +123,7 @@ impl Default for DpGmmParams {
 impl DpGmmParams {
     /// Check every field.
     pub fn validate(&self) -> Result<()> {
-        let pos = |name: &'static str, v: f64| {
-            if v > 0.0 && v.is_finite() {
-                Ok(())
-            } else {
-                Err(SegmentError::param(
-                    name,
-                    format!("must be positive and finite, got {v}"),
-                ))
-            }
-        };
+        let pos = SegmentError::require_positive;
         if self.truncation == 0 {
             return Err(SegmentError::param("truncation", "must be at least 1"));
         }

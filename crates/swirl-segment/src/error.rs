@@ -26,6 +26,18 @@ pub enum SegmentError {
 }
 
 impl SegmentError {
+    /// `Ok` when `v` is positive and finite, else a parameter error naming `name`.
+    pub(crate) fn require_positive(name: &'static str, v: f64) -> Result<(), SegmentError> {
+        if v > 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(SegmentError::param(
+                name,
+                format!("must be positive and finite, got {v}"),
+            ))
+        }
+    }
+
     pub(crate) fn param(name: &'static str, message: impl Into<String>) -> Self {
         SegmentError::Param {
             name,

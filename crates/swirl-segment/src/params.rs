@@ -279,16 +279,7 @@ impl SegmentParams {
 
     /// Check every field; called by [`TscSegmenter::new`](crate::TscSegmenter::new).
     pub fn validate(&self) -> Result<()> {
-        let pos = |name: &'static str, v: f64| {
-            if v > 0.0 && v.is_finite() {
-                Ok(())
-            } else {
-                Err(SegmentError::param(
-                    name,
-                    format!("must be positive and finite, got {v}"),
-                ))
-            }
-        };
+        let pos = SegmentError::require_positive;
         if self.window == 0 {
             return Err(SegmentError::param("window", "must be at least 1"));
         }
