@@ -28,12 +28,17 @@ pub fn derive(parent: u64, tag: u64) -> u64 {
 
 /// Derive a child seed from a parent seed and a string tag (FNV-1a of the tag).
 pub fn derive_str(parent: u64, tag: &str) -> u64 {
+    derive(parent, fnv1a(tag))
+}
+
+/// FNV-1a (64-bit) hash of a string: stable across platforms and versions.
+pub fn fnv1a(text: &str) -> u64 {
     let mut h: u64 = 0xCBF2_9CE4_8422_2325;
-    for b in tag.bytes() {
+    for b in text.bytes() {
         h ^= b as u64;
         h = h.wrapping_mul(0x0000_0100_0000_01B3);
     }
-    derive(parent, h)
+    h
 }
 
 /// A fresh RNG seeded from `seed`.
@@ -51,6 +56,9 @@ mod tests {
         assert_ne!(derive(1, 2), derive(1, 3));
         assert_ne!(derive(1, 2), derive(2, 2));
         assert_ne!(derive_str(7, "svm"), derive_str(7, "q"));
+        // FNV-1a reference values.
+        assert_eq!(fnv1a(""), 0xCBF2_9CE4_8422_2325);
+        assert_eq!(fnv1a("a"), 0xAF63_DC4C_8601_EC8C);
         let a: f64 = rng(5).random();
         let b: f64 = rng(5).random();
         assert_eq!(a, b);

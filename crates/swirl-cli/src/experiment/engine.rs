@@ -170,12 +170,7 @@ pub fn unit_seed(base: u64, method: &str, seed_index: usize, point: usize) -> u6
 
 /// FNV-1a 64 of a string, as 16 hex digits (fingerprints).
 pub fn fingerprint(text: &str) -> String {
-    let mut h: u64 = 0xCBF2_9CE4_8422_2325;
-    for b in text.bytes() {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01B3);
-    }
-    format!("{h:016x}")
+    format!("{:016x}", seed::fnv1a(text))
 }
 
 /// Where a unit's result lives.
