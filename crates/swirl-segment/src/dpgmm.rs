@@ -30,13 +30,15 @@ use rand::RngExt;
 
 use serde::{Deserialize, Serialize};
 use swirl_core::linalg::Cholesky;
-use swirl_core::stats::{digamma, ln_gamma, log_sum_exp};
+use swirl_core::stats::{digamma, ln_gamma};
 
 use crate::error::{Result, SegmentError};
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 const CHUNK: usize = 512;
 const RESP_FLOOR: f64 = 1e-10;
+/// Points evaluated together in the E-step (one SIMD lane each).
+const LANES: usize = 4;
 
 /// Shape of the component covariances.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -318,6 +320,7 @@ impl DpGmm {
         let mut elbo = vec![self.elbo(&prior, &stats, d, k, &sticks, &comps, &alpha)];
         let mut converged = false;
         let mut active = vec![true; k];
+        let blocks = lane_blocks(data, d);
         for _ in 0..p.max_iter {
             // Components holding (numerically) nothing leave the E-step for good.
             for c in 0..k {
@@ -326,18 +329,7 @@ impl DpGmm {
                 }
             }
             let eln_pi = expected_ln_pi(&sticks, k);
-            self.e_step(data, d, k, &comps, &eln_pi, &active, &mut resp);
-            let rlnr = resp
-                .chunks(CHUNK * k)
-                .map(|c| {
-                    c.iter()
-                        .filter(|&&r| r > 0.0)
-                        .map(|&r| r * r.ln())
-                        .sum::<f64>()
-                })
-                .collect::<Vec<f64>>()
-                .iter()
-                .sum();
+            let rlnr = self.e_step(&blocks, n, d, k, &comps, &eln_pi, &active, &mut resp);
             stats = self.stats(data, d, k, &resp, rlnr);
             self.m_step(&prior, &stats, d, k, &mut sticks, &mut comps, &mut alpha)?;
             let l = self.elbo(&prior, &stats, d, k, &sticks, &comps, &alpha);
@@ -569,18 +561,33 @@ impl DpGmm {
         Ok(())
     }
 
+    /// Responsibilities of every point; returns `Σ r ln r`.
+    ///
+    /// `blocks` holds the points transposed in blocks of [`LANES`] (see
+    /// [`lane_blocks`]): the quadratic forms of one component are computed
+    /// for `LANES` points at once, each lane with exactly the operations of
+    /// the one-point form, so the compiler's SIMD code gives the same bits.
+    /// Inactive components get exactly 0 and take no part in the
+    /// log-sum-exp (they would add `exp(−∞) = 0` to it), so leaving them out
+    /// changes no bit either. `Σ r ln r` is accumulated here in the same
+    /// order as a separate pass over `resp` would (row-major within chunks
+    /// of `CHUNK` points, then over the chunks).
+    #[allow(clippy::too_many_arguments)]
     fn e_step(
         &self,
-        data: &[f64],
+        blocks: &[f64],
+        n: usize,
         d: usize,
         k: usize,
         comps: &[Comp],
         eln_pi: &[f64],
         active: &[bool],
         resp: &mut [f64],
-    ) {
+    ) -> f64 {
         let full = self.params.covariance == CovarianceType::Full;
         let df = d as f64;
+        let live: Vec<usize> = (0..k).filter(|&c| active[c]).collect();
+        let nl = live.len();
         let consts: Vec<f64> = comps
             .iter()
             .enumerate()
@@ -588,37 +595,68 @@ impl DpGmm {
                 eln_pi[c] + 0.5 * cp.ln_det_prec - 0.5 * df * LN_2PI - 0.5 * df / cp.beta
             })
             .collect();
-        data.chunks(CHUNK * d)
-            .zip(resp.chunks_mut(CHUNK * k))
-            .for_each(|(x, r)| {
-                let mut diff = vec![0.0; d];
-                for (xi, ri) in x.chunks_exact(d).zip(r.chunks_exact_mut(k)) {
-                    for (c, cp) in comps.iter().enumerate() {
-                        if !active[c] {
-                            ri[c] = f64::NEG_INFINITY;
-                            continue;
-                        }
-                        for j in 0..d {
-                            diff[j] = xi[j] - cp.mean[j];
-                        }
-                        let q = if full {
-                            let mut q = 0.0;
-                            for (a, row) in cp.linv.chunks_exact(d).enumerate() {
-                                let y = dot(&row[..=a], &diff[..=a]);
-                                q += y * y;
-                            }
-                            cp.nu * q
-                        } else {
-                            cp.aux * diff.iter().map(|v| v * v).sum::<f64>()
-                        };
-                        ri[c] = consts[c] - 0.5 * q;
-                    }
-                    let lse = log_sum_exp(ri);
-                    for v in ri.iter_mut() {
-                        *v = (*v - lse).exp();
+        let mut diff = vec![[0.0; LANES]; d];
+        // logp[li * LANES + lane]: log-density of live component li.
+        let mut logp = vec![0.0; nl * LANES];
+        let mut rlnr = -0.0;
+        let mut part = -0.0;
+        for (b, xb) in blocks.chunks_exact(d * LANES).enumerate() {
+            let i0 = b * LANES;
+            let m = LANES.min(n - i0);
+            for (li, &c) in live.iter().enumerate() {
+                let cp = &comps[c];
+                for (j, dj) in diff.iter_mut().enumerate() {
+                    let mj = cp.mean[j];
+                    for (l, v) in dj.iter_mut().enumerate() {
+                        *v = xb[j * LANES + l] - mj;
                     }
                 }
-            });
+                let q = if full {
+                    let q = tri_norm_sq_lanes(&cp.linv, &diff, d);
+                    q.map(|v| cp.nu * v)
+                } else {
+                    let mut s = [-0.0; LANES];
+                    for dj in &diff {
+                        for l in 0..LANES {
+                            s[l] += dj[l] * dj[l];
+                        }
+                    }
+                    s.map(|v| cp.aux * v)
+                };
+                for l in 0..LANES {
+                    logp[li * LANES + l] = consts[c] - 0.5 * q[l];
+                }
+            }
+            for l in 0..m {
+                let i = i0 + l;
+                // log-sum-exp as swirl_core::stats::log_sum_exp computes it.
+                let max = (0..nl)
+                    .map(|li| logp[li * LANES + l])
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let lse = if max.is_finite() {
+                    max + (0..nl)
+                        .map(|li| (logp[li * LANES + l] - max).exp())
+                        .sum::<f64>()
+                        .ln()
+                } else {
+                    max
+                };
+                let ri = &mut resp[i * k..(i + 1) * k];
+                ri.iter_mut().for_each(|v| *v = 0.0);
+                for (li, &c) in live.iter().enumerate() {
+                    let v = (logp[li * LANES + l] - lse).exp();
+                    ri[c] = v;
+                    if v > 0.0 {
+                        part += v * v.ln();
+                    }
+                }
+                if (i + 1) % CHUNK == 0 || i + 1 == n {
+                    rlnr += part;
+                    part = -0.0;
+                }
+            }
+        }
+        rlnr
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -821,8 +859,9 @@ fn expected_pi(sticks: &[(f64, f64)], k: usize) -> Vec<f64> {
     out
 }
 
-/// Dot product with four independent accumulators (vectorizes).
-#[inline]
+/// Dot product with four independent accumulators: the reference order of
+/// [`tri_norm_sq_lanes`].
+#[cfg(test)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
@@ -840,6 +879,63 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
         s += x * y;
     }
     s
+}
+
+/// The points transposed in blocks of [`LANES`]: element
+/// `[b·d·LANES + j·LANES + l]` is coordinate `j` of point `b·LANES + l`; the
+/// last block is padded with copies of the last point.
+fn lane_blocks(data: &[f64], d: usize) -> Vec<f64> {
+    let n = data.len() / d;
+    let nb = n.div_ceil(LANES);
+    let mut out = vec![0.0; nb * d * LANES];
+    for b in 0..nb {
+        for l in 0..LANES {
+            let i = (b * LANES + l).min(n - 1);
+            for j in 0..d {
+                out[b * d * LANES + j * LANES + l] = data[i * d + j];
+            }
+        }
+    }
+    out
+}
+
+/// `|L⁻¹ x|²` for [`LANES`] vectors at once (`x[j][l]`: coordinate `j` of
+/// lane `l`), `L⁻¹` lower-triangular row-major. Every lane does exactly the
+/// arithmetic of `Σ_a dot(row_a[..=a], x[..=a])²` with [`dot`] (four
+/// accumulators over whole chunks of four, then the remainder), so the result
+/// is bit-identical to the one-vector form.
+#[inline]
+fn tri_norm_sq_lanes(linv: &[f64], x: &[[f64; LANES]], d: usize) -> [f64; LANES] {
+    let mut q = [0.0; LANES];
+    for a in 0..d {
+        let row = &linv[a * d..a * d + a + 1];
+        let len = a + 1;
+        let whole = len / 4 * 4;
+        let mut acc = [[0.0; LANES]; 4];
+        for c in (0..whole).step_by(4) {
+            for i in 0..4 {
+                let r = row[c + i];
+                let xv = &x[c + i];
+                for l in 0..LANES {
+                    acc[i][l] += r * xv[l];
+                }
+            }
+        }
+        let mut s = [0.0; LANES];
+        for l in 0..LANES {
+            s[l] = (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]);
+        }
+        for m in whole..len {
+            let r = row[m];
+            for l in 0..LANES {
+                s[l] += r * x[m][l];
+            }
+        }
+        for l in 0..LANES {
+            q[l] += s[l] * s[l];
+        }
+    }
+    q
 }
 
 fn argmax(r: &[f64]) -> usize {
@@ -1184,6 +1280,47 @@ mod tests {
                 .fit(&[f64::NAN], 1)
                 .is_err()
         );
+    }
+
+    #[test]
+    fn lane_quadratic_form_is_bit_identical_to_the_scalar_form() {
+        let mut rng = swirl_core::seed::rng(5);
+        for d in 1..=13 {
+            let linv: Vec<f64> = (0..d * d)
+                .map(|i| {
+                    if i % d <= i / d {
+                        StandardNormal.sample(&mut rng)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let x: Vec<[f64; LANES]> = (0..d)
+                .map(|_| std::array::from_fn(|_| StandardNormal.sample(&mut rng)))
+                .collect();
+            let q = tri_norm_sq_lanes(&linv, &x, d);
+            for l in 0..LANES {
+                let xl: Vec<f64> = x.iter().map(|v| v[l]).collect();
+                let mut want = 0.0;
+                for a in 0..d {
+                    let y = dot(&linv[a * d..a * d + a + 1], &xl[..=a]);
+                    want += y * y;
+                }
+                assert_eq!(q[l].to_bits(), want.to_bits(), "d = {d}, lane {l}");
+            }
+        }
+    }
+
+    #[test]
+    fn lane_blocks_transpose_and_pad() {
+        let data: Vec<f64> = (0..10).map(|v| v as f64).collect(); // 5 points × 2
+        let b = lane_blocks(&data, 2);
+        assert_eq!(b.len(), 2 * 2 * LANES);
+        // Block 0, coordinate 1, lane 2 is point 2's second coordinate.
+        assert_eq!(b[LANES + 2], 5.0);
+        // Block 1 holds point 4 and copies of it.
+        assert_eq!(&b[2 * LANES..3 * LANES], &[8.0; LANES]);
+        assert_eq!(&b[3 * LANES..4 * LANES], &[9.0; LANES]);
     }
 
     #[test]
