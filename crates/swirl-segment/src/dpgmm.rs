@@ -414,11 +414,13 @@ impl DpGmm {
                         }
                         if full {
                             let sxx = &mut s.sxx[c * d * d..(c + 1) * d * d];
+                            // Whole rows (they vectorize); only the lower
+                            // triangle is kept below.
                             for a in 0..d {
                                 let wa = w * xi[a];
-                                let row = &mut sxx[a * d..a * d + a + 1];
-                                for b in 0..=a {
-                                    row[b] += wa * xi[b];
+                                let row = &mut sxx[a * d..(a + 1) * d];
+                                for (r, &xb) in row.iter_mut().zip(xi) {
+                                    *r += wa * xb;
                                 }
                             }
                         } else {
@@ -634,17 +636,18 @@ impl DpGmm {
                     .map(|li| logp[li * LANES + l])
                     .fold(f64::NEG_INFINITY, f64::max);
                 let lse = if max.is_finite() {
-                    max + (0..nl)
-                        .map(|li| (logp[li * LANES + l] - max).exp())
-                        .sum::<f64>()
-                        .ln()
+                    let mut sum = -0.0;
+                    for li in 0..nl {
+                        sum += exp_or_zero(logp[li * LANES + l] - max);
+                    }
+                    max + sum.ln()
                 } else {
                     max
                 };
                 let ri = &mut resp[i * k..(i + 1) * k];
                 ri.iter_mut().for_each(|v| *v = 0.0);
                 for (li, &c) in live.iter().enumerate() {
-                    let v = (logp[li * LANES + l] - lse).exp();
+                    let v = exp_or_zero(logp[li * LANES + l] - lse);
                     ri[c] = v;
                     if v > 0.0 {
                         part += v * v.ln();
@@ -881,6 +884,18 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
+/// Below this, `exp` underflows to exactly 0 (`exp(x) < 2⁻¹⁰⁷⁵` for
+/// `x < −745.14`), so [`exp_or_zero`] skips the call there without changing
+/// any result.
+const EXP_UNDERFLOW: f64 = -746.0;
+
+/// `x.exp()`, returning the 0 it would return below [`EXP_UNDERFLOW`] without
+/// computing it (most pairs of a point and a far component).
+#[inline]
+fn exp_or_zero(x: f64) -> f64 {
+    if x < EXP_UNDERFLOW { 0.0 } else { x.exp() }
+}
+
 /// The points transposed in blocks of [`LANES`]: element
 /// `[b·d·LANES + j·LANES + l]` is coordinate `j` of point `b·LANES + l`; the
 /// last block is padded with copies of the last point.
@@ -985,16 +1000,44 @@ fn trace_prod(a: &[f64], b: &[f64], d: usize) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>() * if d > 0 { 1.0 } else { 0.0 }
 }
 
+/// Squared distances of the [`LANES`] points of one block (see
+/// [`lane_blocks`]) to `c`, each summed over the coordinates in order.
+#[inline]
+fn dist2_lanes(block: &[f64], c: &[f64]) -> [f64; LANES] {
+    let mut s = [-0.0; LANES];
+    for (j, &cj) in c.iter().enumerate() {
+        let x = &block[j * LANES..(j + 1) * LANES];
+        for l in 0..LANES {
+            let t = x[l] - cj;
+            s[l] += t * t;
+        }
+    }
+    s
+}
+
 /// Deterministic seeded k-means++ with Lloyd refinement; returns labels in `0..k`.
+///
+/// Distances are computed [`LANES`] points at a time, each in coordinate
+/// order (the same bits as one point at a time).
 pub fn kmeans(data: &[f64], d: usize, k: usize, iters: usize, seed: u64) -> Vec<usize> {
     let n = data.len() / d;
     let mut rng = swirl_core::seed::rng(seed);
     let row = |i: usize| &data[i * d..(i + 1) * d];
-    let dist2 = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>();
+    let blocks = lane_blocks(data, d);
+    // `f(i, dist2(point i, c))` for every point, in order.
+    let each_dist = |c: &[f64], f: &mut dyn FnMut(usize, f64)| {
+        for (b, xb) in blocks.chunks_exact(d * LANES).enumerate() {
+            let v = dist2_lanes(xb, c);
+            for l in 0..LANES.min(n - b * LANES) {
+                f(b * LANES + l, v[l]);
+            }
+        }
+    };
     let mut centers: Vec<f64> = Vec::with_capacity(k * d);
     let first = rng.random_range(0..n);
     centers.extend_from_slice(row(first));
-    let mut best: Vec<f64> = (0..n).map(|i| dist2(row(i), row(first))).collect();
+    let mut best = vec![0.0; n];
+    each_dist(row(first), &mut |i, v| best[i] = v);
     while centers.len() < k * d {
         let total: f64 = best.iter().sum();
         let pick = if total > 0.0 {
@@ -1012,33 +1055,26 @@ pub fn kmeans(data: &[f64], d: usize, k: usize, iters: usize, seed: u64) -> Vec<
             rng.random_range(0..n)
         };
         let c = row(pick).to_vec();
-        for i in 0..n {
-            let v = dist2(row(i), &c);
+        each_dist(&c, &mut |i, v| {
             if v < best[i] {
                 best[i] = v;
             }
-        }
+        });
         centers.extend_from_slice(&c);
     }
+    // Nearest centre of every point (the first of equals).
     let assign = |centers: &[f64]| -> Vec<usize> {
-        data.chunks(CHUNK * d)
-            .flat_map(|x| {
-                x.chunks_exact(d)
-                    .map(|xi| {
-                        let mut bi = 0;
-                        let mut bv = f64::INFINITY;
-                        for c in 0..k {
-                            let v = dist2(xi, &centers[c * d..(c + 1) * d]);
-                            if v < bv {
-                                bv = v;
-                                bi = c;
-                            }
-                        }
-                        bi
-                    })
-                    .collect::<Vec<_>>()
-            })
-            .collect()
+        let mut bv = vec![f64::INFINITY; n];
+        let mut bi = vec![0; n];
+        for c in 0..k {
+            each_dist(&centers[c * d..(c + 1) * d], &mut |i, v| {
+                if v < bv[i] {
+                    bv[i] = v;
+                    bi[i] = c;
+                }
+            });
+        }
+        bi
     };
     let mut labels = assign(&centers);
     for _ in 0..iters {
@@ -1308,6 +1344,24 @@ mod tests {
                 }
                 assert_eq!(q[l].to_bits(), want.to_bits(), "d = {d}, lane {l}");
             }
+        }
+    }
+
+    #[test]
+    fn exp_underflows_to_zero_where_it_is_skipped() {
+        for x in [
+            EXP_UNDERFLOW,
+            EXP_UNDERFLOW - 1e-9,
+            -800.0,
+            -1e300,
+            f64::NEG_INFINITY,
+        ] {
+            assert_eq!(x.exp(), 0.0, "{x}");
+            assert_eq!(exp_or_zero(x), 0.0);
+        }
+        assert!((-745.0f64).exp() > 0.0);
+        for x in [-745.0, -1.0, 0.0, 2.5] {
+            assert_eq!(exp_or_zero(x).to_bits(), x.exp().to_bits());
         }
     }
 
