@@ -570,10 +570,10 @@ impl DpGmm {
     /// for `LANES` points at once, each lane with exactly the operations of
     /// the one-point form, so the compiler's SIMD code gives the same bits.
     /// Inactive components get exactly 0 and take no part in the
-    /// log-sum-exp (they would add `exp(−∞) = 0` to it), so leaving them out
-    /// changes no bit either. `Σ r ln r` is accumulated here in the same
-    /// order as a separate pass over `resp` would (row-major within chunks
-    /// of `CHUNK` points, then over the chunks).
+    /// log-sum-exp. One exponential per live pair: `r = e / Σ e` with
+    /// `e = exp(ln p − max)`, and `ln r = ln p − lse` is taken from the log
+    /// domain (no logarithm per pair). `Σ r ln r` is accumulated in a fixed
+    /// order (row-major within chunks of `CHUNK` points, then over the chunks).
     #[allow(clippy::too_many_arguments)]
     fn e_step(
         &self,
@@ -600,6 +600,7 @@ impl DpGmm {
         let mut diff = vec![[0.0; LANES]; d];
         // logp[li * LANES + lane]: log-density of live component li.
         let mut logp = vec![0.0; nl * LANES];
+        let mut expo = vec![0.0; nl];
         let mut rlnr = -0.0;
         let mut part = -0.0;
         for (b, xb) in blocks.chunks_exact(d * LANES).enumerate() {
@@ -635,22 +636,23 @@ impl DpGmm {
                 let max = (0..nl)
                     .map(|li| logp[li * LANES + l])
                     .fold(f64::NEG_INFINITY, f64::max);
-                let lse = if max.is_finite() {
-                    let mut sum = -0.0;
-                    for li in 0..nl {
-                        sum += exp_or_zero(logp[li * LANES + l] - max);
-                    }
-                    max + sum.ln()
-                } else {
-                    max
-                };
+                // One exponential per pair: r = e / Σ e with e = exp(ln p − max),
+                // and ln r = ln p − lse from the log domain.
+                let mut sum = -0.0;
+                for li in 0..nl {
+                    let e = exp_or_zero(logp[li * LANES + l] - max);
+                    expo[li] = e;
+                    sum += e;
+                }
+                let ln_sum = sum.ln();
+                let lse = max + ln_sum;
                 let ri = &mut resp[i * k..(i + 1) * k];
                 ri.iter_mut().for_each(|v| *v = 0.0);
                 for (li, &c) in live.iter().enumerate() {
-                    let v = exp_or_zero(logp[li * LANES + l] - lse);
+                    let v = expo[li] / sum;
                     ri[c] = v;
                     if v > 0.0 {
-                        part += v * v.ln();
+                        part += v * (logp[li * LANES + l] - lse);
                     }
                 }
                 if (i + 1) % CHUNK == 0 || i + 1 == n {
