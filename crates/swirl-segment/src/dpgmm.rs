@@ -221,6 +221,97 @@ impl DpGmmFit {
     }
 }
 
+/// The inputs of one E-step (see [`DpGmm::e_step`]).
+struct EStep<'a> {
+    data: &'a [f64],
+    blocks: &'a [f64],
+    k: usize,
+    full: bool,
+    comps: &'a [Comp],
+    consts: &'a [f64],
+    live: &'a [usize],
+}
+
+impl EStep<'_> {
+    /// Always inlined, so a constant `d` unrolls the loops.
+    #[inline(always)]
+    fn run(&self, d: usize, resp: &mut [f64]) -> Stats {
+        let (k, full, live) = (self.k, self.full, self.live);
+        let n = self.data.len() / d;
+        let nl = live.len();
+        let mut diff = vec![[0.0; LANES]; d];
+        // logp[li * LANES + lane]: log-density of live component li.
+        let mut logp = vec![0.0; nl * LANES];
+        let mut expo = vec![0.0; nl];
+        let mut tot = Stats::zeros(k, d, full);
+        let mut part = Stats::zeros(k, d, full);
+        let mut rlnr = -0.0;
+        let mut part_rlnr = -0.0;
+        for (b, xb) in self.blocks.chunks_exact(d * LANES).enumerate() {
+            let i0 = b * LANES;
+            for (li, &c) in live.iter().enumerate() {
+                let cp = &self.comps[c];
+                for (j, dj) in diff.iter_mut().enumerate() {
+                    let mj = cp.mean[j];
+                    for (l, v) in dj.iter_mut().enumerate() {
+                        *v = xb[j * LANES + l] - mj;
+                    }
+                }
+                let q = if full {
+                    let q = tri_norm_sq_lanes(&cp.linv, &diff, d);
+                    q.map(|v| cp.nu * v)
+                } else {
+                    let mut s = [-0.0; LANES];
+                    for dj in &diff {
+                        for l in 0..LANES {
+                            s[l] += dj[l] * dj[l];
+                        }
+                    }
+                    s.map(|v| cp.aux * v)
+                };
+                for l in 0..LANES {
+                    logp[li * LANES + l] = self.consts[c] - 0.5 * q[l];
+                }
+            }
+            for l in 0..LANES.min(n - i0) {
+                let i = i0 + l;
+                let max = (0..nl)
+                    .map(|li| logp[li * LANES + l])
+                    .fold(f64::NEG_INFINITY, f64::max);
+                // One exponential per pair: r = e / Σ e with e = exp(ln p − max),
+                // and ln r = ln p − lse from the log domain.
+                let mut sum = -0.0;
+                for li in 0..nl {
+                    let e = exp_or_zero(logp[li * LANES + l] - max);
+                    expo[li] = e;
+                    sum += e;
+                }
+                let lse = max + sum.ln();
+                let xi = &self.data[i * d..(i + 1) * d];
+                let ri = &mut resp[i * k..(i + 1) * k];
+                ri.iter_mut().for_each(|v| *v = 0.0);
+                for (li, &c) in live.iter().enumerate() {
+                    let v = expo[li] / sum;
+                    ri[c] = v;
+                    if v > 0.0 {
+                        part_rlnr += v * (logp[li * LANES + l] - lse);
+                    }
+                    part.add_point(xi, c, v, d, full);
+                }
+                if (i + 1) % CHUNK == 0 || i + 1 == n {
+                    rlnr += part_rlnr;
+                    part_rlnr = -0.0;
+                    tot.add(&part);
+                    part.clear();
+                }
+            }
+        }
+        tot.rlnr = rlnr;
+        tot.finish(k, d, full);
+        tot
+    }
+}
+
 /// Per-component variational state.
 struct Comp {
     beta: f64,
@@ -245,6 +336,72 @@ struct Stats {
     sxx: Vec<f64>,
     /// Σ r ln r.
     rlnr: f64,
+}
+
+impl Stats {
+    fn zeros(k: usize, d: usize, full: bool) -> Stats {
+        Stats {
+            n: vec![0.0; k],
+            sx: vec![0.0; k * d],
+            sxx: vec![0.0; if full { k * d * d } else { k }],
+            rlnr: 0.0,
+        }
+    }
+
+    /// Add point `x` with responsibility `w` to component `c`. Negligible
+    /// responsibilities (below `RESP_FLOOR`) are left out: a relative change
+    /// of the bound far below the convergence threshold, and most of the cost.
+    #[inline(always)]
+    fn add_point(&mut self, x: &[f64], c: usize, w: f64, d: usize, full: bool) {
+        if w < RESP_FLOOR {
+            return;
+        }
+        self.n[c] += w;
+        let sx = &mut self.sx[c * d..(c + 1) * d];
+        for j in 0..d {
+            sx[j] += w * x[j];
+        }
+        if full {
+            // Whole rows (they vectorize); only the lower triangle is kept
+            // (see `finish`).
+            let sxx = &mut self.sxx[c * d * d..(c + 1) * d * d];
+            for a in 0..d {
+                let wa = w * x[a];
+                let row = &mut sxx[a * d..(a + 1) * d];
+                for (r, &xb) in row.iter_mut().zip(x) {
+                    *r += wa * xb;
+                }
+            }
+        } else {
+            self.sxx[c] += w * x.iter().map(|v| v * v).sum::<f64>();
+        }
+    }
+
+    fn clear(&mut self) {
+        self.n.iter_mut().for_each(|v| *v = 0.0);
+        self.sx.iter_mut().for_each(|v| *v = 0.0);
+        self.sxx.iter_mut().for_each(|v| *v = 0.0);
+    }
+
+    fn add(&mut self, o: &Stats) {
+        self.n.iter_mut().zip(&o.n).for_each(|(a, b)| *a += b);
+        self.sx.iter_mut().zip(&o.sx).for_each(|(a, b)| *a += b);
+        self.sxx.iter_mut().zip(&o.sxx).for_each(|(a, b)| *a += b);
+    }
+
+    /// Mirror the lower triangles of the scatter matrices.
+    fn finish(&mut self, k: usize, d: usize, full: bool) {
+        if full {
+            for c in 0..k {
+                let m = &mut self.sxx[c * d * d..(c + 1) * d * d];
+                for a in 0..d {
+                    for b in 0..a {
+                        m[b * d + a] = m[a * d + b];
+                    }
+                }
+            }
+        }
+    }
 }
 
 impl DpGmm {
@@ -329,8 +486,7 @@ impl DpGmm {
                 }
             }
             let eln_pi = expected_ln_pi(&sticks, k);
-            let rlnr = self.e_step(&blocks, n, d, k, &comps, &eln_pi, &active, &mut resp);
-            stats = self.stats(data, d, k, &resp, rlnr);
+            stats = self.e_step(data, &blocks, d, k, &comps, &eln_pi, &active, &mut resp);
             self.m_step(&prior, &stats, d, k, &mut sticks, &mut comps, &mut alpha)?;
             let l = self.elbo(&prior, &stats, d, k, &sticks, &comps, &alpha);
             if !l.is_finite() {
@@ -387,71 +543,18 @@ impl DpGmm {
 
     fn stats(&self, data: &[f64], d: usize, k: usize, resp: &[f64], rlnr: f64) -> Stats {
         let full = self.params.covariance == CovarianceType::Full;
-        let sxx_len = if full { k * d * d } else { k };
-        let parts: Vec<Stats> = data
-            .chunks(CHUNK * d)
-            .zip(resp.chunks(CHUNK * k))
-            .map(|(x, r)| {
-                let mut s = Stats {
-                    n: vec![0.0; k],
-                    sx: vec![0.0; k * d],
-                    sxx: vec![0.0; sxx_len],
-                    rlnr: 0.0,
-                };
-                for (xi, ri) in x.chunks_exact(d).zip(r.chunks_exact(k)) {
-                    for c in 0..k {
-                        let w = ri[c];
-                        // Negligible responsibilities (below 1e-10) are left out of
-                        // the statistics: a relative change of the bound far below
-                        // the convergence threshold, and most of the cost.
-                        if w < RESP_FLOOR {
-                            continue;
-                        }
-                        s.n[c] += w;
-                        let sx = &mut s.sx[c * d..(c + 1) * d];
-                        for j in 0..d {
-                            sx[j] += w * xi[j];
-                        }
-                        if full {
-                            let sxx = &mut s.sxx[c * d * d..(c + 1) * d * d];
-                            // Whole rows (they vectorize); only the lower
-                            // triangle is kept below.
-                            for a in 0..d {
-                                let wa = w * xi[a];
-                                let row = &mut sxx[a * d..(a + 1) * d];
-                                for (r, &xb) in row.iter_mut().zip(xi) {
-                                    *r += wa * xb;
-                                }
-                            }
-                        } else {
-                            s.sxx[c] += w * xi.iter().map(|v| v * v).sum::<f64>();
-                        }
-                    }
-                }
-                s
-            })
-            .collect();
-        let mut tot = Stats {
-            n: vec![0.0; k],
-            sx: vec![0.0; k * d],
-            sxx: vec![0.0; sxx_len],
-            rlnr,
-        };
-        for s in parts {
-            tot.n.iter_mut().zip(&s.n).for_each(|(a, b)| *a += b);
-            tot.sx.iter_mut().zip(&s.sx).for_each(|(a, b)| *a += b);
-            tot.sxx.iter_mut().zip(&s.sxx).for_each(|(a, b)| *a += b);
-        }
-        if full {
-            for c in 0..k {
-                let m = &mut tot.sxx[c * d * d..(c + 1) * d * d];
-                for a in 0..d {
-                    for b in 0..a {
-                        m[b * d + a] = m[a * d + b];
-                    }
+        let mut tot = Stats::zeros(k, d, full);
+        for (x, r) in data.chunks(CHUNK * d).zip(resp.chunks(CHUNK * k)) {
+            let mut s = Stats::zeros(k, d, full);
+            for (xi, ri) in x.chunks_exact(d).zip(r.chunks_exact(k)) {
+                for c in 0..k {
+                    s.add_point(xi, c, ri[c], d, full);
                 }
             }
+            tot.add(&s);
         }
+        tot.rlnr = rlnr;
+        tot.finish(k, d, full);
         tot
     }
 
@@ -563,7 +666,8 @@ impl DpGmm {
         Ok(())
     }
 
-    /// Responsibilities of every point; returns `Σ r ln r`.
+    /// Responsibilities of every point and their sufficient statistics
+    /// (with `Σ r ln r`), in one pass.
     ///
     /// `blocks` holds the points transposed in blocks of [`LANES`] (see
     /// [`lane_blocks`]): the quadratic forms of one component are computed
@@ -572,24 +676,26 @@ impl DpGmm {
     /// Inactive components get exactly 0 and take no part in the
     /// log-sum-exp. One exponential per live pair: `r = e / Σ e` with
     /// `e = exp(ln p − max)`, and `ln r = ln p − lse` is taken from the log
-    /// domain (no logarithm per pair). `Σ r ln r` is accumulated in a fixed
-    /// order (row-major within chunks of `CHUNK` points, then over the chunks).
+    /// domain (no logarithm per pair). The statistics are accumulated point
+    /// by point in the order [`DpGmm::stats`] uses (within chunks of `CHUNK`
+    /// points, then over the chunks), so they are the same bits as a separate
+    /// pass over `resp`. The body is instantiated for every dimension up to
+    /// 16, where the compiler unrolls the small loops.
     #[allow(clippy::too_many_arguments)]
     fn e_step(
         &self,
+        data: &[f64],
         blocks: &[f64],
-        n: usize,
         d: usize,
         k: usize,
         comps: &[Comp],
         eln_pi: &[f64],
         active: &[bool],
         resp: &mut [f64],
-    ) -> f64 {
+    ) -> Stats {
         let full = self.params.covariance == CovarianceType::Full;
         let df = d as f64;
         let live: Vec<usize> = (0..k).filter(|&c| active[c]).collect();
-        let nl = live.len();
         let consts: Vec<f64> = comps
             .iter()
             .enumerate()
@@ -597,71 +703,24 @@ impl DpGmm {
                 eln_pi[c] + 0.5 * cp.ln_det_prec - 0.5 * df * LN_2PI - 0.5 * df / cp.beta
             })
             .collect();
-        let mut diff = vec![[0.0; LANES]; d];
-        // logp[li * LANES + lane]: log-density of live component li.
-        let mut logp = vec![0.0; nl * LANES];
-        let mut expo = vec![0.0; nl];
-        let mut rlnr = -0.0;
-        let mut part = -0.0;
-        for (b, xb) in blocks.chunks_exact(d * LANES).enumerate() {
-            let i0 = b * LANES;
-            let m = LANES.min(n - i0);
-            for (li, &c) in live.iter().enumerate() {
-                let cp = &comps[c];
-                for (j, dj) in diff.iter_mut().enumerate() {
-                    let mj = cp.mean[j];
-                    for (l, v) in dj.iter_mut().enumerate() {
-                        *v = xb[j * LANES + l] - mj;
-                    }
+        let e = EStep {
+            data,
+            blocks,
+            k,
+            full,
+            comps,
+            consts: &consts,
+            live: &live,
+        };
+        macro_rules! fixed {
+            ($($v:literal)*) => {
+                match d {
+                    $($v => e.run($v, resp),)*
+                    _ => e.run(d, resp),
                 }
-                let q = if full {
-                    let q = tri_norm_sq_lanes(&cp.linv, &diff, d);
-                    q.map(|v| cp.nu * v)
-                } else {
-                    let mut s = [-0.0; LANES];
-                    for dj in &diff {
-                        for l in 0..LANES {
-                            s[l] += dj[l] * dj[l];
-                        }
-                    }
-                    s.map(|v| cp.aux * v)
-                };
-                for l in 0..LANES {
-                    logp[li * LANES + l] = consts[c] - 0.5 * q[l];
-                }
-            }
-            for l in 0..m {
-                let i = i0 + l;
-                // log-sum-exp as swirl_core::stats::log_sum_exp computes it.
-                let max = (0..nl)
-                    .map(|li| logp[li * LANES + l])
-                    .fold(f64::NEG_INFINITY, f64::max);
-                // One exponential per pair: r = e / Σ e with e = exp(ln p − max),
-                // and ln r = ln p − lse from the log domain.
-                let mut sum = -0.0;
-                for li in 0..nl {
-                    let e = exp_or_zero(logp[li * LANES + l] - max);
-                    expo[li] = e;
-                    sum += e;
-                }
-                let ln_sum = sum.ln();
-                let lse = max + ln_sum;
-                let ri = &mut resp[i * k..(i + 1) * k];
-                ri.iter_mut().for_each(|v| *v = 0.0);
-                for (li, &c) in live.iter().enumerate() {
-                    let v = expo[li] / sum;
-                    ri[c] = v;
-                    if v > 0.0 {
-                        part += v * (logp[li * LANES + l] - lse);
-                    }
-                }
-                if (i + 1) % CHUNK == 0 || i + 1 == n {
-                    rlnr += part;
-                    part = -0.0;
-                }
-            }
+            };
         }
-        rlnr
+        fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -921,7 +980,7 @@ fn lane_blocks(data: &[f64], d: usize) -> Vec<f64> {
 /// arithmetic of `Σ_a dot(row_a[..=a], x[..=a])²` with [`dot`] (four
 /// accumulators over whole chunks of four, then the remainder), so the result
 /// is bit-identical to the one-vector form.
-#[inline]
+#[inline(always)]
 fn tri_norm_sq_lanes(linv: &[f64], x: &[[f64; LANES]], d: usize) -> [f64; LANES] {
     let mut q = [0.0; LANES];
     for a in 0..d {
