@@ -356,19 +356,19 @@ impl Stats {
         if w < RESP_FLOOR {
             return;
         }
+        assert!(x.len() >= d);
         self.n[c] += w;
         let sx = &mut self.sx[c * d..(c + 1) * d];
         for j in 0..d {
             sx[j] += w * x[j];
         }
         if full {
-            // Whole rows (they vectorize); only the lower triangle is kept
-            // (see `finish`).
+            // The lower triangle (mirrored in `finish`).
             let sxx = &mut self.sxx[c * d * d..(c + 1) * d * d];
             for a in 0..d {
                 let wa = w * x[a];
-                let row = &mut sxx[a * d..(a + 1) * d];
-                for (r, &xb) in row.iter_mut().zip(x) {
+                let row = &mut sxx[a * d..a * d + a + 1];
+                for (r, &xb) in row.iter_mut().zip(&x[..=a]) {
                     *r += wa * xb;
                 }
             }
@@ -976,12 +976,16 @@ fn lane_blocks(data: &[f64], d: usize) -> Vec<f64> {
 }
 
 /// `|L⁻¹ x|²` for [`LANES`] vectors at once (`x[j][l]`: coordinate `j` of
-/// lane `l`), `L⁻¹` lower-triangular row-major. Every lane does exactly the
+/// lane `l`), `L⁻¹` lower-triangular row-major. Every lane does the
 /// arithmetic of `Σ_a dot(row_a[..=a], x[..=a])²` with [`dot`] (four
-/// accumulators over whole chunks of four, then the remainder), so the result
-/// is bit-identical to the one-vector form.
+/// accumulators over whole chunks of four, then the remainder), except that
+/// the accumulators start from their first product instead of `0 + product`:
+/// that changes at most the sign of a zero `y_a`, never `y_a²`, so the result
+/// is bit-identical to the one-vector form (checked by a test).
 #[inline(always)]
 fn tri_norm_sq_lanes(linv: &[f64], x: &[[f64; LANES]], d: usize) -> [f64; LANES] {
+    // Lets the compiler drop the bounds checks below.
+    assert!(linv.len() >= d * d && x.len() >= d);
     let mut q = [0.0; LANES];
     for a in 0..d {
         let row = &linv[a * d..a * d + a + 1];
@@ -993,18 +997,28 @@ fn tri_norm_sq_lanes(linv: &[f64], x: &[[f64; LANES]], d: usize) -> [f64; LANES]
                 let r = row[c + i];
                 let xv = &x[c + i];
                 for l in 0..LANES {
-                    acc[i][l] += r * xv[l];
+                    acc[i][l] = if c == 0 {
+                        r * xv[l]
+                    } else {
+                        acc[i][l] + r * xv[l]
+                    };
                 }
             }
         }
         let mut s = [0.0; LANES];
-        for l in 0..LANES {
-            s[l] = (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]);
+        if whole > 0 {
+            for l in 0..LANES {
+                s[l] = (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]);
+            }
         }
         for m in whole..len {
             let r = row[m];
             for l in 0..LANES {
-                s[l] += r * x[m][l];
+                s[l] = if m == 0 {
+                    r * x[m][l]
+                } else {
+                    s[l] + r * x[m][l]
+                };
             }
         }
         for l in 0..LANES {
@@ -1064,9 +1078,11 @@ fn trace_prod(a: &[f64], b: &[f64], d: usize) -> f64 {
 /// Squared distances of the [`LANES`] points of one block (see
 /// [`lane_blocks`]) to `c`, each summed over the coordinates in order.
 #[inline]
-fn dist2_lanes(block: &[f64], c: &[f64]) -> [f64; LANES] {
+fn dist2_lanes(block: &[f64], c: &[f64], d: usize) -> [f64; LANES] {
+    assert!(block.len() >= d * LANES && c.len() >= d);
     let mut s = [-0.0; LANES];
-    for (j, &cj) in c.iter().enumerate() {
+    for j in 0..d {
+        let cj = c[j];
         let x = &block[j * LANES..(j + 1) * LANES];
         for l in 0..LANES {
             let t = x[l] - cj;
@@ -1086,19 +1102,19 @@ pub fn kmeans(data: &[f64], d: usize, k: usize, iters: usize, seed: u64) -> Vec<
     let row = |i: usize| &data[i * d..(i + 1) * d];
     let blocks = lane_blocks(data, d);
     // `f(i, dist2(point i, c))` for every point, in order.
-    let each_dist = |c: &[f64], f: &mut dyn FnMut(usize, f64)| {
+    fn each_dist(blocks: &[f64], n: usize, d: usize, c: &[f64], mut f: impl FnMut(usize, f64)) {
         for (b, xb) in blocks.chunks_exact(d * LANES).enumerate() {
-            let v = dist2_lanes(xb, c);
+            let v = dist2_lanes(xb, c, d);
             for l in 0..LANES.min(n - b * LANES) {
                 f(b * LANES + l, v[l]);
             }
         }
-    };
+    }
     let mut centers: Vec<f64> = Vec::with_capacity(k * d);
     let first = rng.random_range(0..n);
     centers.extend_from_slice(row(first));
     let mut best = vec![0.0; n];
-    each_dist(row(first), &mut |i, v| best[i] = v);
+    each_dist(&blocks, n, d, row(first), |i, v| best[i] = v);
     while centers.len() < k * d {
         let total: f64 = best.iter().sum();
         let pick = if total > 0.0 {
@@ -1116,7 +1132,7 @@ pub fn kmeans(data: &[f64], d: usize, k: usize, iters: usize, seed: u64) -> Vec<
             rng.random_range(0..n)
         };
         let c = row(pick).to_vec();
-        each_dist(&c, &mut |i, v| {
+        each_dist(&blocks, n, d, &c, |i, v| {
             if v < best[i] {
                 best[i] = v;
             }
@@ -1128,7 +1144,7 @@ pub fn kmeans(data: &[f64], d: usize, k: usize, iters: usize, seed: u64) -> Vec<
         let mut bv = vec![f64::INFINITY; n];
         let mut bi = vec![0; n];
         for c in 0..k {
-            each_dist(&centers[c * d..(c + 1) * d], &mut |i, v| {
+            each_dist(&blocks, n, d, &centers[c * d..(c + 1) * d], |i, v| {
                 if v < bv[i] {
                     bv[i] = v;
                     bi[i] = c;
@@ -1382,28 +1398,34 @@ mod tests {
     #[test]
     fn lane_quadratic_form_is_bit_identical_to_the_scalar_form() {
         let mut rng = swirl_core::seed::rng(5);
+        // Normal values, with signed zeros mixed in (the accumulators'
+        // start differs from `0 + product` only in the sign of zeros).
+        let draw = |rng: &mut swirl_core::seed::Rng| -> f64 {
+            let z: f64 = StandardNormal.sample(rng);
+            match rng.random_range(0..6) {
+                0 => 0.0,
+                1 => -0.0,
+                _ => z,
+            }
+        };
         for d in 1..=13 {
-            let linv: Vec<f64> = (0..d * d)
-                .map(|i| {
-                    if i % d <= i / d {
-                        StandardNormal.sample(&mut rng)
-                    } else {
-                        0.0
+            for _ in 0..20 {
+                let linv: Vec<f64> = (0..d * d)
+                    .map(|i| if i % d <= i / d { draw(&mut rng) } else { 0.0 })
+                    .collect();
+                let x: Vec<[f64; LANES]> = (0..d)
+                    .map(|_| std::array::from_fn(|_| draw(&mut rng)))
+                    .collect();
+                let q = tri_norm_sq_lanes(&linv, &x, d);
+                for l in 0..LANES {
+                    let xl: Vec<f64> = x.iter().map(|v| v[l]).collect();
+                    let mut want = 0.0;
+                    for a in 0..d {
+                        let y = dot(&linv[a * d..a * d + a + 1], &xl[..=a]);
+                        want += y * y;
                     }
-                })
-                .collect();
-            let x: Vec<[f64; LANES]> = (0..d)
-                .map(|_| std::array::from_fn(|_| StandardNormal.sample(&mut rng)))
-                .collect();
-            let q = tri_norm_sq_lanes(&linv, &x, d);
-            for l in 0..LANES {
-                let xl: Vec<f64> = x.iter().map(|v| v[l]).collect();
-                let mut want = 0.0;
-                for a in 0..d {
-                    let y = dot(&linv[a * d..a * d + a + 1], &xl[..=a]);
-                    want += y * y;
+                    assert_eq!(q[l].to_bits(), want.to_bits(), "d = {d}, lane {l}");
                 }
-                assert_eq!(q[l].to_bits(), want.to_bits(), "d = {d}, lane {l}");
             }
         }
     }
