@@ -98,8 +98,49 @@ fn setup() -> Setup {
     }
 }
 
+/// CPU time of this thread so far (`/proc/thread-self/schedstat`), seconds.
+fn thread_cpu() -> Option<f64> {
+    let t = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    Some(t.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
+}
+
 fn bench(c: &mut Criterion) {
     let s = setup();
+    // `REWARD_CPU_RUNS=N`: run the 200-step fit N times, print the thread's
+    // CPU time per run (median, min), and skip the criterion groups.
+    if let Some(runs) = std::env::var("REWARD_CPU_RUNS")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        let problem = MaxEntProblem::new(
+            &s.dynamics,
+            &s.features,
+            s.empirical.clone(),
+            s.starts.clone(),
+        )
+        .unwrap();
+        let fixed = FitOptions {
+            optimizer: Optimizer::GradientAscent { step: STEP_SIZE },
+            tolerance: 0.0,
+            max_iters: STEPS,
+            l2: 0.0,
+        };
+        let mut cpu = Vec::with_capacity(runs);
+        for _ in 0..runs.max(1) {
+            let t0 = thread_cpu().unwrap_or(f64::NAN);
+            black_box(problem.fit(&fixed, None).unwrap());
+            cpu.push(thread_cpu().unwrap_or(f64::NAN) - t0);
+        }
+        cpu.sort_by(f64::total_cmp);
+        eprintln!(
+            "gradient_ascent_200_steps CPU time over {} runs: median {:.2} ms, min {:.2} ms (blocks: {})",
+            cpu.len(),
+            1e3 * cpu[cpu.len() / 2],
+            1e3 * cpu[0],
+            s.dynamics.uses_blocks()
+        );
+        return;
+    }
     let problem = MaxEntProblem::new(
         &s.dynamics,
         &s.features,

@@ -62,6 +62,283 @@ pub struct Dynamics {
     in_ptr: Vec<usize>,
     in_sa: Vec<u32>,
     in_prob: Vec<f64>,
+    // The same transitions as one small dense block per state, when that
+    // costs little padding and |A| has a compiled kernel (see `Blocks`).
+    blocks: Option<Blocks>,
+}
+
+/// Largest action count with a specialised per-state block kernel.
+const MAX_BLOCK_ACTIONS: usize = 9;
+/// The block form is used when its entries (successors × actions, zeros
+/// included) number at most this many times the non-zero transitions.
+const MAX_BLOCK_FILL: usize = 2;
+
+/// Calls `$f::<NA>(args)` for the model's action count (1..=9).
+macro_rules! with_actions {
+    ($na:expr, $f:ident($($arg:expr),*)) => {
+        match $na {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*),
+            8 => $f::<8>($($arg),*),
+            9 => $f::<9>($($arg),*),
+            _ => unreachable!("blocks are built for at most {MAX_BLOCK_ACTIONS} actions"),
+        }
+    };
+}
+
+/// The transitions of each state as a dense `|A| × m_s` block over `m_s`
+/// successors, the union of its actions' successors.
+///
+/// Grid-like models (every action of a state reaching the same few
+/// neighbours with different probabilities) then cost one gathered value
+/// per successor and one `|A|`-wide multiply-add in the backward pass, and
+/// one `|A|`-wide multiply-add per predecessor state in the forward pass,
+/// instead of one scalar gather per stored transition.
+#[derive(Clone, Debug)]
+struct Blocks {
+    // Successors of state s: succ[ptr[s]..ptr[s+1]], in the order they first
+    // appear in the rows of actions 0, 1, …, so each row's sum keeps its CSR
+    // order whenever the rows list shared successors in the same order.
+    ptr: Vec<usize>,
+    succ: Vec<u32>,
+    // cols[j·|A| + a] = P(succ[j] | s, a) (zero when the row lacks it).
+    cols: Vec<f64>,
+    // Transpose by successor s': predecessor states u (ascending) with the
+    // |A| probabilities P(s' | u, ·) in in_cols[e·|A|..(e+1)·|A|].
+    in_ptr: Vec<usize>,
+    in_src: Vec<u32>,
+    in_cols: Vec<f64>,
+}
+
+impl Blocks {
+    fn new(ns: usize, na: usize, row_ptr: &[usize], next: &[u32], prob: &[f64]) -> Option<Self> {
+        if na == 0 || na > MAX_BLOCK_ACTIONS {
+            return None;
+        }
+        let mut ptr = Vec::with_capacity(ns + 1);
+        let mut succ: Vec<u32> = Vec::new();
+        ptr.push(0);
+        for s in 0..ns {
+            let start = succ.len();
+            for i in row_ptr[s * na]..row_ptr[(s + 1) * na] {
+                if !succ[start..].contains(&next[i]) {
+                    succ.push(next[i]);
+                }
+            }
+            ptr.push(succ.len());
+        }
+        if succ.len() * na > MAX_BLOCK_FILL * next.len() {
+            return None;
+        }
+        let mut cols = vec![0.0; succ.len() * na];
+        for s in 0..ns {
+            let set = &succ[ptr[s]..ptr[s + 1]];
+            for a in 0..na {
+                let sa = s * na + a;
+                for i in row_ptr[sa]..row_ptr[sa + 1] {
+                    let j = ptr[s] + set.iter().position(|&n| n == next[i])?;
+                    // A row has each successor once (TabularMdp rows may
+                    // repeat one: add them, as the CSR sums do).
+                    cols[j * na + a] += prob[i];
+                }
+            }
+        }
+        let mut in_ptr = vec![0usize; ns + 1];
+        for &n in &succ {
+            in_ptr[n as usize + 1] += 1;
+        }
+        for i in 0..ns {
+            in_ptr[i + 1] += in_ptr[i];
+        }
+        let mut fill = in_ptr.clone();
+        let mut in_src = vec![0u32; succ.len()];
+        let mut in_cols = vec![0.0; succ.len() * na];
+        for s in 0..ns {
+            for j in ptr[s]..ptr[s + 1] {
+                let n = succ[j] as usize;
+                let e = fill[n];
+                in_src[e] = s as u32;
+                in_cols[e * na..(e + 1) * na].copy_from_slice(&cols[j * na..(j + 1) * na]);
+                fill[n] += 1;
+            }
+        }
+        Some(Blocks {
+            ptr,
+            succ,
+            cols,
+            in_ptr,
+            in_src,
+            in_cols,
+        })
+    }
+}
+
+/// The arguments of [`backward_fixed`], run by [`pulp::Arch::dispatch`] so
+/// the loops are compiled for (and vectorized with) the widest instruction
+/// set the CPU has. Every variant performs the same floating-point operations
+/// in the same order (no fused multiply-add, no reassociation), so results
+/// are bit-identical on every machine.
+struct Backward<'a> {
+    dynamics: &'a Dynamics,
+    reward_sa: &'a [f64],
+    horizon: usize,
+    values: &'a mut [f64],
+    policy: &'a mut [f64],
+    zs: &'a mut [f64],
+}
+
+impl pulp::WithSimd for Backward<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Backward {
+            dynamics,
+            reward_sa,
+            horizon,
+            values,
+            policy,
+            zs,
+        } = self;
+        with_actions!(
+            dynamics.n_actions,
+            backward_fixed(dynamics, reward_sa, horizon, values, policy, zs)
+        )
+    }
+}
+
+/// [`backward_steps`] for a model with `NA` actions: the same operations in
+/// the same order, with each state's `NA` action values held in registers.
+#[inline(always)]
+fn backward_fixed<const NA: usize>(
+    dynamics: &Dynamics,
+    reward_sa: &[f64],
+    horizon: usize,
+    values: &mut [f64],
+    policy: &mut [f64],
+    zs: &mut [f64],
+) {
+    let ns = dynamics.n_states;
+    for k in 1..=horizon {
+        let (done, rest) = values.split_at_mut((k - 1) * ns);
+        let cur = &mut rest[..ns];
+        let pol = &mut policy[(k - 1) * ns * NA..k * ns * NA];
+        if k == 1 {
+            soft_step::<NA>(|_, r, q| *q = *r, reward_sa, cur, pol, zs);
+            continue;
+        }
+        let prev = &done[(k - 2) * ns..];
+        // Q_k(s, a) = r(s, a) + E[V_{k-1}(s')].
+        if let Some(b) = &dynamics.blocks {
+            let q_of = |s: usize, r: &[f64; NA], q: &mut [f64; NA]| {
+                let (lo, hi) = (b.ptr[s], b.ptr[s + 1]);
+                let mut acc = [0.0f64; NA];
+                for (&n, c) in b.succ[lo..hi]
+                    .iter()
+                    .zip(b.cols[lo * NA..hi * NA].chunks_exact(NA))
+                {
+                    let v = prev[n as usize];
+                    for a in 0..NA {
+                        acc[a] += c[a] * v;
+                    }
+                }
+                for a in 0..NA {
+                    q[a] = r[a] + acc[a];
+                }
+            };
+            soft_step::<NA>(q_of, reward_sa, cur, pol, zs);
+        } else {
+            let (next, prob, rows) = (&dynamics.next[..], &dynamics.prob[..], &dynamics.row_ptr);
+            let q_of = |s: usize, r: &[f64; NA], q: &mut [f64; NA]| {
+                for a in 0..NA {
+                    let (lo, hi) = (rows[s * NA + a], rows[s * NA + a + 1]);
+                    let mut ev = 0.0;
+                    for (&n, &p) in next[lo..hi].iter().zip(&prob[lo..hi]) {
+                        ev += p * prev[n as usize];
+                    }
+                    q[a] = r[a] + ev;
+                }
+            };
+            soft_step::<NA>(q_of, reward_sa, cur, pol, zs);
+        }
+    }
+}
+
+/// One backward step for `NA` actions: `q_of(s, r(s,·), Q(s,·))` fills the
+/// action values of state `s`, then the guarded log-sum-exp gives
+/// `V(s) = max Q + ln Σ_a exp(Q − max Q)` into `cur` and the policy into
+/// `pol`; `zs` is scratch for the partition sums.
+#[inline(always)]
+fn soft_step<const NA: usize>(
+    q_of: impl Fn(usize, &[f64; NA], &mut [f64; NA]),
+    reward_sa: &[f64],
+    cur: &mut [f64],
+    pol: &mut [f64],
+    zs: &mut [f64],
+) {
+    for (s, ((p, r), (v, z))) in pol
+        .chunks_exact_mut(NA)
+        .zip(reward_sa.chunks_exact(NA))
+        .zip(cur.iter_mut().zip(zs.iter_mut()))
+        .enumerate()
+    {
+        let r: &[f64; NA] = r.try_into().expect("chunks of NA");
+        let mut q = [0.0f64; NA];
+        q_of(s, r, &mut q);
+        let m = q.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        if m.is_finite() {
+            for x in q.iter_mut() {
+                *x -= m;
+            }
+            *v = m;
+        } else {
+            // All actions at −∞, or +∞ / NaN rewards: keep the policy a
+            // distribution and let the value carry the problem.
+            *v = if q.iter().any(|x| x.is_nan()) {
+                f64::NAN
+            } else {
+                m
+            };
+            q = [0.0; NA];
+        }
+        for x in q.iter_mut() {
+            *x = exp_nonpositive(*x);
+        }
+        let sum: f64 = q.iter().sum();
+        let inv = 1.0 / sum;
+        for (pa, x) in p.iter_mut().zip(&q) {
+            *pa = x * inv;
+        }
+        *z = sum;
+    }
+    // z ∈ [1, |A|]: V = max + ln z, on finite maxima only.
+    for (v, &z) in cur.iter_mut().zip(zs.iter()) {
+        *v += ln_at_least_one(z);
+    }
+}
+
+/// `D'(s') = Σ_u Σ_a P(s' | u, a) w(u, a)` for every state, one `NA`-wide
+/// multiply-add per predecessor state.
+#[inline(always)]
+fn propagate_blocks<const NA: usize>(b: &Blocks, w: &[f64], nxt: &mut [f64]) {
+    for (v, r) in nxt.iter_mut().zip(b.in_ptr.windows(2)) {
+        let mut acc = [0.0f64; NA];
+        for (&u, c) in b.in_src[r[0]..r[1]]
+            .iter()
+            .zip(b.in_cols[r[0] * NA..r[1] * NA].chunks_exact(NA))
+        {
+            let u = u as usize * NA;
+            let wu = &w[u..u + NA];
+            for a in 0..NA {
+                acc[a] += c[a] * wu[a];
+            }
+        }
+        *v = acc.iter().sum();
+    }
 }
 
 impl Dynamics {
@@ -113,6 +390,7 @@ impl Dynamics {
                 fill[n] += 1;
             }
         }
+        let blocks = Blocks::new(ns, mdp.n_actions, &row_ptr, &next, &prob);
         Ok(Dynamics {
             n_states: mdp.n_states,
             n_actions: mdp.n_actions,
@@ -122,7 +400,24 @@ impl Dynamics {
             in_ptr,
             in_sa,
             in_prob,
+            blocks,
         })
+    }
+
+    /// [`Dynamics::new`] without the per-state block form, so both passes
+    /// take the general compressed-sparse-row path (for comparisons).
+    pub fn new_sparse_only(mdp: &TabularMdp) -> Result<Self> {
+        let mut d = Self::new(mdp)?;
+        d.blocks = None;
+        Ok(d)
+    }
+
+    /// Whether the passes use the per-state dense blocks (grid-like models
+    /// with at most 9 actions whose states' actions share their successors)
+    /// rather than the general sparse rows. Both give the same results up to
+    /// rounding.
+    pub fn uses_blocks(&self) -> bool {
+        self.blocks.is_some()
     }
 
     /// Number of states.
@@ -280,6 +575,8 @@ pub struct SoftPolicy {
     n_actions: usize,
     values: Vec<f64>,
     policy: Vec<f64>,
+    // Scratch: the partition sums of one step.
+    zs: Vec<f64>,
 }
 
 impl SoftPolicy {
@@ -313,6 +610,17 @@ pub fn soft_backward_into(
     horizon: usize,
     out: &mut SoftPolicy,
 ) {
+    soft_backward_arch(dynamics, reward_sa, horizon, out, pulp::Arch::new());
+}
+
+/// [`soft_backward_into`] on the instruction set `arch`.
+fn soft_backward_arch(
+    dynamics: &Dynamics,
+    reward_sa: &[f64],
+    horizon: usize,
+    out: &mut SoftPolicy,
+    arch: pulp::Arch,
+) {
     let (ns, na) = (dynamics.n_states, dynamics.n_actions);
     assert_eq!(reward_sa.len(), ns * na, "reward has the wrong size");
     out.horizon = horizon;
@@ -320,12 +628,39 @@ pub fn soft_backward_into(
     out.n_actions = na;
     out.values.resize(horizon * ns, 0.0);
     out.policy.resize(horizon * ns * na, 0.0);
-    let mut zs = vec![0.0; ns];
+    out.zs.resize(ns, 0.0);
+    let (values, policy, zs) = (&mut out.values[..], &mut out.policy[..], &mut out.zs[..]);
+    backward_steps(dynamics, reward_sa, horizon, values, policy, zs, arch);
+}
+
+/// The backward sweep over `k = 1..=horizon` steps to go, into `values`
+/// (`horizon × |S|`) and `policy` (`horizon × |S| × |A|`); `zs` is scratch.
+fn backward_steps(
+    dynamics: &Dynamics,
+    reward_sa: &[f64],
+    horizon: usize,
+    values: &mut [f64],
+    policy: &mut [f64],
+    zs: &mut [f64],
+    arch: pulp::Arch,
+) {
+    let (ns, na) = (dynamics.n_states, dynamics.n_actions);
+    if (1..=MAX_BLOCK_ACTIONS).contains(&na) {
+        arch.dispatch(Backward {
+            dynamics,
+            reward_sa,
+            horizon,
+            values,
+            policy,
+            zs,
+        });
+        return;
+    }
     for k in 1..=horizon {
-        let (done, rest) = out.values.split_at_mut((k - 1) * ns);
+        let (done, rest) = values.split_at_mut((k - 1) * ns);
         let prev: &[f64] = if k == 1 { &[] } else { &done[(k - 2) * ns..] };
         let cur = &mut rest[..ns];
-        let pol = &mut out.policy[(k - 1) * ns * na..k * ns * na];
+        let pol = &mut policy[(k - 1) * ns * na..k * ns * na];
         // Q_k(s, a) = r(s, a) + E[V_{k-1}(s')], written into the policy slice.
         if k == 1 {
             pol.copy_from_slice(reward_sa);
@@ -435,6 +770,17 @@ pub fn occupancy(
     starts: &[StartMass],
     state_actions: bool,
 ) -> Occupancy {
+    occupancy_arch(dynamics, policy, starts, state_actions, pulp::Arch::new())
+}
+
+/// [`occupancy`] on the instruction set `arch`.
+fn occupancy_arch(
+    dynamics: &Dynamics,
+    policy: &SoftPolicy,
+    starts: &[StartMass],
+    state_actions: bool,
+    arch: pulp::Arch,
+) -> Occupancy {
     let (ns, na) = (dynamics.n_states, dynamics.n_actions);
     let horizon = starts.iter().map(|s| s.length).max().unwrap_or(0);
     assert!(horizon <= policy.horizon, "policy horizon too short");
@@ -446,6 +792,17 @@ pub fn occupancy(
             Vec::new()
         },
     };
+    if (1..=MAX_BLOCK_ACTIONS).contains(&na) {
+        arch.dispatch(Forward {
+            dynamics,
+            policy,
+            starts,
+            horizon,
+            occ: &mut occ,
+            state_actions,
+        });
+        return occ;
+    }
     let mut cur = vec![0.0; ns];
     let mut nxt = vec![0.0; ns];
     let mut w = vec![0.0; ns * na];
@@ -471,18 +828,98 @@ pub fn occupancy(
             }
         }
         if k > 1 {
-            let (src, prob) = (&dynamics.in_sa[..], &dynamics.in_prob[..]);
-            for (v, r) in nxt.iter_mut().zip(dynamics.in_ptr.windows(2)) {
-                let mut acc = 0.0;
-                for (&sa, &q) in src[r[0]..r[1]].iter().zip(&prob[r[0]..r[1]]) {
-                    acc += q * w[sa as usize];
-                }
-                *v = acc;
-            }
+            propagate_sparse(dynamics, &w, &mut nxt);
         }
         std::mem::swap(&mut cur, &mut nxt);
     }
     occ
+}
+
+/// `D'(s') = Σ_{(s,a) → s'} P(s' | s, a) w(s, a)` over the transposed sparse rows.
+#[inline(always)]
+fn propagate_sparse(dynamics: &Dynamics, w: &[f64], nxt: &mut [f64]) {
+    let (src, prob) = (&dynamics.in_sa[..], &dynamics.in_prob[..]);
+    for (v, r) in nxt.iter_mut().zip(dynamics.in_ptr.windows(2)) {
+        let mut acc = 0.0;
+        for (&sa, &q) in src[r[0]..r[1]].iter().zip(&prob[r[0]..r[1]]) {
+            acc += q * w[sa as usize];
+        }
+        *v = acc;
+    }
+}
+
+/// The arguments of [`forward_fixed`], dispatched like [`Backward`].
+struct Forward<'a> {
+    dynamics: &'a Dynamics,
+    policy: &'a SoftPolicy,
+    starts: &'a [StartMass],
+    horizon: usize,
+    occ: &'a mut Occupancy,
+    state_actions: bool,
+}
+
+impl pulp::WithSimd for Forward<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Forward {
+            dynamics,
+            policy,
+            starts,
+            horizon,
+            occ,
+            state_actions,
+        } = self;
+        with_actions!(
+            dynamics.n_actions,
+            forward_fixed(dynamics, policy, starts, horizon, occ, state_actions)
+        )
+    }
+}
+
+/// The forward sweep of [`occupancy`] for a model with `NA` actions.
+#[inline(always)]
+fn forward_fixed<const NA: usize>(
+    dynamics: &Dynamics,
+    policy: &SoftPolicy,
+    starts: &[StartMass],
+    horizon: usize,
+    occ: &mut Occupancy,
+    state_actions: bool,
+) {
+    let ns = dynamics.n_states;
+    let mut cur = vec![0.0; ns];
+    let mut nxt = vec![0.0; ns];
+    let mut w = vec![0.0; ns * NA];
+    for k in (1..=horizon).rev() {
+        for st in starts.iter().filter(|s| s.length == k) {
+            for &(s, w) in &st.mass {
+                cur[s] += w;
+            }
+        }
+        let pol = &policy.policy[(k - 1) * ns * NA..k * ns * NA];
+        for (o, &m) in occ.states.iter_mut().zip(&cur) {
+            *o += m;
+        }
+        // Mass on every state-action pair: D_k(s) π_k(a|s).
+        for ((wc, pc), &m) in w.chunks_exact_mut(NA).zip(pol.chunks_exact(NA)).zip(&cur) {
+            for a in 0..NA {
+                wc[a] = m * pc[a];
+            }
+        }
+        if state_actions {
+            for (o, &x) in occ.state_actions.iter_mut().zip(&w) {
+                *o += x;
+            }
+        }
+        if k > 1 {
+            match &dynamics.blocks {
+                Some(b) => propagate_blocks::<NA>(b, &w, &mut nxt),
+                None => propagate_sparse(dynamics, &w, &mut nxt),
+            }
+        }
+        std::mem::swap(&mut cur, &mut nxt);
+    }
 }
 
 /// Per-time state visitation `D_t(s)`, `t = 0..horizon`, row-major
@@ -994,7 +1431,145 @@ fn ln_at_least_one(z: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::{exp_nonpositive, ln_at_least_one};
+    use super::*;
+    use proptest::prelude::*;
+    use rand::RngExt;
+
+    /// Relative agreement required between the block and sparse passes
+    /// (they sum the same products in a different order).
+    const PATH_TOL: f64 = 1e-12;
+
+    /// A random MDP whose rows have `1..=max_succ` successors; with
+    /// `shared`, every action of a state reaches the same successors (a
+    /// grid-like model), otherwise each row draws its own.
+    fn random_mdp(ns: usize, na: usize, max_succ: usize, shared: bool, seed: u64) -> TabularMdp {
+        let mut rng = swirl_core::seed::rng(seed);
+        let mut transitions = Vec::new();
+        for _ in 0..ns {
+            let mut set: Vec<usize> = Vec::new();
+            for a in 0..na {
+                if a == 0 || !shared {
+                    set.clear();
+                    let m = rng.random_range(1..=max_succ.min(ns));
+                    while set.len() < m {
+                        let n = rng.random_range(0..ns);
+                        if !set.contains(&n) {
+                            set.push(n);
+                        }
+                    }
+                }
+                let mut row: Vec<(usize, f64)> = set
+                    .iter()
+                    .map(|&n| (n, rng.random_range(0.1..1.0)))
+                    .collect();
+                let z: f64 = row.iter().map(|e| e.1).sum();
+                row.iter_mut().for_each(|e| e.1 /= z);
+                let rest: f64 = row[1..].iter().map(|e| e.1).sum();
+                row[0].1 = 1.0 - rest;
+                transitions.push(row);
+            }
+        }
+        TabularMdp {
+            n_states: ns,
+            n_actions: na,
+            transitions,
+            obs_dim: 1,
+            observations: (0..ns).map(|i| i as f64).collect(),
+            terminal: vec![false; ns],
+        }
+    }
+
+    fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(x, y)| (x - y).abs() <= tol * (1.0 + x.abs().max(y.abs())))
+    }
+
+    fn random_starts(ns: usize, horizon: usize, seed: u64) -> Vec<StartMass> {
+        let mut rng = swirl_core::seed::rng(seed);
+        let lengths = [horizon, 1 + horizon / 2, 1];
+        lengths
+            .iter()
+            .map(|&length| StartMass {
+                length,
+                mass: vec![(rng.random_range(0..ns), 1.0 / 3.0)],
+            })
+            .collect()
+    }
+
+    #[test]
+    fn grid_like_models_use_blocks_and_scattered_ones_do_not() {
+        assert!(
+            Dynamics::new(&random_mdp(20, 4, 4, true, 1))
+                .unwrap()
+                .uses_blocks()
+        );
+        // Each action to its own distant successors: the blocks would be
+        // mostly zeros, the sparse rows are used.
+        assert!(
+            !Dynamics::new(&random_mdp(40, 4, 1, false, 2))
+                .unwrap()
+                .uses_blocks()
+        );
+        assert!(
+            !Dynamics::new(&random_mdp(20, 12, 3, true, 3))
+                .unwrap()
+                .uses_blocks()
+        );
+        assert!(
+            !Dynamics::new_sparse_only(&random_mdp(20, 4, 4, true, 1))
+                .unwrap()
+                .uses_blocks()
+        );
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        /// The block passes equal the sparse ones (to rounding), for every
+        /// action count with a block kernel and both kinds of model.
+        #[test]
+        fn block_and_sparse_passes_agree(ns in 2usize..24, na in 1usize..10,
+                                         succ in 1usize..6, shared in any::<bool>(),
+                                         horizon in 1usize..12, seed in 0u64..1000) {
+            let mdp = random_mdp(ns, na, succ, shared, seed);
+            let dense = Dynamics::new(&mdp).unwrap();
+            let sparse = Dynamics::new_sparse_only(&mdp).unwrap();
+            let mut rng = swirl_core::seed::rng(seed + 7);
+            let r: Vec<f64> = (0..ns * na).map(|_| rng.random_range(-3.0..3.0)).collect();
+            let (pd, ps) = (soft_backward(&dense, &r, horizon), soft_backward(&sparse, &r, horizon));
+            prop_assert!(close(&pd.values, &ps.values, PATH_TOL));
+            prop_assert!(close(&pd.policy, &ps.policy, PATH_TOL));
+            let starts = random_starts(ns, horizon, seed);
+            let (od, os) = (occupancy(&dense, &pd, &starts, true), occupancy(&sparse, &ps, &starts, true));
+            prop_assert!(close(&od.states, &os.states, PATH_TOL));
+            prop_assert!(close(&od.state_actions, &os.state_actions, PATH_TOL));
+        }
+
+        /// The vectorized variants give the same bits as the scalar one.
+        #[test]
+        fn every_instruction_set_gives_the_same_bits(ns in 2usize..24, na in 1usize..10,
+                                                     succ in 1usize..6, shared in any::<bool>(),
+                                                     seed in 0u64..1000) {
+            let mdp = random_mdp(ns, na, succ, shared, seed);
+            let d = Dynamics::new(&mdp).unwrap();
+            let mut rng = swirl_core::seed::rng(seed + 11);
+            let r: Vec<f64> = (0..ns * na).map(|_| rng.random_range(-30.0..30.0)).collect();
+            let horizon = 9;
+            let (mut a, mut b) = (SoftPolicy::default(), SoftPolicy::default());
+            soft_backward_arch(&d, &r, horizon, &mut a, pulp::Arch::new());
+            soft_backward_arch(&d, &r, horizon, &mut b, pulp::Arch::Scalar);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+            prop_assert_eq!(bits(&a.values), bits(&b.values));
+            prop_assert_eq!(bits(&a.policy), bits(&b.policy));
+            let starts = random_starts(ns, horizon, seed);
+            let oa = occupancy_arch(&d, &a, &starts, true, pulp::Arch::new());
+            let ob = occupancy_arch(&d, &a, &starts, true, pulp::Arch::Scalar);
+            prop_assert_eq!(bits(&oa.states), bits(&ob.states));
+            prop_assert_eq!(bits(&oa.state_actions), bits(&ob.state_actions));
+        }
+    }
 
     #[test]
     fn fast_ln_matches_std_ln() {
