@@ -312,7 +312,18 @@ impl EStep<'_> {
     }
 }
 
+/// The variational factor of a component without data (all statistics
+/// exactly 0) and its four ELBO terms: the same for every such component and
+/// every sweep, so computed once per fit. Dropped components stay in this
+/// state, so most of the M-step and ELBO work for them is skipped.
+#[derive(Default)]
+struct EmptyCache {
+    comp: Option<Comp>,
+    terms: Option<[f64; 4]>,
+}
+
 /// Per-component variational state.
+#[derive(Clone)]
 struct Comp {
     beta: f64,
     nu: f64,
@@ -375,6 +386,18 @@ impl Stats {
         } else {
             self.sxx[c] += w * x.iter().map(|v| v * v).sum::<f64>();
         }
+    }
+
+    /// Whether component `c` holds exactly nothing.
+    fn is_empty(&self, c: usize, d: usize, full: bool) -> bool {
+        let sxx = if full {
+            &self.sxx[c * d * d..(c + 1) * d * d]
+        } else {
+            &self.sxx[c..c + 1]
+        };
+        self.n[c] == 0.0
+            && self.sx[c * d..(c + 1) * d].iter().all(|&v| v == 0.0)
+            && sxx.iter().all(|&v| v == 0.0)
     }
 
     fn clear(&mut self) {
@@ -466,6 +489,7 @@ impl DpGmm {
             resp[i * k + l] = 1.0;
         }
         let mut stats = self.stats(data, d, k, &resp, 0.0);
+        let mut empty = EmptyCache::default();
         let mut alpha = AlphaState {
             a: p.concentration_shape,
             b: p.concentration_rate,
@@ -473,8 +497,17 @@ impl DpGmm {
         };
         let mut sticks = vec![(1.0, 1.0); k.saturating_sub(1)];
         let mut comps: Vec<Comp> = Vec::with_capacity(k);
-        self.m_step(&prior, &stats, d, k, &mut sticks, &mut comps, &mut alpha)?;
-        let mut elbo = vec![self.elbo(&prior, &stats, d, k, &sticks, &comps, &alpha)];
+        self.m_step(
+            &prior,
+            &stats,
+            d,
+            k,
+            &mut sticks,
+            &mut comps,
+            &mut alpha,
+            &mut empty,
+        )?;
+        let mut elbo = vec![self.elbo(&prior, &stats, d, k, &sticks, &comps, &alpha, &mut empty)];
         let mut converged = false;
         let mut active = vec![true; k];
         let blocks = lane_blocks(data, d);
@@ -487,8 +520,17 @@ impl DpGmm {
             }
             let eln_pi = expected_ln_pi(&sticks, k);
             stats = self.e_step(data, &blocks, d, k, &comps, &eln_pi, &active, &mut resp);
-            self.m_step(&prior, &stats, d, k, &mut sticks, &mut comps, &mut alpha)?;
-            let l = self.elbo(&prior, &stats, d, k, &sticks, &comps, &alpha);
+            self.m_step(
+                &prior,
+                &stats,
+                d,
+                k,
+                &mut sticks,
+                &mut comps,
+                &mut alpha,
+                &mut empty,
+            )?;
+            let l = self.elbo(&prior, &stats, d, k, &sticks, &comps, &alpha, &mut empty);
             if !l.is_finite() {
                 return Err(SegmentError::Numeric(
                     "DP-GMM lower bound is not finite".into(),
@@ -568,6 +610,7 @@ impl DpGmm {
         sticks: &mut [(f64, f64)],
         comps: &mut Vec<Comp>,
         alpha: &mut AlphaState,
+        empty: &mut EmptyCache,
     ) -> Result<()> {
         let p = &self.params;
         // Sticks.
@@ -579,7 +622,13 @@ impl DpGmm {
         // Components.
         comps.clear();
         let df = d as f64;
+        let full = p.covariance == CovarianceType::Full;
         for c in 0..k {
+            let is_empty = st.is_empty(c, d, full);
+            if is_empty && let Some(e) = &empty.comp {
+                comps.push(e.clone());
+                continue;
+            }
             let nk = st.n[c];
             let beta = prior.beta0 + nk;
             let nu = prior.nu0 + nk;
@@ -733,9 +782,9 @@ impl DpGmm {
         sticks: &[(f64, f64)],
         comps: &[Comp],
         alpha: &AlphaState,
+        empty: &mut EmptyCache,
     ) -> f64 {
         let p = &self.params;
-        let df = d as f64;
         let eln_pi = expected_ln_pi(sticks, k);
         let mut l = 0.0;
         // E[ln p(z|v)] − E[ln q(z)].
@@ -766,7 +815,34 @@ impl DpGmm {
                 - alpha.b * e_alpha;
         }
         // Components.
+        let full = p.covariance == CovarianceType::Full;
         for (c, cp) in comps.iter().enumerate() {
+            let is_empty = st.is_empty(c, d, full);
+            let cached = if is_empty { empty.terms } else { None };
+            let t = if let Some(t) = cached {
+                t
+            } else {
+                let t = self.elbo_terms(prior, st, d, c, cp);
+                if is_empty {
+                    empty.terms = Some(t);
+                }
+                t
+            };
+            l += t[0];
+            l += t[1];
+            l += t[2];
+            l -= t[3];
+        }
+        l
+    }
+
+    /// The four ELBO terms of component `c`: `E[ln p(x|z, μ, Λ)]`,
+    /// `E[ln p(μ|Λ)]`, `E[ln p(Λ)]` and `E[ln q(μ, Λ)]` (added, added, added,
+    /// subtracted in this order).
+    fn elbo_terms(&self, prior: &Prior, st: &Stats, d: usize, c: usize, cp: &Comp) -> [f64; 4] {
+        let p = &self.params;
+        let df = d as f64;
+        {
             let nk = st.n[c];
             let sx = &st.sx[c * d..(c + 1) * d];
             match p.covariance {
@@ -787,23 +863,24 @@ impl DpGmm {
                     let q0 = swirl_core::linalg::quad_form(&w, &dm);
                     let tr0 = trace_prod(&w, &prior.psi0, d);
                     // Likelihood.
-                    l += 0.5
+                    let t0 = 0.5
                         * (nk * (cp.ln_det_prec - df / cp.beta - df * LN_2PI) - cp.nu * tr_scat);
                     // Prior on (μ, Λ).
-                    l += 0.5
+                    let t1 = 0.5
                         * (df * (prior.beta0 / (2.0 * std::f64::consts::PI)).ln() + cp.ln_det_prec
                             - df * prior.beta0 / cp.beta
                             - prior.beta0 * cp.nu * q0);
-                    l += prior.ln_b0 + 0.5 * (prior.nu0 - df - 1.0) * cp.ln_det_prec
+                    let t2 = prior.ln_b0 + 0.5 * (prior.nu0 - df - 1.0) * cp.ln_det_prec
                         - 0.5 * cp.nu * tr0;
                     // − E[ln q(μ, Λ)].
                     let ln_b = wishart_ln_b(cp.aux, cp.nu, d);
                     let entropy =
                         -ln_b - 0.5 * (cp.nu - df - 1.0) * cp.ln_det_prec + 0.5 * cp.nu * df;
-                    l -= 0.5 * cp.ln_det_prec
+                    let t3 = 0.5 * cp.ln_det_prec
                         + 0.5 * df * (cp.beta / (2.0 * std::f64::consts::PI)).ln()
                         - 0.5 * df
                         - entropy;
+                    [t0, t1, t2, t3]
                 }
                 CovarianceType::Spherical => {
                     let e_lam = cp.aux;
@@ -813,28 +890,29 @@ impl DpGmm {
                     let sxm: f64 = sx.iter().zip(&cp.mean).map(|(a, b)| a * b).sum();
                     let scat = sxx - 2.0 * sxm + nk * msq;
                     let dm2: f64 = (0..d).map(|j| (cp.mean[j] - prior.m0[j]).powi(2)).sum();
-                    l += 0.5 * (nk * (df * eln_lam - df / cp.beta - df * LN_2PI) - e_lam * scat);
-                    l += 0.5
+                    let t0 =
+                        0.5 * (nk * (df * eln_lam - df / cp.beta - df * LN_2PI) - e_lam * scat);
+                    let t1 = 0.5
                         * (df * (prior.beta0 / (2.0 * std::f64::consts::PI)).ln() + df * eln_lam
                             - df * prior.beta0 / cp.beta
                             - prior.beta0 * e_lam * dm2);
-                    l += prior.a0 * prior.b0.ln() - ln_gamma(prior.a0) + (prior.a0 - 1.0) * eln_lam
+                    let t2 = prior.a0 * prior.b0.ln() - ln_gamma(prior.a0)
+                        + (prior.a0 - 1.0) * eln_lam
                         - prior.b0 * e_lam;
                     let (ak, bk) = (e_lam * cp.psi[0], cp.psi[0]);
-                    l -= 0.5 * df * eln_lam
+                    let t3 = 0.5 * df * eln_lam
                         + 0.5 * df * (cp.beta / (2.0 * std::f64::consts::PI)).ln()
                         - 0.5 * df
                         + ak * bk.ln()
                         - ln_gamma(ak)
                         + (ak - 1.0) * eln_lam
                         - bk * e_lam;
+                    [t0, t1, t2, t3]
                 }
             }
         }
-        l
     }
 }
-
 struct AlphaState {
     a: f64,
     b: f64,
