@@ -1219,17 +1219,23 @@ pub fn kmeans(data: &[f64], d: usize, k: usize, iters: usize, seed: u64) -> Vec<
     }
     // Nearest centre of every point (the first of equals).
     let assign = |centers: &[f64]| -> Vec<usize> {
-        let mut bv = vec![f64::INFINITY; n];
-        let mut bi = vec![0; n];
-        for c in 0..k {
-            each_dist(&blocks, n, d, &centers[c * d..(c + 1) * d], |i, v| {
-                if v < bv[i] {
-                    bv[i] = v;
-                    bi[i] = c;
+        let mut out = vec![0; n];
+        for (b, xb) in blocks.chunks_exact(d * LANES).enumerate() {
+            let mut bv = [f64::INFINITY; LANES];
+            let mut bi = [0; LANES];
+            for c in 0..k {
+                let v = dist2_lanes(xb, &centers[c * d..(c + 1) * d], d);
+                for l in 0..LANES {
+                    if v[l] < bv[l] {
+                        bv[l] = v[l];
+                        bi[l] = c;
+                    }
                 }
-            });
+            }
+            let m = LANES.min(n - b * LANES);
+            out[b * LANES..b * LANES + m].copy_from_slice(&bi[..m]);
         }
-        bi
+        out
     };
     let mut labels = assign(&centers);
     for _ in 0..iters {
