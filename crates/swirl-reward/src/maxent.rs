@@ -228,67 +228,106 @@ fn backward_fixed<const NA: usize>(
         let cur = &mut rest[..ns];
         let pol = &mut policy[(k - 1) * ns * NA..k * ns * NA];
         if k == 1 {
-            soft_step::<NA>(|_, r, q| *q = *r, reward_sa, cur, pol, zs);
+            soft_step::<NA, _>(&Immediate, reward_sa, cur, pol, zs);
             continue;
         }
-        let prev = &done[(k - 2) * ns..];
         // Q_k(s, a) = r(s, a) + E[V_{k-1}(s')].
-        if let Some(b) = &dynamics.blocks {
-            let q_of = |s: usize, r: &[f64; NA], q: &mut [f64; NA]| {
-                let (lo, hi) = (b.ptr[s], b.ptr[s + 1]);
-                let mut acc = [0.0f64; NA];
-                for (&n, c) in b.succ[lo..hi]
-                    .iter()
-                    .zip(b.cols[lo * NA..hi * NA].chunks_exact(NA))
-                {
-                    let v = prev[n as usize];
-                    for a in 0..NA {
-                        acc[a] += c[a] * v;
-                    }
-                }
-                for a in 0..NA {
-                    q[a] = r[a] + acc[a];
-                }
-            };
-            soft_step::<NA>(q_of, reward_sa, cur, pol, zs);
-        } else {
-            let (next, prob, rows) = (&dynamics.next[..], &dynamics.prob[..], &dynamics.row_ptr);
-            let q_of = |s: usize, r: &[f64; NA], q: &mut [f64; NA]| {
-                for a in 0..NA {
-                    let (lo, hi) = (rows[s * NA + a], rows[s * NA + a + 1]);
-                    let mut ev = 0.0;
-                    for (&n, &p) in next[lo..hi].iter().zip(&prob[lo..hi]) {
-                        ev += p * prev[n as usize];
-                    }
-                    q[a] = r[a] + ev;
-                }
-            };
-            soft_step::<NA>(q_of, reward_sa, cur, pol, zs);
+        let prev = &done[(k - 2) * ns..];
+        match &dynamics.blocks {
+            Some(b) => soft_step::<NA, _>(&FromBlocks { b, prev }, reward_sa, cur, pol, zs),
+            None => soft_step::<NA, _>(&FromRows { d: dynamics, prev }, reward_sa, cur, pol, zs),
         }
     }
 }
 
-/// One backward step for `NA` actions: `q_of(s, r(s,·), Q(s,·))` fills the
-/// action values of state `s`, then the guarded log-sum-exp gives
+/// How one backward step gets `Q(s, ·)` from `r(s, ·)`.
+trait ActionValues<const NA: usize> {
+    /// Write `Q(s, a)` for every action `a` into `q`.
+    fn fill(&self, s: usize, r: &[f64; NA], q: &mut [f64; NA]);
+}
+
+/// `Q = r` (one step to go).
+struct Immediate;
+
+impl<const NA: usize> ActionValues<NA> for Immediate {
+    #[inline(always)]
+    fn fill(&self, _s: usize, r: &[f64; NA], q: &mut [f64; NA]) {
+        *q = *r;
+    }
+}
+
+/// `Q = r + Σ_j P(succ_j | s, ·) V(succ_j)`, one `NA`-wide multiply-add per
+/// successor of the state's block.
+struct FromBlocks<'a> {
+    b: &'a Blocks,
+    prev: &'a [f64],
+}
+
+impl<const NA: usize> ActionValues<NA> for FromBlocks<'_> {
+    #[inline(always)]
+    fn fill(&self, s: usize, r: &[f64; NA], q: &mut [f64; NA]) {
+        let b = self.b;
+        let (lo, hi) = (b.ptr[s], b.ptr[s + 1]);
+        let mut acc = [0.0f64; NA];
+        for (&n, c) in b.succ[lo..hi]
+            .iter()
+            .zip(b.cols[lo * NA..hi * NA].chunks_exact(NA))
+        {
+            let v = self.prev[n as usize];
+            for a in 0..NA {
+                acc[a] += c[a] * v;
+            }
+        }
+        for a in 0..NA {
+            q[a] = r[a] + acc[a];
+        }
+    }
+}
+
+/// `Q = r + Σ_{s'} P(s' | s, a) V(s')` over the sparse rows.
+struct FromRows<'a> {
+    d: &'a Dynamics,
+    prev: &'a [f64],
+}
+
+impl<const NA: usize> ActionValues<NA> for FromRows<'_> {
+    #[inline(always)]
+    fn fill(&self, s: usize, r: &[f64; NA], q: &mut [f64; NA]) {
+        let (next, prob, rows) = (&self.d.next[..], &self.d.prob[..], &self.d.row_ptr);
+        for a in 0..NA {
+            let (lo, hi) = (rows[s * NA + a], rows[s * NA + a + 1]);
+            let mut ev = 0.0;
+            for (&n, &p) in next[lo..hi].iter().zip(&prob[lo..hi]) {
+                ev += p * self.prev[n as usize];
+            }
+            q[a] = r[a] + ev;
+        }
+    }
+}
+
+/// One backward step for `NA` actions: `q` gives the action values of each
+/// state, then the guarded log-sum-exp gives
 /// `V(s) = max Q + ln Σ_a exp(Q − max Q)` into `cur` and the policy into
-/// `pol`; `zs` is scratch for the partition sums.
+/// `pol`; `zs` is scratch. The work is split into flat passes (each state
+/// independent of the others) so the exponentials, logarithms and divisions
+/// of many states overlap.
 #[inline(always)]
-fn soft_step<const NA: usize>(
-    q_of: impl Fn(usize, &[f64; NA], &mut [f64; NA]),
+fn soft_step<const NA: usize, Q: ActionValues<NA>>(
+    q_of: &Q,
     reward_sa: &[f64],
     cur: &mut [f64],
     pol: &mut [f64],
     zs: &mut [f64],
 ) {
-    for (s, ((p, r), (v, z))) in pol
+    for (s, ((p, r), v)) in pol
         .chunks_exact_mut(NA)
         .zip(reward_sa.chunks_exact(NA))
-        .zip(cur.iter_mut().zip(zs.iter_mut()))
+        .zip(cur.iter_mut())
         .enumerate()
     {
         let r: &[f64; NA] = r.try_into().expect("chunks of NA");
         let mut q = [0.0f64; NA];
-        q_of(s, r, &mut q);
+        q_of.fill(s, r, &mut q);
         let m = q.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         if m.is_finite() {
             for x in q.iter_mut() {
@@ -305,19 +344,23 @@ fn soft_step<const NA: usize>(
             };
             q = [0.0; NA];
         }
-        for x in q.iter_mut() {
-            *x = exp_nonpositive(*x);
-        }
-        let sum: f64 = q.iter().sum();
-        let inv = 1.0 / sum;
-        for (pa, x) in p.iter_mut().zip(&q) {
-            *pa = x * inv;
-        }
-        *z = sum;
+        p.copy_from_slice(&q);
     }
-    // z ∈ [1, |A|]: V = max + ln z, on finite maxima only.
-    for (v, &z) in cur.iter_mut().zip(zs.iter()) {
-        *v += ln_at_least_one(z);
+    for x in pol.iter_mut() {
+        *x = exp_nonpositive(*x);
+    }
+    for (p, z) in pol.chunks_exact(NA).zip(zs.iter_mut()) {
+        *z = p.iter().sum();
+    }
+    // z ∈ [1, |A|]: V = max + ln z, on finite maxima only; then z ← 1/z.
+    for (v, z) in cur.iter_mut().zip(zs.iter_mut()) {
+        *v += ln_at_least_one(*z);
+        *z = 1.0 / *z;
+    }
+    for (p, &inv) in pol.chunks_exact_mut(NA).zip(zs.iter()) {
+        for x in p.iter_mut() {
+            *x *= inv;
+        }
     }
 }
 
