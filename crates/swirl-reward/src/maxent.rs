@@ -41,6 +41,16 @@
 //! - **Stopping rule**: stop when the per-step feature mismatch
 //!   `‖(f̄ − E_θ[f])/T̄ − λθ‖_∞ ≤ tolerance` (`T̄` the mean demonstration
 //!   length), or after `max_iters` iterations (then `converged = false`).
+//!
+//! # Layout and speed
+//! [`Dynamics`] keeps the transitions in compressed sparse rows and their
+//! transpose and, for grid-like models (at most 9 actions, each state's
+//! actions sharing their successors), as one dense `|A| × m_s` block per state
+//! ([`Dynamics::uses_blocks`]). For 1–9 actions both passes are compiled for
+//! the action count and run through `pulp`'s safe run-time dispatch on the
+//! widest instruction set available; every variant does the same
+//! floating-point operations in the same order, so the results are
+//! bit-identical on every machine.
 use std::collections::VecDeque;
 
 use serde::{Deserialize, Serialize};
