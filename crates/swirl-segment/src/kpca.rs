@@ -77,7 +77,26 @@ pub struct Embedding {
     pub method: KpcaMethod,
 }
 
+/// Run `f` (a faer call) on a scoped thread of its own; the result is the
+/// same. faer's vectorized kernels leave the calling thread's floating-point
+/// register state such that the SSE2 code that follows runs far slower on
+/// that thread (measured: the 5 × 200 × 4 linear Phase I took 108 ms of CPU
+/// instead of 11 ms after one exact kernel PCA on the same thread; the
+/// Nyström map's kernel evaluations after the landmark eigendecomposition
+/// were slowed the same way). A thread's register state is its own.
+fn isolated<T: Send>(f: impl FnOnce() -> T + Send) -> T {
+    std::thread::scope(|s| {
+        s.spawn(f)
+            .join()
+            .unwrap_or_else(|e| std::panic::resume_unwind(e))
+    })
+}
+
 fn sym_eigen(m: &Mat<f64>) -> Result<(Vec<f64>, Mat<f64>)> {
+    isolated(|| sym_eigen_here(m))
+}
+
+fn sym_eigen_here(m: &Mat<f64>) -> Result<(Vec<f64>, Mat<f64>)> {
     let n = m.nrows();
     let mut u = Mat::<f64>::zeros(n, n);
     let mut s = faer::diag::Diag::<f64>::zeros(n);
@@ -185,14 +204,16 @@ pub fn embed(data: &[f64], q: usize, p: &KpcaParams) -> Result<Embedding> {
     let knl = Mat::<f64>::from_fn(n, l, |i, a| (-gamma * sqdist(row(i), row(idx[a]))).exp());
     let tm = Mat::<f64>::from_fn(l, r, |a, c| t[a * r + c]);
     let mut phim = Mat::<f64>::zeros(n, r);
-    matmul(
-        phim.as_mut(),
-        Accum::Replace,
-        knl.as_ref(),
-        tm.as_ref(),
-        1.0,
-        Par::Seq,
-    );
+    isolated(|| {
+        matmul(
+            phim.as_mut(),
+            Accum::Replace,
+            knl.as_ref(),
+            tm.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+    });
     for c in 0..r {
         let m = (0..n).map(|i| phim[(i, c)]).sum::<f64>() / n as f64;
         for i in 0..n {
@@ -200,14 +221,16 @@ pub fn embed(data: &[f64], q: usize, p: &KpcaParams) -> Result<Embedding> {
         }
     }
     let mut scat = Mat::<f64>::zeros(r, r);
-    matmul(
-        scat.as_mut(),
-        Accum::Replace,
-        phim.transpose(),
-        phim.as_ref(),
-        1.0,
-        Par::Seq,
-    );
+    isolated(|| {
+        matmul(
+            scat.as_mut(),
+            Accum::Replace,
+            phim.transpose(),
+            phim.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+    });
     for a in 0..r {
         for b in 0..a {
             let v = 0.5 * (scat[(a, b)] + scat[(b, a)]);
