@@ -24,8 +24,13 @@
 //! Everything runs sequentially in a fixed order (no thread-dependent
 //! reductions), so results do not depend on the number of threads.
 //! Speed comes from dropping dead components (soft count below
-//! `dead_mass · n`) from the E-step for good, and from leaving
-//! responsibilities below 1e-10 out of the sufficient statistics.
+//! `dead_mass · n`) from the E-step for good, from leaving
+//! responsibilities below 1e-10 out of the sufficient statistics, and from
+//! how one sweep is computed: the E-step evaluates the live components four
+//! points at a time (each SIMD lane doing exactly the one-point arithmetic),
+//! with loops unrolled per dimension up to 16, one exponential per point and
+//! component, and the sufficient statistics accumulated in the same pass;
+//! components without data share one factor and one set of ELBO terms.
 use rand::RngExt;
 
 use serde::{Deserialize, Serialize};
