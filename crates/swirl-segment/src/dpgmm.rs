@@ -1177,7 +1177,7 @@ fn dist2_lanes(block: &[f64], c: &[f64], d: usize) -> [f64; LANES] {
 
 /// Deterministic seeded k-means++ with Lloyd refinement; returns labels in `0..k`.
 ///
-/// Distances are computed [`LANES`] points at a time, each in coordinate
+/// Distances are computed four points at a time, each in coordinate
 /// order (the same bits as one point at a time).
 pub fn kmeans(data: &[f64], d: usize, k: usize, iters: usize, seed: u64) -> Vec<usize> {
     let n = data.len() / d;
