@@ -303,7 +303,7 @@ impl EStep<'_> {
                     }
                     part.add_point(xi, c, v, d, full);
                 }
-                if (i + 1) % CHUNK == 0 || i + 1 == n {
+                if (i + 1).is_multiple_of(CHUNK) || i + 1 == n {
                     rlnr += part_rlnr;
                     part_rlnr = -0.0;
                     tot.add(&part);
