@@ -106,25 +106,25 @@ fn thread_cpu() -> Option<f64> {
 
 fn bench(c: &mut Criterion) {
     let s = setup();
+    let problem = MaxEntProblem::new(
+        &s.dynamics,
+        &s.features,
+        s.empirical.clone(),
+        s.starts.clone(),
+    )
+    .unwrap();
+    let fixed = FitOptions {
+        optimizer: Optimizer::GradientAscent { step: STEP_SIZE },
+        tolerance: 0.0,
+        max_iters: STEPS,
+        l2: 0.0,
+    };
     // `REWARD_CPU_RUNS=N`: run the 200-step fit N times, print the thread's
     // CPU time per run (median, min), and skip the criterion groups.
     if let Some(runs) = std::env::var("REWARD_CPU_RUNS")
         .ok()
         .and_then(|v| v.parse::<usize>().ok())
     {
-        let problem = MaxEntProblem::new(
-            &s.dynamics,
-            &s.features,
-            s.empirical.clone(),
-            s.starts.clone(),
-        )
-        .unwrap();
-        let fixed = FitOptions {
-            optimizer: Optimizer::GradientAscent { step: STEP_SIZE },
-            tolerance: 0.0,
-            max_iters: STEPS,
-            l2: 0.0,
-        };
         let mut cpu = Vec::with_capacity(runs);
         for _ in 0..runs.max(1) {
             let t0 = thread_cpu().unwrap_or(f64::NAN);
@@ -141,19 +141,6 @@ fn bench(c: &mut Criterion) {
         );
         return;
     }
-    let problem = MaxEntProblem::new(
-        &s.dynamics,
-        &s.features,
-        s.empirical.clone(),
-        s.starts.clone(),
-    )
-    .unwrap();
-    let fixed = FitOptions {
-        optimizer: Optimizer::GradientAscent { step: STEP_SIZE },
-        tolerance: 0.0,
-        max_iters: STEPS,
-        l2: 0.0,
-    };
     let fit = problem.fit(&fixed, None).unwrap();
     eprintln!(
         "200 gradient steps: θ = {:?} (gap {:.3e}); empirical counts {:?}",
