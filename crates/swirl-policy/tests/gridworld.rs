@@ -5,7 +5,7 @@ mod common;
 use std::sync::Arc;
 
 use common::GoalSeq;
-use swirl_core::{Env, LearningCurve, PolicyTask, RewardSeq, TrainBudget};
+use swirl_core::{LearningCurve, PolicyTask, RewardSeq, TrainBudget};
 use swirl_envs::DomainConfig;
 use swirl_policy::{QLearner, QParams, RewardMode};
 

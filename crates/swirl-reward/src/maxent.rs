@@ -55,6 +55,7 @@ use std::collections::VecDeque;
 
 use serde::{Deserialize, Serialize};
 use swirl_core::TabularMdp;
+use swirl_core::stats::{exp_nonpositive, ln_at_least_one};
 
 use crate::error::{Result, RewardError};
 
@@ -764,36 +765,6 @@ fn backward_steps(
     }
 }
 
-/// `exp(x)` for `x ≤ 0` (arguments below −708 give `exp(−708) ≈ 3e−308`),
-/// relative error below 1e-14: `x = k ln 2 + r` with `|r| ≤ ln2/2`, a
-/// degree-11 Taylor polynomial of `e^r`, and `2^k` built from its exponent
-/// bits. Branch-free so the loop over a whole step vectorizes; the log-sum-exp
-/// only ever exponentiates `q − max q ≤ 0`.
-#[inline(always)]
-fn exp_nonpositive(x: f64) -> f64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
-    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    let x = x.clamp(-708.0, 0.0);
-    let t = x * std::f64::consts::LOG2_E + MAGIC;
-    let kf = t - MAGIC;
-    let r = (x - kf * LN2_HI) - kf * LN2_LO;
-    let mut p = 1.0 / 39_916_800.0;
-    p = p * r + 1.0 / 3_628_800.0;
-    p = p * r + 1.0 / 362_880.0;
-    p = p * r + 1.0 / 40_320.0;
-    p = p * r + 1.0 / 5_040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
-    let k = t.to_bits().wrapping_sub(MAGIC.to_bits()) as i64;
-    p * f64::from_bits(((k + 1023) as u64) << 52)
-}
-
 /// The start of one group of demonstrations: their length and the start
 /// distribution over states, weighted (the weights of all groups of a
 /// problem sum to 1).
@@ -1453,35 +1424,6 @@ fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
 
-/// `ln z` for finite `z ≥ 1` (relative error below 1e-15; `z = 2^e m` with
-/// `m ∈ [√½, √2)`, then `ln m = 2 atanh((m−1)/(m+1))` by its series to the
-/// 21st power). Branch-free so a whole step's values vectorize.
-#[inline(always)]
-fn ln_at_least_one(z: f64) -> f64 {
-    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    let bits = z.to_bits();
-    let mut e = ((bits >> 52) & 0x7ff) as f64 - 1023.0;
-    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
-    let big = m > std::f64::consts::SQRT_2;
-    m = if big { 0.5 * m } else { m };
-    e += if big { 1.0 } else { 0.0 };
-    let u = (m - 1.0) / (m + 1.0);
-    let u2 = u * u;
-    let mut p = 1.0 / 21.0;
-    p = p * u2 + 1.0 / 19.0;
-    p = p * u2 + 1.0 / 17.0;
-    p = p * u2 + 1.0 / 15.0;
-    p = p * u2 + 1.0 / 13.0;
-    p = p * u2 + 1.0 / 11.0;
-    p = p * u2 + 1.0 / 9.0;
-    p = p * u2 + 1.0 / 7.0;
-    p = p * u2 + 1.0 / 5.0;
-    p = p * u2 + 1.0 / 3.0;
-    p = p * u2 + 1.0;
-    e * LN2_HI + (2.0 * u * p + e * LN2_LO)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1622,34 +1564,5 @@ mod tests {
             prop_assert_eq!(bits(&oa.states), bits(&ob.states));
             prop_assert_eq!(bits(&oa.state_actions), bits(&ob.state_actions));
         }
-    }
-
-    #[test]
-    fn fast_ln_matches_std_ln() {
-        let mut worst = 0.0f64;
-        for i in 0..=200_000 {
-            let z = 1.0 + i as f64 * 5e-4;
-            let (a, b) = (ln_at_least_one(z), z.ln());
-            worst = worst.max((a - b).abs() / b.max(1e-300));
-        }
-        for z in [1e3, 1e10, 1e100, 1e300] {
-            assert!((ln_at_least_one(z) - z.ln()).abs() < 1e-14 * z.ln());
-        }
-        assert!(worst < 2e-15, "worst relative error {worst:e}");
-        assert_eq!(ln_at_least_one(1.0), 0.0);
-    }
-
-    #[test]
-    fn fast_exp_matches_std_exp() {
-        let mut worst = 0.0f64;
-        for i in 0..=200_000 {
-            let x = -(i as f64) * 3.5e-3;
-            let (a, b) = (exp_nonpositive(x), x.exp());
-            worst = worst.max(((a - b) / b).abs());
-        }
-        assert!(worst < 1e-14, "worst relative error {worst:e}");
-        assert_eq!(exp_nonpositive(0.0), 1.0);
-        assert!(exp_nonpositive(-1e6) < 1e-300 && exp_nonpositive(-1e6) > 0.0);
-        assert!(exp_nonpositive(f64::NEG_INFINITY) >= 0.0);
     }
 }

@@ -32,10 +32,11 @@
 //! component, and the sufficient statistics accumulated in the same pass;
 //! components without data share one factor and one set of ELBO terms.
 use rand::RngExt;
+use rayon::prelude::*;
 
 use serde::{Deserialize, Serialize};
 use swirl_core::linalg::Cholesky;
-use swirl_core::stats::{digamma, ln_gamma};
+use swirl_core::stats::{digamma, exp_nonpositive, ln_at_least_one, ln_gamma};
 
 use crate::error::{Result, SegmentError};
 
@@ -238,22 +239,35 @@ struct EStep<'a> {
 }
 
 impl EStep<'_> {
-    /// Always inlined, so a constant `d` unrolls the loops.
+    /// Responsibilities and statistics of the points of chunk `ci` (points
+    /// `ci·CHUNK ..`, `resp` holding their rows), summed from zero: the
+    /// chunks are independent, so they may run on any thread and their sums
+    /// are added in chunk order. Always inlined, so a constant `d` unrolls
+    /// the loops.
     #[inline(always)]
-    fn run(&self, d: usize, resp: &mut [f64]) -> Stats {
+    fn chunk(&self, d: usize, ci: usize, resp: &mut [f64]) -> Stats {
         let (k, full, live) = (self.k, self.full, self.live);
         let n = self.data.len() / d;
+        let i_start = ci * CHUNK;
+        let i_end = (i_start + CHUNK).min(n);
         let nl = live.len();
-        let mut diff = vec![[0.0; LANES]; d];
+        let mut diff = [[0.0; LANES]; MAX_FIXED_DIM];
+        let diff = &mut diff[..d.min(MAX_FIXED_DIM)];
+        let mut big = Vec::new();
+        let diff: &mut [[f64; LANES]] = if d <= MAX_FIXED_DIM {
+            diff
+        } else {
+            big.resize(d, [0.0; LANES]);
+            &mut big
+        };
         // logp[li * LANES + lane]: log-density of live component li.
         let mut logp = vec![0.0; nl * LANES];
-        let mut expo = vec![0.0; nl];
-        let mut tot = Stats::zeros(k, d, full);
+        let mut expo = vec![0.0; nl * LANES];
         let mut part = Stats::zeros(k, d, full);
-        let mut rlnr = -0.0;
         let mut part_rlnr = -0.0;
-        for (b, xb) in self.blocks.chunks_exact(d * LANES).enumerate() {
-            let i0 = b * LANES;
+        let blocks = &self.blocks[i_start * d..i_end.div_ceil(LANES) * LANES * d];
+        for (b, xb) in blocks.chunks_exact(d * LANES).enumerate() {
+            let i0 = i_start + b * LANES;
             for (li, &c) in live.iter().enumerate() {
                 let cp = &self.comps[c];
                 for (j, dj) in diff.iter_mut().enumerate() {
@@ -263,11 +277,11 @@ impl EStep<'_> {
                     }
                 }
                 let q = if full {
-                    let q = tri_norm_sq_lanes(&cp.linv, &diff, d);
+                    let q = tri_norm_sq_lanes(&cp.linv, diff, d);
                     q.map(|v| cp.nu * v)
                 } else {
                     let mut s = [-0.0; LANES];
-                    for dj in &diff {
+                    for dj in diff.iter() {
                         for l in 0..LANES {
                             s[l] += dj[l] * dj[l];
                         }
@@ -278,42 +292,78 @@ impl EStep<'_> {
                     logp[li * LANES + l] = self.consts[c] - 0.5 * q[l];
                 }
             }
-            for l in 0..LANES.min(n - i0) {
-                let i = i0 + l;
-                let max = (0..nl)
-                    .map(|li| logp[li * LANES + l])
-                    .fold(f64::NEG_INFINITY, f64::max);
-                // One exponential per pair: r = e / Σ e with e = exp(ln p − max),
-                // and ln r = ln p − lse from the log domain.
-                let mut sum = -0.0;
-                for li in 0..nl {
-                    let e = exp_or_zero(logp[li * LANES + l] - max);
-                    expo[li] = e;
-                    sum += e;
+            // One exponential per pair, all lanes at once: r = e / Σ e with
+            // e = exp(ln p − max), and ln r = ln p − lse from the log domain.
+            let mut max = [f64::NEG_INFINITY; LANES];
+            for lp in logp.chunks_exact(LANES) {
+                for l in 0..LANES {
+                    max[l] = max[l].max(lp[l]);
                 }
-                let lse = max + sum.ln();
+            }
+            let mut sum = [-0.0; LANES];
+            for (lp, ex) in logp.chunks_exact(LANES).zip(expo.chunks_exact_mut(LANES)) {
+                for l in 0..LANES {
+                    let e = exp_or_zero(lp[l] - max[l]);
+                    ex[l] = e;
+                    sum[l] += e;
+                }
+            }
+            // Σ e ≥ 1 (the maximum's own term is 1).
+            let lse: [f64; LANES] = std::array::from_fn(|l| max[l] + ln_at_least_one(sum[l]));
+            for l in 0..LANES.min(i_end - i0) {
+                let i = i0 + l;
                 let xi = &self.data[i * d..(i + 1) * d];
-                let ri = &mut resp[i * k..(i + 1) * k];
+                let ri = &mut resp[(i - i_start) * k..(i - i_start + 1) * k];
                 ri.iter_mut().for_each(|v| *v = 0.0);
                 for (li, &c) in live.iter().enumerate() {
-                    let v = expo[li] / sum;
+                    let v = expo[li * LANES + l] / sum[l];
                     ri[c] = v;
                     if v > 0.0 {
-                        part_rlnr += v * (logp[li * LANES + l] - lse);
+                        part_rlnr += v * (logp[li * LANES + l] - lse[l]);
                     }
                     part.add_point(xi, c, v, d, full);
                 }
-                if (i + 1).is_multiple_of(CHUNK) || i + 1 == n {
-                    rlnr += part_rlnr;
-                    part_rlnr = -0.0;
-                    tot.add(&part);
-                    part.clear();
-                }
             }
         }
-        tot.rlnr = rlnr;
-        tot.finish(k, d, full);
-        tot
+        part.rlnr = part_rlnr;
+        part
+    }
+}
+
+/// The largest dimension whose scratch lives on the stack.
+const MAX_FIXED_DIM: usize = 16;
+
+/// From this many points on, the E-step's chunks run in parallel (below it,
+/// the hand-off to other threads costs more than it saves). The result is
+/// the same bits either way and for any number of threads.
+const PARALLEL_MIN_POINTS: usize = 4096;
+
+/// Chunk `ci` of an E-step, run by [`pulp::Arch::dispatch`] so the lane
+/// loops are compiled for the widest instruction set the CPU has. Every
+/// variant does the same floating-point operations in the same order (Rust
+/// never fuses a multiply and an add), so the results are the same bits on
+/// every machine.
+struct EChunk<'a, 'b> {
+    e: &'a EStep<'b>,
+    d: usize,
+    ci: usize,
+    resp: &'a mut [f64],
+}
+
+impl pulp::WithSimd for EChunk<'_, '_> {
+    type Output = Stats;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Stats {
+        let EChunk { e, d, ci, resp } = self;
+        macro_rules! fixed {
+            ($($v:literal)*) => {
+                match d {
+                    $($v => e.chunk($v, ci, resp),)*
+                    _ => e.chunk(d, ci, resp),
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
     }
 }
 
@@ -405,12 +455,6 @@ impl Stats {
             && sxx.iter().all(|&v| v == 0.0)
     }
 
-    fn clear(&mut self) {
-        self.n.iter_mut().for_each(|v| *v = 0.0);
-        self.sx.iter_mut().for_each(|v| *v = 0.0);
-        self.sxx.iter_mut().for_each(|v| *v = 0.0);
-    }
-
     fn add(&mut self, o: &Stats) {
         self.n.iter_mut().zip(&o.n).for_each(|(a, b)| *a += b);
         self.sx.iter_mut().zip(&o.sx).for_each(|(a, b)| *a += b);
@@ -446,6 +490,12 @@ impl DpGmm {
 
     /// Fit `n` row-major points of dimension `dim`.
     pub fn fit(&self, data: &[f64], dim: usize) -> Result<DpGmmFit> {
+        self.fit_with(data, dim, PARALLEL_MIN_POINTS)
+    }
+
+    /// [`DpGmm::fit`], with the E-step's chunks run in parallel from
+    /// `parallel_min` points on.
+    fn fit_with(&self, data: &[f64], dim: usize, parallel_min: usize) -> Result<DpGmmFit> {
         let p = &self.params;
         if dim == 0 {
             return Err(SegmentError::input("", "DP-GMM data has dimension 0"));
@@ -524,7 +574,17 @@ impl DpGmm {
                 }
             }
             let eln_pi = expected_ln_pi(&sticks, k);
-            stats = self.e_step(data, &blocks, d, k, &comps, &eln_pi, &active, &mut resp);
+            stats = self.e_step(
+                data,
+                &blocks,
+                d,
+                k,
+                &comps,
+                &eln_pi,
+                &active,
+                &mut resp,
+                n >= parallel_min,
+            );
             self.m_step(
                 &prior,
                 &stats,
@@ -734,7 +794,10 @@ impl DpGmm {
     /// by point in the order [`DpGmm::stats`] uses (within chunks of `CHUNK`
     /// points, then over the chunks), so they are the same bits as a separate
     /// pass over `resp`. The body is instantiated for every dimension up to
-    /// 16, where the compiler unrolls the small loops.
+    /// 16, where the compiler unrolls the small loops. With `parallel` the
+    /// chunks run on the rayon pool; each chunk's sums start from zero and
+    /// are added in chunk order, so the result is the same bits for any
+    /// number of threads and with or without `parallel`.
     #[allow(clippy::too_many_arguments)]
     fn e_step(
         &self,
@@ -746,6 +809,7 @@ impl DpGmm {
         eln_pi: &[f64],
         active: &[bool],
         resp: &mut [f64],
+        parallel: bool,
     ) -> Stats {
         let full = self.params.covariance == CovarianceType::Full;
         let df = d as f64;
@@ -766,15 +830,33 @@ impl DpGmm {
             consts: &consts,
             live: &live,
         };
-        macro_rules! fixed {
-            ($($v:literal)*) => {
-                match d {
-                    $($v => e.run($v, resp),)*
-                    _ => e.run(d, resp),
-                }
-            };
+        let arch = pulp::Arch::new();
+        let run = |(ci, r): (usize, &mut [f64])| {
+            arch.dispatch(EChunk {
+                e: &e,
+                d,
+                ci,
+                resp: r,
+            })
+        };
+        let parts: Vec<Stats> = if parallel {
+            resp.par_chunks_mut(CHUNK * k)
+                .enumerate()
+                .map(run)
+                .collect()
+        } else {
+            resp.chunks_mut(CHUNK * k).enumerate().map(run).collect()
+        };
+        // Summed in chunk order from zero: the same bits for any schedule.
+        let mut tot = Stats::zeros(k, d, full);
+        let mut rlnr = -0.0;
+        for part in &parts {
+            rlnr += part.rlnr;
+            tot.add(part);
         }
-        fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+        tot.rlnr = rlnr;
+        tot.finish(k, d, full);
+        tot
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -1028,16 +1110,18 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
-/// Below this, `exp` underflows to exactly 0 (`exp(x) < 2⁻¹⁰⁷⁵` for
-/// `x < −745.14`), so [`exp_or_zero`] skips the call there without changing
-/// any result.
-const EXP_UNDERFLOW: f64 = -746.0;
+/// Below this, [`exp_or_zero`] returns exactly 0 (`e^−708 ≈ 3·10⁻³⁰⁸`, the
+/// bottom of the normal range).
+const EXP_UNDERFLOW: f64 = -708.0;
 
-/// `x.exp()`, returning the 0 it would return below [`EXP_UNDERFLOW`] without
-/// computing it (most pairs of a point and a far component).
-#[inline]
+/// `eˣ` for `x ≤ 0` with relative error below 1e-14
+/// ([`swirl_core::stats::exp_nonpositive`]), and exactly 0 below
+/// [`EXP_UNDERFLOW`] (most pairs of a point and a far component). Branch-free,
+/// so the E-step's lanes vectorize.
+#[inline(always)]
 fn exp_or_zero(x: f64) -> f64 {
-    if x < EXP_UNDERFLOW { 0.0 } else { x.exp() }
+    let e = exp_nonpositive(x);
+    if x < EXP_UNDERFLOW { 0.0 } else { e }
 }
 
 /// The points transposed in blocks of [`LANES`]: element
@@ -1520,21 +1604,56 @@ mod tests {
     }
 
     #[test]
-    fn exp_underflows_to_zero_where_it_is_skipped() {
+    fn parallel_e_step_is_bit_identical_for_any_thread_count() {
+        // Enough points for several chunks, with a last partial one.
+        let centers = [[0.0, 0.0], [6.0, 0.0], [0.0, 6.0], [6.0, 6.0]];
+        let (x, _) = mixture(&centers, 700, 1.0, 11);
+        let gm = DpGmm::new(DpGmmParams {
+            truncation: 8,
+            ..Default::default()
+        })
+        .unwrap();
+        let bits = |f: &DpGmmFit| -> Vec<u64> {
+            f.responsibilities
+                .iter()
+                .chain(&f.means)
+                .chain(&f.covariances)
+                .chain(&f.weights)
+                .chain(&f.elbo)
+                .map(|v| v.to_bits())
+                .collect()
+        };
+        let sequential = gm.fit_with(&x, 2, usize::MAX).unwrap();
+        assert!(sequential.elbo.len() > 2);
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let par = pool.install(|| gm.fit_with(&x, 2, 0).unwrap());
+            assert_eq!(bits(&par), bits(&sequential), "{threads} threads");
+            assert_eq!(par.labels, sequential.labels);
+        }
+    }
+
+    #[test]
+    fn exp_is_zero_below_the_normal_range_and_close_to_std_above() {
         for x in [
-            EXP_UNDERFLOW,
             EXP_UNDERFLOW - 1e-9,
+            -745.0,
             -800.0,
             -1e300,
             f64::NEG_INFINITY,
         ] {
-            assert_eq!(x.exp(), 0.0, "{x}");
-            assert_eq!(exp_or_zero(x), 0.0);
+            assert_eq!(exp_or_zero(x), 0.0, "{x}");
         }
-        assert!((-745.0f64).exp() > 0.0);
-        for x in [-745.0, -1.0, 0.0, 2.5] {
-            assert_eq!(exp_or_zero(x).to_bits(), x.exp().to_bits());
+        // Relative tolerance 1e-14 (that of `exp_nonpositive`).
+        for i in 0..=70_800 {
+            let x = -(i as f64) * 1e-2;
+            let (a, b) = (exp_or_zero(x), x.exp());
+            assert!(((a - b) / b).abs() < 1e-14, "{x}: {a} vs {b}");
         }
+        assert_eq!(exp_or_zero(0.0), 1.0);
     }
 
     #[test]

@@ -904,6 +904,9 @@ impl TscSegmenter {
             if e >= 1 { Some(e) } else { None }
         };
         let mut merges = 0;
+        // A cluster's law depends only on its own steps, so it is fitted once
+        // and refitted only when a merge changes the cluster.
+        let mut laws = std::collections::BTreeMap::new();
         loop {
             let mut ids: Vec<usize> = labels.iter().flatten().cloned().collect();
             ids.sort_unstable();
@@ -930,8 +933,10 @@ impl TscSegmenter {
                 }
                 (x, y)
             };
-            let mut laws = std::collections::BTreeMap::new();
             for &c in &ids {
+                if laws.contains_key(&c) {
+                    continue;
+                }
                 let (x, y) = collect(&[c]);
                 let n = x.len() / q;
                 let (beta, sse, ch) = affine_fit(&x, &y, q, q, 1e-6);
@@ -1021,6 +1026,8 @@ impl TscSegmenter {
                             }
                         }
                     }
+                    laws.remove(&a);
+                    laws.remove(&b);
                     merges += 1;
                 }
                 _ => break,
