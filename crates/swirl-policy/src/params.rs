@@ -27,13 +27,20 @@ pub enum RewardMode {
 /// How the stage `v` enters the RBF value function.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StageEncoding {
-    /// The paper's encoding: `v ∈ {0,1}ᵏ` is appended to the state as `k`
+    /// The reference encoding: `v ∈ {0,1}ᵏ` is appended to the state as `k`
     /// extra input dimensions of the RBFs (centres uniform in `[0, 1]` on
-    /// them), one weight vector over the joint `(s, v)`.
-    #[default]
+    /// them), one weight vector over the joint `(s, v)`. With the reference
+    /// stage width (1/25) a centre serves a stage only when all `k` of its
+    /// stage coordinates are within 0.16 of the stage's indicator, about
+    /// `0.16ᵏ` of the centres, so with several segments the value function
+    /// degenerates to a nearest-centre table (docs/POLICY.md).
     Concatenate,
     /// One block of weights per stage over RBFs of `s` alone (the centres
-    /// are shared by the blocks): `Q(s, v, a) = w_{stage(v), a} · φ(s)`.
+    /// are shared by the blocks): `Q(s, v, a) = w_{stage(v), a} · φ(s)`, a
+    /// value function over the joint `(s, v)` with every centre serving
+    /// every stage. The default: with no segments it is plain Q-learning's
+    /// representation, so SWIRL and the baselines get the same resolution.
+    #[default]
     Blocks,
 }
 
@@ -81,7 +88,7 @@ impl Default for RbfParams {
             stage_width: None,
             normalize: true,
             cutoff: 4.0,
-            encoding: StageEncoding::Concatenate,
+            encoding: StageEncoding::Blocks,
         }
     }
 }
