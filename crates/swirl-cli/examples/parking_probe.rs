@@ -4,7 +4,7 @@
 //! cargo run --release -p swirl-cli --example parking_probe
 //! ```
 //!
-//! For the parking domain as built (`swirl_envs::parking`) and for four
+//! For the parking domain as built (`swirl_envs::parking`) and for six
 //! relaxations of it, prints (1) how often a uniformly random policy parks
 //! within the 200-step episode (20,000 episodes) and (2) the best greedy
 //! success rate plain Q-learning on the true reward reaches in 250,000
@@ -24,7 +24,9 @@
 //! - `|v| <= 0.03`: "stopped" means at most one acceleration step from 0;
 //! - `any speed`: no speed test;
 //! - `loose box`: the car's centre in `[-0.3, 0.3] × [-0.95, -0.75]` with
-//!   the heading within 20°, instead of the whole car in the slot within 15°.
+//!   the heading within 20°, instead of the whole car in the slot within 15°
+//!   (with `any speed`, and with the zero-speed test kept or at one
+//!   acceleration step from 0).
 use rand::RngExt;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -281,6 +283,18 @@ fn main() {
             name: "soft walls, any speed, loose box",
             soft_walls: true,
             speed_tol: None,
+            loose_box: true,
+        },
+        Variant {
+            name: "soft walls, v = 0, loose box",
+            soft_walls: true,
+            speed_tol: Some(1e-9),
+            loose_box: true,
+        },
+        Variant {
+            name: "soft walls, |v| <= 0.03, loose box",
+            soft_walls: true,
+            speed_tol: Some(0.031),
             loose_box: true,
         },
     ];
