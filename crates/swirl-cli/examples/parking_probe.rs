@@ -12,8 +12,10 @@
 //! range/25, α₀ 0.7, N₀ 700, ε 0.3, γ 0.9; 6 seeds, evaluated every 12,500
 //! steps on 10 episodes), and the same for SWIRL's model-free rewards
 //! (default Phase I on the committed PP-FO demonstrations, quadratic
-//! rewards, potential-based shaping as in the experiment files).
-//! docs/RESULTS.md quotes the table.
+//! rewards, potential-based shaping as in the experiment files); (2) and
+//! (3) both on PP-FO's observations and on PP-PO's (speed hidden, the
+//! regions marginalized onto (x, y, heading) as the experiment runner
+//! does). docs/RESULTS.md quotes the table.
 //!
 //! The relaxations change only the termination and success tests; the
 //! car's kinematics, noise, start distribution, obstacles and slot are
@@ -33,7 +35,7 @@ use std::sync::Arc;
 use swirl_core::{
     Demonstration, Env, PolicyLearner, PolicyTask, Result, StepOutcome, TrainBudget, seed,
 };
-use swirl_core::{RewardLearner, RewardSeq, Segmenter, as_dyn};
+use swirl_core::{RewardLearner, RewardSeq, Segmenter, Trajectory, as_dyn};
 use swirl_envs::parking::{
     ParkingDynamics, ParkingParams, ParkingVariant, ROOM_X, ROOM_Y, START_HEADING, START_X,
     START_Y, corners, in_slot, wrap_angle,
@@ -42,16 +44,28 @@ use swirl_policy::{QLearner, QParams, RewardMode};
 use swirl_reward::{QuadraticLearner, QuadraticParams};
 use swirl_segment::{SegmentParams, TscSegmenter};
 
-/// SWIRL's model-free rewards from the committed PP-FO demonstrations.
-fn swirl_mf_rewards() -> Arc<dyn RewardSeq> {
+/// SWIRL's model-free rewards from the committed PP-FO demonstrations, on
+/// PP-FO's observations or (`po`) PP-PO's.
+fn swirl_mf_rewards(po: bool) -> Arc<dyn RewardSeq> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/demos/pp-fo");
     let demos = swirl_core::io::read_demos(&[std::path::PathBuf::from(dir)])
         .expect("committed demonstrations");
-    let demos = as_dyn(&demos);
-    let seg = TscSegmenter::new(SegmentParams::default())
+    let seg0 = TscSegmenter::new(SegmentParams::default())
         .expect("default parameters")
-        .segment(&demos)
+        .segment(&as_dyn(&demos))
         .expect("segmentation");
+    // PP-PO: the regions marginalized onto (x, y, heading), as the
+    // experiment runner does.
+    let keep: &[usize] = if po { &[0, 1, 2] } else { &[0, 1, 2, 3] };
+    let demos: Vec<Trajectory> = demos
+        .iter()
+        .map(|d| d.select_columns(keep))
+        .collect::<Result<_>>()
+        .expect("a projection of a valid demonstration");
+    let seg = seg0
+        .marginal(keep)
+        .expect("a marginal of a valid segmentation");
+    let demos = as_dyn(&demos);
     let rewards = QuadraticLearner::new(QuadraticParams::default())
         .expect("default parameters")
         .learn(&demos, &seg, None)
@@ -71,6 +85,7 @@ struct Variant {
 
 #[derive(Clone)]
 struct Probe {
+    po: bool,
     dynamics: ParkingDynamics,
     variant: Variant,
     state: [f64; 4],
@@ -80,10 +95,11 @@ struct Probe {
 }
 
 impl Probe {
-    fn new(variant: Variant) -> Probe {
+    fn new(variant: Variant, po: bool) -> Probe {
         let dynamics = ParkingDynamics::new(ParkingVariant::FullObs, &ParkingParams::default())
             .expect("default parking parameters are valid");
         Probe {
+            po,
             dynamics,
             variant,
             state: [0.0; 4],
@@ -112,16 +128,20 @@ impl Env for Probe {
         self.variant.name
     }
     fn obs_dim(&self) -> usize {
-        4
+        if self.po { 3 } else { 4 }
     }
     fn n_actions(&self) -> usize {
         9
     }
     fn obs_bounds(&self) -> Vec<(f64, f64)> {
-        swirl_envs::parking::state_bounds()
+        let mut b = swirl_envs::parking::state_bounds();
+        b.truncate(self.obs_dim());
+        b
     }
     fn obs_names(&self) -> Vec<String> {
-        self.state_names()
+        let mut n = self.state_names();
+        n.truncate(self.obs_dim());
+        n
     }
     fn state_names(&self) -> Vec<String> {
         ["x", "y", "heading", "speed"].map(String::from).to_vec()
@@ -138,7 +158,7 @@ impl Env for Probe {
         ];
         self.t = 0;
         self.parked = false;
-        &self.state
+        &self.state[..self.obs_dim()]
     }
     fn step(&mut self, action: usize) -> StepOutcome {
         let u: f64 = self.rng.random();
@@ -171,7 +191,7 @@ impl Env for Probe {
         }
     }
     fn observation(&self) -> &[f64] {
-        &self.state
+        &self.state[..self.obs_dim()]
     }
     fn state(&self) -> &[f64] {
         &self.state
@@ -193,7 +213,7 @@ impl Env for Probe {
 
 /// Fraction of `episodes` random-policy episodes that park.
 fn random_success(variant: Variant, episodes: u64) -> f64 {
-    let mut env = Probe::new(variant);
+    let mut env = Probe::new(variant, false);
     let mut rng = seed::rng(seed::derive(1, 0x7a11));
     env.reset(Some(2));
     let mut parked = 0;
@@ -213,6 +233,7 @@ fn random_success(variant: Variant, episodes: u64) -> f64 {
 /// Best point of the greedy success curve of Q-learning, per seed: plain
 /// (`rewards == None`) or with learned rewards entering as shaping.
 fn q_learning_best(
+    po: bool,
     variant: Variant,
     rewards: Option<Arc<dyn RewardSeq>>,
     steps: u64,
@@ -221,7 +242,7 @@ fn q_learning_best(
     (0..seeds)
         .into_par_iter()
         .map(|s| {
-            let mut env = Probe::new(variant);
+            let mut env = Probe::new(variant, po);
             let demos: Vec<&dyn Demonstration> = Vec::new();
             let mut params = QParams::car();
             params.reward_mode = RewardMode::Shaping;
@@ -298,21 +319,26 @@ fn main() {
             loose_box: true,
         },
     ];
-    let rewards = swirl_mf_rewards();
+    let fo_rewards = swirl_mf_rewards(false);
+    let po_rewards = swirl_mf_rewards(true);
     println!(
-        "| variant | random policy parks (20,000 episodes) | Q-learning: best success, mean over 6 seeds [min, max] | SWIRL-MF (shaping): the same |"
+        "| variant | random policy parks (20,000 episodes) | PP-FO Q-learning: best success, mean over 6 seeds [min, max] | PP-FO SWIRL-MF (shaping) | PP-PO Q-learning | PP-PO SWIRL-MF (shaping) |"
     );
-    println!("|---|---|---|---|");
+    println!("|---|---|---|---|---|---|");
     for v in variants {
         let r = random_success(v, 20_000);
-        let q = q_learning_best(v, None, 250_000, 6);
-        let sw = q_learning_best(v, Some(rewards.clone()), 250_000, 6);
+        let q = q_learning_best(false, v, None, 250_000, 6);
+        let sw = q_learning_best(false, v, Some(fo_rewards.clone()), 250_000, 6);
+        let qp = q_learning_best(true, v, None, 250_000, 6);
+        let swp = q_learning_best(true, v, Some(po_rewards.clone()), 250_000, 6);
         println!(
-            "| {} | {:.2}% | {} | {} |",
+            "| {} | {:.2}% | {} | {} | {} | {} |",
             v.name,
             100.0 * r,
             cell(&q),
-            cell(&sw)
+            cell(&sw),
+            cell(&qp),
+            cell(&swp)
         );
     }
 }

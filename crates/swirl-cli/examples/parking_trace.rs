@@ -16,8 +16,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use swirl_core::{
-    Demonstration, EllipsoidRegion, PolicyTask, RewardLearner, RewardSeq, Segmenter, TrainBudget,
-    Trajectory, TransitionRegion, as_dyn, io, seed,
+    PolicyTask, RewardLearner, RewardSeq, Segmenter, TrainBudget, Trajectory, as_dyn, io, seed,
 };
 use swirl_envs::DomainConfig;
 use swirl_policy::{QLearner, QParams, RewardMode};
@@ -36,35 +35,14 @@ fn main() -> Res<()> {
     let seg = TscSegmenter::new(SegmentParams::default())?.segment(&as_dyn(&demos))?;
     let cfg = DomainConfig::from_name(&domain)?;
     let mut env = cfg.build_env()?;
-    // The observed columns: PP-PO drops the speed (the last column).
+    // The observed columns: PP-PO drops the speed (the last column); the
+    // regions are marginalized onto them, as the experiment runner does.
     let keep: Vec<usize> = (0..env.obs_dim()).collect();
     let projected: Vec<Trajectory> = demos
         .iter()
-        .map(|d| {
-            let mut data = Vec::with_capacity(d.len() * keep.len());
-            for t in 0..d.len() {
-                let s = d.state(t);
-                data.extend(keep.iter().map(|&j| s[j]));
-            }
-            let cols = keep.iter().map(|&j| d.column_names()[j].clone()).collect();
-            Trajectory::new(cols, data, d.actions().map(<[usize]>::to_vec))
-        })
+        .map(|d| d.select_columns(&keep))
         .collect::<swirl_core::Result<_>>()?;
-    let mut pseg = seg.clone();
-    pseg.columns = keep.iter().map(|&j| seg.columns[j].clone()).collect();
-    pseg.regions = seg
-        .regions
-        .iter()
-        .map(|r| {
-            let d = r.dim();
-            let mean = keep.iter().map(|&j| r.center()[j]).collect();
-            let cov = keep
-                .iter()
-                .flat_map(|&a| keep.iter().map(move |&b| r.covariance()[a * d + b]))
-                .collect();
-            EllipsoidRegion::new(mean, cov, r.time(), None)
-        })
-        .collect::<swirl_core::Result<_>>()?;
+    let pseg = seg.marginal(&keep)?;
     let dd = as_dyn(&projected);
     let rewards: Arc<dyn RewardSeq> = if mb {
         let model = cfg.build_model()?.ok_or("the domain has no model")?;

@@ -209,6 +209,24 @@ impl Trajectory {
             source: self.source.clone(),
         }
     }
+
+    /// A copy keeping only the columns `idx`, in that order (e.g. the
+    /// observed columns of a partially observed domain). Fails when an index
+    /// is out of range.
+    pub fn select_columns(&self, idx: &[usize]) -> Result<Trajectory> {
+        let d = self.dim();
+        if let Some(&bad) = idx.iter().find(|&&i| i >= d) {
+            return Err(Error::Invalid(format!(
+                "column {bad} is out of range for a demonstration with {d} columns"
+            )));
+        }
+        let mut data = Vec::with_capacity(self.len() * idx.len());
+        for row in self.data.chunks_exact(d.max(1)) {
+            data.extend(idx.iter().map(|&i| row[i]));
+        }
+        let cols = idx.iter().map(|&i| self.columns[i].clone()).collect();
+        Ok(Trajectory::new(cols, data, self.actions.clone())?.with_source(self.source.clone()))
+    }
 }
 
 impl Demonstration for Trajectory {
@@ -241,6 +259,23 @@ pub fn as_dyn<D: Demonstration>(demos: &[D]) -> Vec<&dyn Demonstration> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn select_columns_keeps_the_chosen_columns_in_order() {
+        let t = Trajectory::new(
+            vec!["a".into(), "b".into(), "c".into()],
+            vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
+            Some(vec![0, 1]),
+        )
+        .unwrap()
+        .with_source("f.csv");
+        let s = t.select_columns(&[2, 0]).unwrap();
+        assert_eq!(s.column_names(), ["c", "a"]);
+        assert_eq!(s.data(), [3.0, 1.0, 6.0, 4.0]);
+        assert_eq!(s.actions(), Some(&[0, 1][..]));
+        assert_eq!(s.source(), "f.csv");
+        assert!(t.select_columns(&[3]).is_err());
+    }
     #[test]
     fn shapes_are_checked() {
         assert!(Trajectory::from_rows(2, vec![1.0, 2.0, 3.0], None).is_err());

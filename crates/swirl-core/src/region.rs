@@ -155,6 +155,31 @@ impl EllipsoidRegion {
         })
     }
 
+    /// The marginal of this (Gaussian) region on the columns `idx`: the
+    /// sub-vector of the mean and the sub-block of the covariance (exact for
+    /// Gaussians), the same time interval, and the threshold that keeps the
+    /// region's probability (the chi-square quantile, in the smaller
+    /// dimension, of the probability the current threshold holds). Fails
+    /// when an index is out of range or `idx` is empty.
+    pub fn marginal(&self, idx: &[usize]) -> Result<EllipsoidRegion> {
+        let d = self.mean.len();
+        if let Some(&bad) = idx.iter().find(|&&i| i >= d) {
+            return Err(Error::Invalid(format!(
+                "column {bad} is out of range for a region of dimension {d}"
+            )));
+        }
+        let mean = idx.iter().map(|&i| self.mean[i]).collect();
+        let mut cov = Vec::with_capacity(idx.len() * idx.len());
+        for &i in idx {
+            for &j in idx {
+                cov.push(self.covariance[i * d + j]);
+            }
+        }
+        let p = crate::stats::gamma_p(d as f64 / 2.0, self.threshold / 2.0).clamp(1e-9, 1.0 - 1e-9);
+        let threshold = chi2_quantile(p, idx.len());
+        EllipsoidRegion::new(mean, cov, self.time, Some(threshold))
+    }
+
     /// Row-major covariance.
     pub fn covariance(&self) -> &[f64] {
         &self.covariance

@@ -36,6 +36,28 @@ pub struct Segmentation {
 }
 
 impl Segmentation {
+    /// The segmentation marginalized onto the columns `idx` (every region by
+    /// [`EllipsoidRegion::marginal`]; transition times, lengths, sources and
+    /// diagnostics kept): how a segmentation found in the full state is used
+    /// on a partially observed domain.
+    pub fn marginal(&self, idx: &[usize]) -> Result<Segmentation> {
+        Ok(Segmentation {
+            regions: self
+                .regions
+                .iter()
+                .map(|r| r.marginal(idx))
+                .collect::<Result<_>>()?,
+            transitions: self.transitions.clone(),
+            columns: idx
+                .iter()
+                .filter_map(|&i| self.columns.get(i).cloned())
+                .collect(),
+            lengths: self.lengths.clone(),
+            sources: self.sources.clone(),
+            diagnostics: self.diagnostics.clone(),
+        })
+    }
+
     /// Number of regions (= number of segments).
     pub fn len(&self) -> usize {
         self.regions.len()

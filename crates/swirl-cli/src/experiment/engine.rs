@@ -20,9 +20,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use swirl_core::{
-    Demonstration, EllipsoidRegion, Env, Error, LearningCurve, Model, Policy, PolicyLearner,
-    PolicyTask, Result, RewardLearner, RewardSeq, Segmentation, Segmenter, TrainBudget, Trajectory,
-    TransitionRegion, as_dyn, io, seed,
+    Env, Error, LearningCurve, Model, Policy, PolicyLearner, PolicyTask, Result, RewardLearner,
+    RewardSeq, Segmentation, Segmenter, TrainBudget, Trajectory, as_dyn, io, seed,
 };
 
 /// The three phases of one method, as trait objects.
@@ -226,53 +225,6 @@ fn projection(demo_cols: &[String], target: &[String]) -> Result<Option<Vec<usiz
     Ok(Some(idx))
 }
 
-fn project_demo(d: &Trajectory, idx: &[usize]) -> Result<Trajectory> {
-    let mut data = Vec::with_capacity(d.len() * idx.len());
-    for t in 0..d.len() {
-        let s = d.state(t);
-        data.extend(idx.iter().map(|&i| s[i]));
-    }
-    let cols = idx.iter().map(|&i| d.column_names()[i].clone()).collect();
-    Ok(Trajectory::new(cols, data, d.actions().map(|a| a.to_vec()))?.with_source(d.source()))
-}
-
-/// The marginal of a Gaussian region on the columns `idx`: the sub-vector of
-/// the mean and the sub-block of the covariance (exact for Gaussians), with
-/// the threshold the chi-square quantile of the same probability in the
-/// smaller dimension.
-fn project_region(r: &EllipsoidRegion, idx: &[usize]) -> Result<EllipsoidRegion> {
-    let d = r.dim();
-    let mean = idx.iter().map(|&i| r.center()[i]).collect();
-    let mut cov = Vec::with_capacity(idx.len() * idx.len());
-    for &i in idx {
-        for &j in idx {
-            cov.push(r.covariance()[i * d + j]);
-        }
-    }
-    let p = swirl_core::stats::gamma_p(d as f64 / 2.0, r.threshold() / 2.0).clamp(1e-9, 1.0 - 1e-9);
-    let threshold = swirl_core::stats::chi2_quantile(p, idx.len());
-    EllipsoidRegion::new(mean, cov, r.time(), Some(threshold))
-}
-
-/// Project a segmentation onto columns `idx` (transition times are kept).
-pub fn project_segmentation(s: &Segmentation, idx: &[usize]) -> Result<Segmentation> {
-    Ok(Segmentation {
-        regions: s
-            .regions
-            .iter()
-            .map(|r| project_region(r, idx))
-            .collect::<Result<_>>()?,
-        transitions: s.transitions.clone(),
-        columns: idx
-            .iter()
-            .filter_map(|&i| s.columns.get(i).cloned())
-            .collect(),
-        lengths: s.lengths.clone(),
-        sources: s.sources.clone(),
-        diagnostics: s.diagnostics.clone(),
-    })
-}
-
 /// Run every unit of `plan` that has no valid unit file in `out/units/`,
 /// in parallel, and return all units' results read back from disk.
 pub fn run_units(lab: &dyn Lab, plan: &Plan, out: &Path) -> Result<Outcome> {
@@ -420,9 +372,9 @@ fn compute(lab: &dyn Lab, plan: &Plan, out: &Path, pending: &[UnitKey]) -> Resul
                 None => (raw.clone(), seg.clone()),
                 Some(idx) => (
                     raw.iter()
-                        .map(|d| project_demo(d, &idx))
+                        .map(|d| d.select_columns(&idx))
                         .collect::<Result<Vec<_>>>()?,
-                    project_segmentation(seg, &idx)?,
+                    seg.marginal(&idx)?,
                 ),
             };
             let dd = as_dyn(&pd);

@@ -477,7 +477,7 @@ fn marginal_regions_keep_their_probability() {
         sources: vec![],
         diagnostics: serde_json::Value::Null,
     };
-    let p = engine::project_segmentation(&s, &[2, 0]).unwrap();
+    let p = s.marginal(&[2, 0]).unwrap();
     let m = &p.regions[0];
     assert_eq!(m.center(), &[3.0, 1.0]);
     assert_eq!(m.covariance(), &[3.0, 0.0, 0.0, 4.0]);
@@ -575,7 +575,7 @@ mod props {
             let r = EllipsoidRegion::new(m.clone(), c.clone(), [0.0, 1.0], None).unwrap();
             let s = Segmentation { regions: vec![r.clone()], transitions: vec![vec![0]], columns: vec![],
                 lengths: vec![], sources: vec![], diagnostics: serde_json::Value::Null };
-            let p = engine::project_segmentation(&s, &[0, 1, 2]).unwrap();
+            let p = s.marginal(&[0, 1, 2]).unwrap();
             prop_assert_eq!(p.regions[0].center(), r.center());
             prop_assert_eq!(p.regions[0].covariance(), r.covariance());
             prop_assert!((p.regions[0].threshold() - r.threshold()).abs() < 1e-6);
