@@ -9,8 +9,9 @@
 //!   optimized exactly by the sorting algorithm of Crammer & Singer.
 //!
 //! Both run on the linear kernel with explicit weights, or on a Gaussian
-//! kernel in dual form (scores of every sample kept up to date, kernel rows
-//! cached when `n ≤ 2048`, recomputed otherwise). The bias is an extra
+//! kernel in dual form (scores of every sample kept up to date; the kernel
+//! matrix cached when it has at most 2²⁵ entries, i.e. up to 5792 pairs,
+//! 256 MiB; otherwise each row is recomputed, vectorized, when it is needed). The bias is an extra
 //! constant input 1 (regularized, as LIBLINEAR), i.e. `K(x, x') + 1`.
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
@@ -196,7 +197,7 @@ impl SvmPolicy {
                 for i in 0..nsv {
                     let sv = &support[i * self.dim..(i + 1) * self.dim];
                     let d2: f64 = sv.iter().zip(z).map(|(a, b)| (a - b) * (a - b)).sum();
-                    let k = (-gamma * d2).exp() + bias * bias;
+                    let k = gauss(-gamma * d2) + bias * bias;
                     for c in 0..m {
                         s[c] += coef[c * nsv + i] * k;
                     }
@@ -263,21 +264,95 @@ impl Dual for LinearDual<'_> {
 /// Gaussian kernel in dual form: `f[m·n + j]` = score of sample `j` for class `m`.
 struct KernelDual<'a> {
     x: &'a [f64],
+    /// `x` column-major (`p × n`), for rows that vectorize over samples.
+    xt: Vec<f64>,
     p: usize,
     n: usize,
     gamma: f64,
     b2: f64,
     cache: Option<Vec<f64>>,
     row: Vec<f64>,
+    /// The sample whose row `prepare` made current.
+    cur: usize,
     f: Vec<f64>,
 }
 
+/// `eˣ` for the kernel's `x = −γ‖a − b‖² ≤ 0`: the branch-free polynomial
+/// of `swirl_core::stats::exp_nonpositive` (relative error below 1e-14),
+/// so a whole kernel row vectorizes. Training and prediction both use it.
+#[inline(always)]
+fn gauss(x: f64) -> f64 {
+    swirl_core::stats::exp_nonpositive(x)
+}
+
+/// One kernel row `out[j] = K(a, x_j)` (`x` row-major with `p` columns),
+/// run by [`pulp::Arch::dispatch`] so both passes are compiled for the
+/// widest instruction set the CPU has; every variant does the same
+/// operations in the same order (no fused multiply-add), so the row is the
+/// same bits on every machine.
+struct KernelRow<'a> {
+    a: &'a [f64],
+    /// The samples column-major: `xt[k·n + j]` is coordinate `k` of sample `j`.
+    xt: &'a [f64],
+    gamma: f64,
+    b2: f64,
+    out: &'a mut [f64],
+}
+
+impl pulp::WithSimd for KernelRow<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let KernelRow {
+            a,
+            xt,
+            gamma,
+            b2,
+            out,
+        } = self;
+        // ‖a − x_j‖² summed over the coordinates in order, a coordinate at a
+        // time over all samples; then the exponent and one exponential per
+        // entry.
+        let n = out.len();
+        out.iter_mut().for_each(|r| *r = 0.0);
+        for (&ak, col) in a.iter().zip(xt.chunks_exact(n)) {
+            for (r, &v) in out.iter_mut().zip(col) {
+                *r += (ak - v) * (ak - v);
+            }
+        }
+        for r in out.iter_mut() {
+            *r = gauss(-gamma * *r) + b2;
+        }
+    }
+}
+
+/// Rows of the kernel matrix are cached up to this many entries (256 MiB).
+const KERNEL_CACHE_ENTRIES: usize = 1 << 25;
+
 impl KernelDual<'_> {
-    fn k(&self, i: usize, j: usize) -> f64 {
+    /// Kernel row `i` into `out`.
+    fn row_into(&self, i: usize, out: &mut [f64]) {
         let p = self.p;
-        let (a, b) = (&self.x[i * p..(i + 1) * p], &self.x[j * p..(j + 1) * p]);
-        let d2: f64 = a.iter().zip(b).map(|(u, v)| (u - v) * (u - v)).sum();
-        (-self.gamma * d2).exp() + self.b2
+        pulp::Arch::new().dispatch(KernelRow {
+            a: &self.x[i * p..(i + 1) * p],
+            xt: &self.xt,
+            gamma: self.gamma,
+            b2: self.b2,
+            out,
+        });
+    }
+
+    /// The whole kernel matrix, when it has at most `max_entries` entries.
+    fn build_cache(&mut self, max_entries: usize) {
+        let n = self.n;
+        if n.checked_mul(n).is_none_or(|e| e > max_entries) {
+            return;
+        }
+        let mut k = vec![0.0; n * n];
+        for (i, row) in k.chunks_exact_mut(n).enumerate() {
+            self.row_into(i, row);
+        }
+        self.cache = Some(k);
     }
 }
 
@@ -286,13 +361,11 @@ impl Dual for KernelDual<'_> {
         1.0 + self.b2
     }
     fn prepare(&mut self, i: usize) {
-        let n = self.n;
-        if let Some(c) = &self.cache {
-            self.row.copy_from_slice(&c[i * n..(i + 1) * n]);
-        } else {
-            for j in 0..n {
-                self.row[j] = self.k(i, j);
-            }
+        self.cur = i;
+        if self.cache.is_none() {
+            let mut row = std::mem::take(&mut self.row);
+            self.row_into(i, &mut row);
+            self.row = row;
         }
     }
     fn score(&self, i: usize, m: usize) -> f64 {
@@ -300,9 +373,13 @@ impl Dual for KernelDual<'_> {
     }
     fn add(&mut self, _i: usize, m: usize, delta: f64) {
         let n = self.n;
+        let row = match &self.cache {
+            Some(c) => &c[self.cur * n..(self.cur + 1) * n],
+            None => &self.row[..],
+        };
         let f = &mut self.f[m * n..(m + 1) * n];
-        for j in 0..n {
-            f[j] += delta * self.row[j];
+        for (fj, &kj) in f.iter_mut().zip(row) {
+            *fj += delta * kj;
         }
     }
 }
@@ -473,6 +550,19 @@ pub fn fit_svm(
     params: &SvmParams,
     seed_value: u64,
 ) -> Result<SvmFit> {
+    fit_svm_cached(x, dim, actions, params, seed_value, KERNEL_CACHE_ENTRIES)
+}
+
+/// [`fit_svm`] with the kernel matrix cached up to `cache_entries` entries
+/// (the result does not depend on it).
+fn fit_svm_cached(
+    x: &[f64],
+    dim: usize,
+    actions: &[usize],
+    params: &SvmParams,
+    seed_value: u64,
+    cache_entries: usize,
+) -> Result<SvmFit> {
     params.validate()?;
     let n = actions.len();
     if n == 0 || dim == 0 || x.len() != n * dim {
@@ -558,25 +648,25 @@ pub fn fit_svm(
             }
             Kernel::Rbf { gamma } => {
                 let gamma = gamma.unwrap_or(1.0 / dim as f64);
+                let mut xt = vec![0.0; n * dim];
+                for (j, r) in z.chunks_exact(dim).enumerate() {
+                    for (k, &v) in r.iter().enumerate() {
+                        xt[k * n + j] = v;
+                    }
+                }
                 let mut d = KernelDual {
                     x: &z,
+                    xt,
                     p: dim,
                     n,
                     gamma,
                     b2: b * b,
                     cache: None,
                     row: vec![0.0; n],
+                    cur: 0,
                     f: vec![0.0; mc * n],
                 };
-                if n <= 2048 {
-                    let mut k = vec![0.0; n * n];
-                    for i in 0..n {
-                        for j in 0..n {
-                            k[i * n + j] = d.k(i, j);
-                        }
-                    }
-                    d.cache = Some(k);
-                }
+                d.build_cache(cache_entries);
                 let mut alpha = vec![0.0; mc * n];
                 let epochs = match params.multiclass {
                     Multiclass::OneVsRest => {
@@ -844,5 +934,46 @@ impl PolicyLearner for SvmLearner {
             policy: Box::new(fit.policy),
             curve,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cached kernel matrix and rows recomputed on demand give the same
+    /// fit, bit for bit, for both multi-class schemes.
+    #[test]
+    fn cached_and_recomputed_kernel_rows_give_the_same_fit() {
+        let mut rng = seed::rng(5);
+        let n = 300;
+        let mut x = Vec::with_capacity(n * 3);
+        let mut y = Vec::with_capacity(n);
+        for i in 0..n {
+            let c = i % 3;
+            for k in 0..3 {
+                let centre = if k == c { 1.5 } else { 0.0 };
+                x.push(centre + rand::RngExt::random_range(&mut rng, -1.0..1.0));
+            }
+            y.push(c);
+        }
+        for multiclass in [Multiclass::OneVsRest, Multiclass::CrammerSinger] {
+            let params = SvmParams {
+                kernel: Kernel::Rbf { gamma: None },
+                multiclass,
+                ..Default::default()
+            };
+            let cached = fit_svm_cached(&x, 3, &y, &params, 9, usize::MAX).unwrap();
+            let fresh = fit_svm_cached(&x, 3, &y, &params, 9, 0).unwrap();
+            assert_eq!(cached.epochs, fresh.epochs, "{multiclass:?}");
+            let (SvmModel::Kernel { coef: a, .. }, SvmModel::Kernel { coef: b, .. }) =
+                (&cached.policy.model, &fresh.policy.model)
+            else {
+                panic!("a kernel fit");
+            };
+            let bits = |v: &[f64]| v.iter().map(|c| c.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(a), bits(b), "{multiclass:?}");
+            assert!(a.iter().any(|&c| c != 0.0));
+        }
     }
 }
