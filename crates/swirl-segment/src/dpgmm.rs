@@ -251,7 +251,17 @@ impl EStep<'_> {
         let i_start = ci * CHUNK;
         let i_end = (i_start + CHUNK).min(n);
         let nl = live.len();
-        let mut diff = vec![[0.0; LANES]; d];
+        // Scratch on the stack up to 16 dimensions (a heap `Vec` here made
+        // both Phase I benchmarks measurably slower), on the heap above.
+        let mut diff = [[0.0; LANES]; MAX_FIXED_DIM];
+        let diff = &mut diff[..d.min(MAX_FIXED_DIM)];
+        let mut big = Vec::new();
+        let diff: &mut [[f64; LANES]] = if d <= MAX_FIXED_DIM {
+            diff
+        } else {
+            big.resize(d, [0.0; LANES]);
+            &mut big
+        };
         // logp[li * LANES + lane]: log-density of live component li.
         let mut logp = vec![0.0; nl * LANES];
         let mut expo = vec![0.0; nl * LANES];
@@ -269,7 +279,7 @@ impl EStep<'_> {
                     }
                 }
                 let q = if full {
-                    let q = tri_norm_sq_lanes(&cp.linv, &diff, d);
+                    let q = tri_norm_sq_lanes(&cp.linv, diff, d);
                     q.map(|v| cp.nu * v)
                 } else {
                     let mut s = [-0.0; LANES];
@@ -321,6 +331,9 @@ impl EStep<'_> {
         part
     }
 }
+
+/// The largest dimension whose scratch lives on the stack.
+const MAX_FIXED_DIM: usize = 16;
 
 /// From this many points on, the E-step's chunks run in parallel (below it,
 /// the hand-off to other threads costs more than it saves). The result is
