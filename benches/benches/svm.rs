@@ -14,7 +14,8 @@ use swirl_policy::{Kernel, SvmLearner, SvmParams, fit_svm};
 
 fn svm(c: &mut Criterion) {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/demos/acrobot");
-    let demos = swirl_core::io::read_demos(&[PathBuf::from(dir)]).expect("committed demonstrations");
+    let demos =
+        swirl_core::io::read_demos(&[PathBuf::from(dir)]).expect("committed demonstrations");
     let dd = as_dyn(&demos);
     let (x, y) = SvmLearner::pairs(&dd, 4, 3).expect("acrobot pairs");
     let params = SvmParams {

@@ -2,7 +2,7 @@
 //!
 //! All randomness flows from one user seed. Independent streams (one per
 //! demonstration, method, seed index, evaluation episode ...) are derived
-//! with [`derive`], a SplitMix64-based mix of the parent seed and a tag, so
+//! with [`derive`](fn@derive), a SplitMix64-based mix of the parent seed and a tag, so
 //! a stream depends only on *what* it is for, never on scheduling order.
 //! Every RNG in the toolkit is [`Rng`] (`Xoshiro256PlusPlus`), whose output
 //! stream is fixed by its specification.

@@ -15,7 +15,7 @@
 //!   The algorithm itself ([`maxent`]) works on any [`TabularMdp`](swirl_core::TabularMdp)
 //!   and is usable on its own. Tabular domains use their exact model
 //!   (`Model::tabular`); continuous domains a grid discretization
-//!   ([`discretize`]) of their `Model`. The reward is defined through a
+//!   ([`discretize`](fn@discretize)) of their `Model`. The reward is defined through a
 //!   [`FeatureMap`] of observations, so a reward learned on grid cells is
 //!   evaluated on continuous observations through the same features.
 //!
