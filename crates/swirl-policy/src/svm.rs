@@ -11,8 +11,9 @@
 //! Both run on the linear kernel with explicit weights, or on a Gaussian
 //! kernel in dual form (scores of every sample kept up to date; the kernel
 //! matrix cached when it has at most 2²⁵ entries, i.e. up to 5792 pairs,
-//! 256 MiB; otherwise each row is recomputed, vectorized, when it is needed). The bias is an extra
-//! constant input 1 (regularized, as LIBLINEAR), i.e. `K(x, x') + 1`.
+//! 256 MiB; otherwise each row is recomputed, vectorized, when it is
+//! needed). The bias is an extra constant input 1 (regularized, as
+//! LIBLINEAR), i.e. `K(x, x') + 1`.
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 use swirl_core::{
@@ -285,8 +286,8 @@ fn gauss(x: f64) -> f64 {
     swirl_core::stats::exp_nonpositive(x)
 }
 
-/// One kernel row `out[j] = K(a, x_j)` (`x` row-major with `p` columns),
-/// run by [`pulp::Arch::dispatch`] so both passes are compiled for the
+/// One kernel row `out[j] = K(a, x_j)` over all samples `x_j` (stored
+/// column-major in `xt`), run by [`pulp::Arch::dispatch`] so both passes are compiled for the
 /// widest instruction set the CPU has; every variant does the same
 /// operations in the same order (no fused multiply-add), so the row is the
 /// same bits on every machine.
@@ -326,7 +327,7 @@ impl pulp::WithSimd for KernelRow<'_> {
     }
 }
 
-/// Rows of the kernel matrix are cached up to this many entries (256 MiB).
+/// The kernel matrix is cached when it has at most this many entries (256 MiB).
 const KERNEL_CACHE_ENTRIES: usize = 1 << 25;
 
 impl KernelDual<'_> {
