@@ -75,6 +75,15 @@ pub struct CurvePoint {
 pub struct LearningCurve {
     /// Evaluation points in step order.
     pub points: Vec<CurvePoint>,
+    /// Learning (exploration) episodes finished within the budget; 0 for a
+    /// learner that does not act in the environment (the supervised SVM).
+    #[serde(default)]
+    pub learning_episodes: u64,
+    /// How many of those episodes completed the task (the environment's
+    /// `success()` at termination): how often the delayed reward itself was
+    /// met while learning, whatever reward the learner was given.
+    #[serde(default)]
+    pub learning_successes: u64,
 }
 
 impl LearningCurve {
@@ -158,6 +167,7 @@ mod tests {
                     success_rate: r,
                 })
                 .collect(),
+            ..LearningCurve::default()
         };
         assert_eq!(c.auc(), 2.25);
         assert_eq!(c.max(), 1.0);

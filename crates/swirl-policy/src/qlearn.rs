@@ -673,6 +673,7 @@ impl QLearner {
                 w[i as usize * na + a] += step * v;
             }
             if out.terminated || truncated {
+                curve.learning_successes += (out.terminated && env.success()) as u64;
                 episode += 1;
                 alpha = p.learning_rate(episode);
                 ep_len = 0;
@@ -704,6 +705,7 @@ impl QLearner {
                 });
             }
         }
+        curve.learning_episodes = episode;
         let pol = make_policy(&w, &seen, &table)?;
         Ok((pol, curve))
     }

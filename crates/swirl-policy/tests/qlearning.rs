@@ -185,3 +185,108 @@ fn rbf_fits_a_linear_value_function_it_spans() {
     }
     assert!(err <= TOL, "max |Q - r| = {err}");
 }
+
+/// Counts finished episodes and successful terminations on the wrapped
+/// environment itself; its clones (the learner's evaluation copy) do not
+/// count.
+struct Counting {
+    inner: common::SeqGrid,
+    counting: bool,
+    episodes: u64,
+    successes: u64,
+}
+
+impl swirl_core::Env for Counting {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn obs_dim(&self) -> usize {
+        self.inner.obs_dim()
+    }
+    fn n_actions(&self) -> usize {
+        self.inner.n_actions()
+    }
+    fn obs_bounds(&self) -> Vec<(f64, f64)> {
+        self.inner.obs_bounds()
+    }
+    fn obs_names(&self) -> Vec<String> {
+        self.inner.obs_names()
+    }
+    fn state_names(&self) -> Vec<String> {
+        self.inner.state_names()
+    }
+    fn reset(&mut self, seed: Option<u64>) -> &[f64] {
+        self.inner.reset(seed)
+    }
+    fn step(&mut self, action: usize) -> swirl_core::StepOutcome {
+        let out = self.inner.step(action);
+        if self.counting && (out.terminated || out.truncated) {
+            self.episodes += 1;
+            self.successes += (out.terminated && self.inner.success()) as u64;
+        }
+        out
+    }
+    fn observation(&self) -> &[f64] {
+        self.inner.observation()
+    }
+    fn state(&self) -> &[f64] {
+        self.inner.state()
+    }
+    fn set_state(&mut self, state: &[f64]) -> swirl_core::Result<()> {
+        self.inner.set_state(state)
+    }
+    fn success(&self) -> bool {
+        self.inner.success()
+    }
+    fn max_steps(&self) -> usize {
+        self.inner.max_steps()
+    }
+    fn discrete_state(&self) -> Option<usize> {
+        self.inner.discrete_state()
+    }
+    fn n_discrete_states(&self) -> Option<usize> {
+        self.inner.n_discrete_states()
+    }
+    fn clone_box(&self) -> Box<dyn swirl_core::Env> {
+        Box::new(Counting {
+            inner: self.inner.clone(),
+            counting: false,
+            episodes: 0,
+            successes: 0,
+        })
+    }
+}
+
+/// The curve's count of learning episodes and of those that completed the
+/// task equals a count kept by the environment itself, on a task where some
+/// but not all learning episodes succeed (plain Q-learning on the ordered
+/// corridor reaches the far goal only through its exploration).
+#[test]
+fn learning_episode_counts_match_the_environment() {
+    for (seed, steps) in [(3u64, 20_000u64), (4, 7_777)] {
+        let mut env = Counting {
+            inner: common::SeqGrid::corridor(),
+            counting: true,
+            episodes: 0,
+            successes: 0,
+        };
+        let task = PolicyTask {
+            demos: &[],
+            rewards: None,
+            budget: TrainBudget {
+                steps,
+                eval_every: steps,
+                eval_episodes: 2,
+            },
+            seed,
+        };
+        let params = QParams {
+            epsilon: 1.0,
+            ..QParams::grid()
+        };
+        let curve = QLearner::new(params).learn_q(&mut env, &task).unwrap().1;
+        assert_eq!(curve.learning_episodes, env.episodes);
+        assert_eq!(curve.learning_successes, env.successes);
+        assert!(env.successes > 0 && env.successes < env.episodes);
+    }
+}

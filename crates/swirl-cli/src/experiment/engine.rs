@@ -464,12 +464,24 @@ fn run_unit(
     let mut trained = pipelines[k.method]
         .policy_learner
         .learn(env.as_mut(), &task)?;
-    let metrics = lab.unit_metrics(
+    let mut metrics = lab.unit_metrics(
         k.point,
         env.as_mut(),
         trained.policy.as_mut(),
         seed::derive_str(seed, "metrics"),
     )?;
+    // How often the delayed reward was met while learning (not for the
+    // supervised policy, which never acts while it learns).
+    if trained.curve.learning_episodes > 0 {
+        metrics.insert(
+            "learning_successes".to_string(),
+            trained.curve.learning_successes as f64,
+        );
+        metrics.insert(
+            "learning_episodes".to_string(),
+            trained.curve.learning_episodes as f64,
+        );
+    }
     let unit = UnitResult {
         point: k.point,
         method: method.clone(),

@@ -157,7 +157,10 @@ impl PolicyLearner for RandomSearch {
         }
         Ok(Trained {
             policy: Box::new(Threshold(best)),
-            curve: LearningCurve { points },
+            curve: LearningCurve {
+                points,
+                ..LearningCurve::default()
+            },
         })
     }
 }
@@ -514,6 +517,7 @@ fn summary_metrics_match_hand_computation() {
                 success_rate: x,
             })
             .collect(),
+        ..LearningCurve::default()
     };
     let unit = |seed_index, v: &[f64]| UnitResult {
         point: 0,
