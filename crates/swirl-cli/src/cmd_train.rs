@@ -80,6 +80,10 @@ struct Summary<'a> {
     auc: f64,
     max: f64,
     final_success: f64,
+    /// Learning episodes finished (0 for the SVM, which does not explore).
+    learning_episodes: u64,
+    /// Learning episodes that completed the task.
+    learning_successes: u64,
 }
 
 /// Run `swirl train`.
@@ -176,16 +180,20 @@ pub fn run(args: Args) -> CliResult {
         auc: curve.auc(),
         max: curve.max(),
         final_success: curve.final_success(),
+        learning_episodes: curve.learning_episodes,
+        learning_successes: curve.learning_successes,
     };
     write_value(&args.out.join("summary.json"), &summary, Some(Format::Json))?;
     println!(
-        "{} on {}: {} points, AUC {:.4}, max {:.4}, final success {:.2} -> {}",
+        "{} on {}: {} points, AUC {:.4}, max {:.4}, final success {:.2}, task completed in {} of {} learning episodes -> {}",
         args.method,
         args.domain,
         curve.points.len(),
         curve.auc(),
         curve.max(),
         curve.final_success(),
+        curve.learning_successes,
+        curve.learning_episodes,
         args.out.display()
     );
     Ok(())

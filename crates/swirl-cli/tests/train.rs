@@ -86,6 +86,17 @@ fn swirl_and_q_write_policy_curve_and_summary() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["points"], 20);
+    // 20,000 steps in episodes of at most 140 steps (the grid's cap).
+    let episodes = summary["learning_episodes"].as_u64().unwrap();
+    let successes = summary["learning_successes"].as_u64().unwrap();
+    assert!(episodes >= 20_000 / 140, "{summary}");
+    assert!(successes <= episodes, "{summary}");
+    assert!(
+        stdout.contains(&format!(
+            "task completed in {successes} of {episodes} learning episodes"
+        )),
+        "{stdout}"
+    );
     // Same seed, same curve.
     let out2 = dir.join("out-swirl-2");
     let (ok, _, stderr) = swirl(&[
