@@ -1,0 +1,345 @@
+//! Is Parallel Parking out of reach for Phase III itself? A measurement,
+//! not a feature.
+//!
+//! ```text
+//! cargo run --release -p swirl-cli --example parking_oracle
+//! ```
+//!
+//! Three measurements on PP-FO as built (`swirl_envs::parking`, noise on),
+//! each separating Phase III from Phases I and II:
+//!
+//! 1. **Open loop.** Each committed PP-FO demonstration's actions replayed
+//!    from its start state under the domain's steering noise (500 runs each):
+//!    how often the demonstrated manoeuvre parks without any feedback.
+//! 2. **Hand-placed sub-goals.** Instead of Phase I's regions, `K` ∈ {4, 8,
+//!    16} regions at equal fractions `i/K` of every demonstration's duration
+//!    (mean of the demonstrations' states there; diagonal covariance, each
+//!    standard deviation at least 0.05 m, 0.05 m, 0.15 rad, 0.03 m/s),
+//!    quadratic local rewards (Phase II, model-free) and Q-learning with the
+//!    experiment files' settings (1000 RBFs of width range/25, per-stage
+//!    weight blocks, α₀ 0.7, N₀ 700, ε 0.3, γ 0.9, potential-based shaping;
+//!    250,000 steps, 6 seeds). Printed: the best point of each seed's
+//!    greedy success curve, the learning episodes that parked, and how many
+//!    sub-goals 30 greedy episodes of seed 0's final policy reach.
+//! 3. The same on five **time-optimal demonstrations** from the same start
+//!    distribution: a weighted A* search (weight 1.5) over the noise-free
+//!    dynamics, states merged on a 2 cm × 2 cm × 3° × one-speed-step grid,
+//!    ending in a parked state whose last motion is backward, as the RRT's
+//!    (about 10 s). With a directory argument
+//!    (`... --example parking_oracle -- DIR`) they are also written there as
+//!    demonstration CSV files, for `swirl segment` or an experiment file.
+//!
+//! docs/RESULTS.md quotes the output.
+use rayon::prelude::*;
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
+use std::sync::Arc;
+use swirl_core::{
+    Demonstration, EllipsoidRegion, Env, Policy, PolicyTask, Result, RewardLearner, RewardSeq,
+    Segmentation, Stage, TrainBudget, Trajectory, as_dyn, seed,
+};
+use swirl_envs::parking::{
+    Parking, ParkingDynamics, ParkingParams, ParkingVariant, is_parked, wrap_angle,
+};
+use swirl_policy::{QLearner, QParams, RewardMode};
+use swirl_reward::{QuadraticLearner, QuadraticParams};
+
+/// Smallest standard deviation of a hand-placed region, per state column.
+const SD_FLOOR: [f64; 4] = [0.05, 0.05, 0.15, 0.03];
+
+fn committed_demos() -> Vec<Trajectory> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/demos/pp-fo");
+    swirl_core::io::read_demos(&[std::path::PathBuf::from(dir)])
+        .expect("the committed PP-FO demonstrations")
+}
+
+/// Part 1: open-loop replays of each demonstration under the noise.
+fn open_loop(demos: &[Trajectory]) -> Result<()> {
+    let mut env = Parking::new(ParkingVariant::FullObs, &ParkingParams::default())?;
+    println!("open-loop replays under the steering noise (500 each):");
+    for (i, d) in demos.iter().enumerate() {
+        let acts = d.actions().expect("parking demonstrations carry actions");
+        let (mut parked, mut crashed) = (0, 0);
+        for run in 0..500u64 {
+            env.reset(Some(seed::derive(7, run)));
+            env.set_state(d.state(0))?;
+            for &a in acts {
+                let o = env.step(a);
+                if o.terminated || o.truncated {
+                    if env.success() {
+                        parked += 1;
+                    } else if o.terminated {
+                        crashed += 1;
+                    }
+                    break;
+                }
+            }
+        }
+        println!(
+            "  demonstration {i} ({} steps): parked {parked}/500, crashed {crashed}/500",
+            d.len() - 1
+        );
+    }
+    Ok(())
+}
+
+/// `k` regions at equal fractions of the demonstrations' durations.
+fn hand_placed(demos: &[Trajectory], k: usize) -> Result<Segmentation> {
+    let d = demos[0].dim();
+    let mut regions = Vec::with_capacity(k);
+    let mut transitions = vec![Vec::with_capacity(k); demos.len()];
+    for i in 1..=k {
+        let mut pts = Vec::with_capacity(demos.len());
+        for (j, dm) in demos.iter().enumerate() {
+            let t = ((i as f64 / k as f64) * (dm.len() - 1) as f64).round() as usize;
+            transitions[j].push(t);
+            pts.push(dm.state(t).to_vec());
+        }
+        let n = pts.len() as f64;
+        let mean: Vec<f64> = (0..d)
+            .map(|c| pts.iter().map(|p| p[c]).sum::<f64>() / n)
+            .collect();
+        let mut cov = vec![0.0; d * d];
+        for c in 0..d {
+            let var = pts.iter().map(|p| (p[c] - mean[c]).powi(2)).sum::<f64>() / n;
+            cov[c * d + c] = var.max(SD_FLOOR[c] * SD_FLOOR[c]);
+        }
+        let times: Vec<f64> = transitions.iter().map(|t| t[i - 1] as f64).collect();
+        let lo = times.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = times.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        regions.push(EllipsoidRegion::new(mean, cov, [lo, hi], None)?);
+    }
+    Ok(Segmentation {
+        regions,
+        transitions,
+        columns: demos[0].column_names().to_vec(),
+        lengths: demos.iter().map(|d| d.len()).collect(),
+        sources: (0..demos.len())
+            .map(|i| format!("demonstration {i}"))
+            .collect(),
+        diagnostics: serde_json::Value::Null,
+    })
+}
+
+/// Part 2/3: Q-learning on hand-placed sub-goals.
+fn learn_with_sub_goals(label: &str, demos: &[Trajectory], k: usize) -> Result<()> {
+    let seg = hand_placed(demos, k)?;
+    let rewards: Arc<dyn RewardSeq> = Arc::from(
+        QuadraticLearner::new(QuadraticParams::default())?
+            .learn(&as_dyn(demos), &seg, None)?
+            .expect("the quadratic learner always returns rewards"),
+    );
+    let params = QParams {
+        reward_mode: RewardMode::Shaping,
+        ..QParams::car()
+    };
+    let runs: Vec<Result<(f64, u64, u64, Vec<usize>)>> = (0..6u64)
+        .into_par_iter()
+        .map(|s| {
+            let mut env = Parking::new(ParkingVariant::FullObs, &ParkingParams::default())?;
+            let task = PolicyTask {
+                demos: &[],
+                rewards: Some(rewards.clone()),
+                budget: TrainBudget::paper(250_000),
+                seed: seed::derive(2017, s),
+            };
+            let (mut policy, curve) = QLearner::new(params.clone())
+                .learn_q(&mut env, &task)
+                .map_err(|e| swirl_core::Error::Invalid(e.to_string()))?;
+            let best = curve
+                .points
+                .iter()
+                .map(|p| p.success_rate)
+                .fold(0.0, f64::max);
+            let mut reached = vec![0usize; k + 1];
+            if s == 0 {
+                for e in 0..30u64 {
+                    env.reset(Some(seed::derive(99, e)));
+                    policy.reset();
+                    let mut stage = Stage::new();
+                    loop {
+                        let a = policy.act(env.observation());
+                        let o = env.step(a);
+                        stage.observe(rewards.as_ref(), env.observation());
+                        if o.terminated || o.truncated {
+                            break;
+                        }
+                    }
+                    reached[stage.reached()] += 1;
+                }
+            }
+            Ok((
+                best,
+                curve.learning_successes,
+                curve.learning_episodes,
+                reached,
+            ))
+        })
+        .collect();
+    let runs: Vec<_> = runs.into_iter().collect::<Result<_>>()?;
+    let best: Vec<f64> = runs.iter().map(|r| r.0).collect();
+    let parked: u64 = runs.iter().map(|r| r.1).sum();
+    let episodes: u64 = runs.iter().map(|r| r.2).sum();
+    println!(
+        "  {label}, K = {k}: best success per seed {best:?}; learning episodes that parked {parked} of {episodes}; \
+         seed 0's greedy episodes by sub-goals reached (0..={k}): {:?}",
+        runs[0].3
+    );
+    Ok(())
+}
+
+/// A node of the search tree.
+#[derive(Clone)]
+struct Node {
+    s: [f64; 4],
+    parent: u32,
+    action: u8,
+    g: u16,
+    backward: bool,
+}
+
+/// Lower bound on the steps from `s` to parked: the distance from the car's
+/// centre to the centre positions of a parked car at 0.09 m per step, and
+/// the braking steps.
+fn steps_bound(s: &[f64; 4]) -> f64 {
+    let dx = (-0.25 - s[0]).max(s[0] - 0.25).max(0.0);
+    let dy = (-0.925 - s[1]).max(s[1] + 0.825).max(0.0);
+    ((dx * dx + dy * dy).sqrt() / 0.09).max((s[3] / 0.03).abs().round())
+}
+
+/// Weighted A* over the noise-free dynamics; `None` past `max_expansions`.
+fn search(d: &ParkingDynamics, start: [f64; 4], max_expansions: usize) -> Option<Vec<usize>> {
+    const WEIGHT: f64 = 1.5;
+    let cell = |s: &[f64; 4], backward: bool| {
+        (
+            (s[0] / 0.02).round() as i32,
+            (s[1] / 0.02).round() as i32,
+            (wrap_angle(s[2]) / 3f64.to_radians()).round() as i32,
+            (s[3] / 0.03).round() as i32,
+            backward,
+        )
+    };
+    let mut nodes = vec![Node {
+        s: start,
+        parent: u32::MAX,
+        action: 0,
+        g: 0,
+        backward: false,
+    }];
+    let mut best: HashMap<(i32, i32, i32, i32, bool), u16> = HashMap::new();
+    let mut open = BinaryHeap::new();
+    open.push(Reverse((
+        (steps_bound(&start) * WEIGHT * 1e3) as u64,
+        0u64,
+        0u32,
+    )));
+    let (mut pushed, mut expanded) = (0u64, 0usize);
+    while let Some(Reverse((_, _, id))) = open.pop() {
+        expanded += 1;
+        if expanded > max_expansions {
+            return None;
+        }
+        let n = nodes[id as usize].clone();
+        if n.g >= 190 {
+            continue;
+        }
+        for a in 0..9usize {
+            let (s, hit) = d.advance_branch(&n.s, a, 0);
+            if hit {
+                continue;
+            }
+            let backward = if s[3] != 0.0 {
+                s[3] < 0.0
+            } else {
+                n.backward || n.s[3] < 0.0
+            };
+            let g = n.g + 1;
+            let nid = nodes.len() as u32;
+            nodes.push(Node {
+                s,
+                parent: id,
+                action: a as u8,
+                g,
+                backward,
+            });
+            if is_parked(&s) && backward {
+                let mut plan = Vec::with_capacity(g as usize);
+                let mut c = nid;
+                while nodes[c as usize].parent != u32::MAX {
+                    plan.push(nodes[c as usize].action as usize);
+                    c = nodes[c as usize].parent;
+                }
+                plan.reverse();
+                return Some(plan);
+            }
+            let key = cell(&s, backward);
+            if best.get(&key).is_some_and(|&b| b <= g) {
+                nodes.pop();
+                continue;
+            }
+            best.insert(key, g);
+            pushed += 1;
+            let f = g as f64 + WEIGHT * steps_bound(&s);
+            open.push(Reverse(((f * 1e3) as u64, pushed, nid)));
+        }
+    }
+    None
+}
+
+/// Five time-optimal demonstrations from the PP-FO start distribution.
+fn searched_demos() -> Result<Vec<Trajectory>> {
+    let quiet = ParkingParams {
+        noise: 0.0,
+        ..ParkingParams::default()
+    };
+    let mut env = Parking::new(ParkingVariant::FullObs, &quiet)?;
+    let dynamics = *env.dynamics();
+    let mut out = Vec::new();
+    for i in 0..5u64 {
+        let mut rng = seed::rng(seed::derive(2017, i));
+        let start = Parking::sample_start(&mut rng);
+        let Some(plan) = search(&dynamics, start, 20_000_000) else {
+            println!("  start {i}: no plan within the search budget");
+            continue;
+        };
+        env.reset(Some(0));
+        env.set_state(&start)?;
+        let mut data = env.observation().to_vec();
+        for &a in &plan {
+            env.step(a);
+            data.extend_from_slice(env.observation());
+        }
+        assert!(
+            env.success(),
+            "a searched plan parks on the noise-free dynamics"
+        );
+        let mut actions = plan.clone();
+        actions.push(*plan.last().unwrap_or(&4));
+        out.push(Trajectory::new(env.obs_names(), data, Some(actions))?);
+    }
+    let lens: Vec<usize> = out.iter().map(|d| d.len() - 1).collect();
+    println!("time-optimal demonstrations: {lens:?} steps");
+    Ok(out)
+}
+
+fn main() -> Result<()> {
+    let demos = committed_demos();
+    open_loop(&demos)?;
+    println!("hand-placed sub-goals, Q-learning with shaping, PP-FO, 250,000 steps, 6 seeds:");
+    for k in [4, 8, 16] {
+        learn_with_sub_goals("committed RRT demonstrations", &demos, k)?;
+    }
+    let searched = searched_demos()?;
+    if let Some(dir) = std::env::args().nth(1) {
+        let dir = std::path::PathBuf::from(dir);
+        for (i, d) in searched.iter().enumerate() {
+            swirl_core::io::write_demo(&dir.join(format!("demo_{i:03}.csv")), d)?;
+        }
+        println!("  written to {}", dir.display());
+    }
+    open_loop(&searched)?;
+    for k in [4, 8, 16] {
+        learn_with_sub_goals("time-optimal demonstrations", &searched, k)?;
+    }
+    Ok(())
+}
