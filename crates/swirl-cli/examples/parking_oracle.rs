@@ -121,6 +121,10 @@ fn hand_placed(demos: &[Trajectory], k: usize) -> Result<Segmentation> {
     })
 }
 
+/// One seed's outcome: best success, learning episodes that parked,
+/// learning episodes, seed 0's greedy episodes by sub-goals reached.
+type Run = (f64, u64, u64, Vec<usize>);
+
 /// Part 2/3: Q-learning on hand-placed sub-goals.
 fn learn_with_sub_goals(label: &str, demos: &[Trajectory], k: usize) -> Result<()> {
     let seg = hand_placed(demos, k)?;
@@ -133,7 +137,7 @@ fn learn_with_sub_goals(label: &str, demos: &[Trajectory], k: usize) -> Result<(
         reward_mode: RewardMode::Shaping,
         ..QParams::car()
     };
-    let runs: Vec<Result<(f64, u64, u64, Vec<usize>)>> = (0..6u64)
+    let runs: Vec<Result<Run>> = (0..6u64)
         .into_par_iter()
         .map(|s| {
             let mut env = Parking::new(ParkingVariant::FullObs, &ParkingParams::default())?;

@@ -183,11 +183,11 @@ pub fn run(args: Args) -> CliResult {
     let seg = segmenter
         .run(&as_dyn(&demos))
         .map_err(swirl_core::Error::from)?;
-    if args.verbose {
-        if let Some(w) = seg.diagnostics.get("warnings").and_then(|w| w.as_array()) {
-            for m in w.iter().filter_map(|m| m.as_str()) {
-                eprintln!("swirl: warning: {m}");
-            }
+    if args.verbose
+        && let Some(w) = seg.diagnostics.get("warnings").and_then(|w| w.as_array())
+    {
+        for m in w.iter().filter_map(|m| m.as_str()) {
+            eprintln!("swirl: warning: {m}");
         }
     }
     io::write_value(&args.out, &seg, Some(format))?;

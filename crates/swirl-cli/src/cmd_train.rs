@@ -61,6 +61,8 @@ pub struct Args {
 }
 
 /// What `swirl train` writes as the policy.
+// One value per run: boxing the large variant buys nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Serialize, Deserialize)]
 pub enum PolicyFile {
     /// A greedy Q-policy (swirl or q). Its stage tracking needs the rewards

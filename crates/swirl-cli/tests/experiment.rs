@@ -258,10 +258,7 @@ fn table1_quick_runs_end_to_end() {
         d.to_str().unwrap(),
     ]);
     let text = String::from_utf8(read(&d.join("table1-quick/table.md"))).unwrap();
-    assert_eq!(
-        String::from_utf8(o.stdout).unwrap().contains("# Table 1"),
-        true
-    );
+    assert!(String::from_utf8(o.stdout).unwrap().contains("# Table 1"));
     // The paper's own numbers sit beside ours.
     assert!(text.contains("| SWIRL (MB) |") && text.contains("514.113") && text.contains("65.512"));
     for name in [

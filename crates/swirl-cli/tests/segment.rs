@@ -83,14 +83,14 @@ fn no_demonstration_given() {
 fn missing_file() {
     let d = tmp("missing");
     let f = p(&d.join("nope.csv"));
-    fails(&d, &[f.clone()], &[], &[&f, "no such file"]);
+    fails(&d, std::slice::from_ref(&f), &[], &[&f, "no such file"]);
 }
 
 #[test]
 fn empty_file() {
     let d = tmp("empty");
     let f = write(&d, "empty.csv", "");
-    fails(&d, &[f.clone()], &[], &[&f, "empty"]);
+    fails(&d, std::slice::from_ref(&f), &[], &[&f, "empty"]);
 }
 
 #[test]
@@ -99,7 +99,7 @@ fn ragged_rows() {
     let f = write(&d, "ragged.csv", "x,y\n1,2\n3\n4,5\n");
     fails(
         &d,
-        &[f.clone()],
+        std::slice::from_ref(&f),
         &[],
         &[&format!("{f}:3:"), "expected 2 cells"],
     );
@@ -109,22 +109,37 @@ fn ragged_rows() {
 fn non_numeric_cell() {
     let d = tmp("nonnum");
     let f = write(&d, "bad.csv", "x,y\n1,2\n3,abc\n");
-    fails(&d, &[f.clone()], &[], &[&format!("{f}:3:"), "not a number"]);
+    fails(
+        &d,
+        std::slice::from_ref(&f),
+        &[],
+        &[&format!("{f}:3:"), "not a number"],
+    );
 }
 
 #[test]
 fn nan_and_infinite_values() {
     let d = tmp("nan");
     let f = write(&d, "nan.csv", "x,y\n1,2\n3,NaN\n");
-    fails(&d, &[f.clone()], &[], &[&format!("{f}:3:"), "not finite"]);
+    fails(
+        &d,
+        std::slice::from_ref(&f),
+        &[],
+        &[&format!("{f}:3:"), "not finite"],
+    );
     let g = write(&d, "inf.csv", "x,y\n1,2\n3,4\ninf,1\n");
-    fails(&d, &[g.clone()], &[], &[&format!("{g}:4:"), "not finite"]);
+    fails(
+        &d,
+        std::slice::from_ref(&g),
+        &[],
+        &[&format!("{g}:4:"), "not finite"],
+    );
     let h = write(
         &d,
         "nan.json",
         "{\"columns\": [\"x\"], \"states\": [[1.0], [NaN]]}",
     );
-    fails(&d, &[h.clone()], &[], &[&h]);
+    fails(&d, std::slice::from_ref(&h), &[], &[&h]);
 }
 
 #[test]
@@ -152,8 +167,18 @@ fn window_longer_than_a_demonstration() {
 fn bad_parameters_and_formats() {
     let d = tmp("params");
     let a = write(&d, "a.csv", &good_csv(30));
-    fails(&d, &[a.clone()], &["--prune", "1.5"], &["`prune`"]);
-    fails(&d, &[a.clone()], &["--kernel", "poly"], &["--kernel"]);
+    fails(
+        &d,
+        std::slice::from_ref(&a),
+        &["--prune", "1.5"],
+        &["`prune`"],
+    );
+    fails(
+        &d,
+        std::slice::from_ref(&a),
+        &["--kernel", "poly"],
+        &["--kernel"],
+    );
     let out = d.join("seg.txt");
     let (ok, _, err) = swirl(&["segment", &a, "--out", &p(&out)]);
     assert!(

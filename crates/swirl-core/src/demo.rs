@@ -120,7 +120,7 @@ impl Trajectory {
                 "a demonstration needs at least one column".into(),
             ));
         }
-        if data.len() % d != 0 {
+        if !data.len().is_multiple_of(d) {
             return Err(Error::Invalid(format!(
                 "{} values do not fill rows of {d} columns",
                 data.len()
@@ -135,13 +135,13 @@ impl Trajectory {
                 data[i]
             )));
         }
-        if let Some(a) = &actions {
-            if a.len() != n {
-                return Err(Error::Invalid(format!(
-                    "{} actions for {n} states",
-                    a.len()
-                )));
-            }
+        if let Some(a) = &actions
+            && a.len() != n
+        {
+            return Err(Error::Invalid(format!(
+                "{} actions for {n} states",
+                a.len()
+            )));
         }
         Ok(Trajectory {
             columns,

@@ -52,10 +52,10 @@ impl Format {
 
 /// Write `bytes` to `path` atomically: a temporary file beside it, then a rename.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        }
+    if let Some(dir) = path.parent()
+        && !dir.as_os_str().is_empty()
+    {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
     let name = path
         .file_name()
@@ -247,7 +247,7 @@ pub fn demo_to_csv(d: &dyn Demonstration) -> String {
         .columns()
         .map(|c| c.to_vec())
         .unwrap_or_else(|| (0..d.dim()).map(|i| format!("x{i}")).collect());
-    let has_actions = d.len() > 0 && d.action(0).is_some();
+    let has_actions = !d.is_empty() && d.action(0).is_some();
     s.push_str(&cols.join(","));
     if has_actions {
         s.push_str(",action");
@@ -339,18 +339,18 @@ pub fn read_demos(paths: &[PathBuf]) -> Result<Vec<Trajectory>> {
     let mut demos: Vec<Trajectory> = Vec::with_capacity(files.len());
     for f in &files {
         let d = read_demo(f)?;
-        if let Some(first) = demos.first() {
-            if first.column_names() != d.column_names() {
-                return Err(Error::input(
-                    f.display().to_string(),
-                    format!(
-                        "columns [{}] differ from [{}] of {}",
-                        d.column_names().join(","),
-                        first.column_names().join(","),
-                        first.source()
-                    ),
-                ));
-            }
+        if let Some(first) = demos.first()
+            && first.column_names() != d.column_names()
+        {
+            return Err(Error::input(
+                f.display().to_string(),
+                format!(
+                    "columns [{}] differ from [{}] of {}",
+                    d.column_names().join(","),
+                    first.column_names().join(","),
+                    first.source()
+                ),
+            ));
         }
         demos.push(d);
     }

@@ -103,13 +103,13 @@ impl Segmentation {
             } else {
                 d.source().to_string()
             };
-            if let Some(&len) = self.lengths.get(i) {
-                if len != d.len() {
-                    return Err(Error::input(
-                        &name,
-                        format!("has {} steps but the segmentation expects {len}", d.len()),
-                    ));
-                }
+            if let Some(&len) = self.lengths.get(i)
+                && len != d.len()
+            {
+                return Err(Error::input(
+                    &name,
+                    format!("has {} steps but the segmentation expects {len}", d.len()),
+                ));
             }
             if tr.len() != self.regions.len() {
                 return Err(Error::input(
@@ -127,13 +127,13 @@ impl Segmentation {
                     "transition times are out of order or outside the demonstration",
                 ));
             }
-            if let Some(r) = self.regions.first() {
-                if r.dim() != d.dim() {
-                    return Err(Error::input(
-                        &name,
-                        format!("has {} columns but the regions have {}", d.dim(), r.dim()),
-                    ));
-                }
+            if let Some(r) = self.regions.first()
+                && r.dim() != d.dim()
+            {
+                return Err(Error::input(
+                    &name,
+                    format!("has {} columns but the regions have {}", d.dim(), r.dim()),
+                ));
             }
         }
         Ok(())

@@ -314,7 +314,7 @@ mod tests {
     #[test]
     fn chi2_quantiles() {
         for &p in &[0.5, 0.9, 0.95, 0.99] {
-            let want = -2.0 * (1.0 - p as f64).ln();
+            let want = -2.0 * (1.0_f64 - p).ln();
             assert!((chi2_quantile(p, 2) - want).abs() < 1e-9);
         }
         assert!((chi2_quantile(0.95, 1) - 3.841_458_820_694_124).abs() < 1e-8);

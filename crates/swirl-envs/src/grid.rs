@@ -902,8 +902,10 @@ mod tests {
     }
 
     fn quiet() -> GridWorld {
-        let mut p = GridParams::default();
-        p.noise = 0.0;
+        let p = GridParams {
+            noise: 0.0,
+            ..GridParams::default()
+        };
         GridWorld::new("g", GridMap::parse(GRIDWORLD_MAP, "g").unwrap(), p).unwrap()
     }
 
@@ -1041,8 +1043,10 @@ mod tests {
             for d in &demos {
                 assert!(grid_demo_ok(&m, d), "{name}");
                 // Replaying the actions in the noise-free env succeeds.
-                let mut p = GridParams::default();
-                p.noise = 0.0;
+                let p = GridParams {
+                    noise: 0.0,
+                    ..GridParams::default()
+                };
                 let mut g = GridWorld::new(name, m.clone(), p).unwrap();
                 g.reset(Some(0));
                 for t in 0..d.len() - 1 {

@@ -329,7 +329,7 @@ impl RbfRep {
             .iter()
             .try_fold(1usize, |acc, &c| acc.checked_mul(c))
             .unwrap_or(usize::MAX);
-        let use_grid = d >= 1 && d <= MAX_GRID_DIM && n_cells <= MAX_GRID_CELLS;
+        let use_grid = (1..=MAX_GRID_DIM).contains(&d) && n_cells <= MAX_GRID_CELLS;
         let n_stage_idx = if kv > 0 { k + 1 } else { 1 };
         let cutoff2 = cutoff * cutoff;
         let mut stages = Vec::with_capacity(n_stage_idx);

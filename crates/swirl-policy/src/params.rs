@@ -108,13 +108,13 @@ impl RbfParams {
                 format!("must be positive and finite, got {}", self.width_divisor),
             ));
         }
-        if let Some(w) = self.stage_width {
-            if !(w > 0.0) || !w.is_finite() {
-                return Err(PolicyError::param(
-                    "stage_width",
-                    format!("must be positive and finite, got {w}"),
-                ));
-            }
+        if let Some(w) = self.stage_width
+            && (!(w > 0.0) || !w.is_finite())
+        {
+            return Err(PolicyError::param(
+                "stage_width",
+                format!("must be positive and finite, got {w}"),
+            ));
         }
         if !(self.cutoff >= 1.0) || !self.cutoff.is_finite() {
             return Err(PolicyError::param(

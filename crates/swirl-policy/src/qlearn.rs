@@ -14,6 +14,8 @@ use crate::features::{RbfRep, SparseFeatures, TabularRep, ValueRep};
 use crate::params::{QParams, RbfParams, Representation, RewardMode};
 
 /// The representation of a learned [`QPolicy`], serializable.
+// One value per policy, built once: boxing the large variant buys nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum RepModel {
     /// A table over (discrete state, stage).
@@ -310,10 +312,10 @@ impl Policy for QPolicy {
         self.started = false;
     }
     fn act(&mut self, obs: &[f64]) -> usize {
-        if self.started {
-            if let Some(r) = &self.rewards {
-                self.stage.observe(r.as_ref(), obs);
-            }
+        if self.started
+            && let Some(r) = &self.rewards
+        {
+            self.stage.observe(r.as_ref(), obs);
         }
         self.started = true;
         match self.compute(obs, self.stage.reached()) {
@@ -563,13 +565,14 @@ impl QLearner {
                 return None;
             }
             let s = env.discrete_state();
-            if let Some(s) = s {
-                if s < seen.len() && !seen[s] {
-                    seen[s] = true;
-                    let o = env.observation();
-                    if o.len() == dim {
-                        table[s * dim..(s + 1) * dim].copy_from_slice(o);
-                    }
+            if let Some(s) = s
+                && s < seen.len()
+                && !seen[s]
+            {
+                seen[s] = true;
+                let o = env.observation();
+                if o.len() == dim {
+                    table[s * dim..(s + 1) * dim].copy_from_slice(o);
                 }
             }
             s

@@ -102,13 +102,13 @@ impl SvmParams {
         if self.max_epochs == 0 {
             return Err(PolicyError::param("max_epochs", "must be positive"));
         }
-        if let Kernel::Rbf { gamma: Some(g) } = self.kernel {
-            if !(g > 0.0) || !g.is_finite() {
-                return Err(PolicyError::param(
-                    "gamma",
-                    format!("must be positive, got {g}"),
-                ));
-            }
+        if let Kernel::Rbf { gamma: Some(g) } = self.kernel
+            && (!(g > 0.0) || !g.is_finite())
+        {
+            return Err(PolicyError::param(
+                "gamma",
+                format!("must be positive, got {g}"),
+            ));
         }
         Ok(())
     }

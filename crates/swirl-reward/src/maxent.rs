@@ -1045,7 +1045,7 @@ impl FitOptions {
             return Err(RewardError::param("l2", "must be finite and ≥ 0"));
         }
         match self.optimizer {
-            Optimizer::Lbfgs { memory } if memory == 0 => {
+            Optimizer::Lbfgs { memory: 0 } => {
                 Err(RewardError::param("optimizer.memory", "must be positive"))
             }
             Optimizer::GradientAscent { step } if !(step > 0.0) || !step.is_finite() => Err(

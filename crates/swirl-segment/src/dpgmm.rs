@@ -147,10 +147,10 @@ impl DpGmmParams {
         if !(self.reg_covar >= 0.0 && self.reg_covar.is_finite()) {
             return Err(SegmentError::param("reg_covar", "must be >= 0 and finite"));
         }
-        if let Some(nu) = self.dof {
-            if !nu.is_finite() {
-                return Err(SegmentError::param("dof", "must be finite"));
-            }
+        if let Some(nu) = self.dof
+            && !nu.is_finite()
+        {
+            return Err(SegmentError::param("dof", "must be finite"));
         }
         if self.max_iter == 0 {
             return Err(SegmentError::param("max_iter", "must be at least 1"));
@@ -502,7 +502,7 @@ impl DpGmm {
         if dim == 0 {
             return Err(SegmentError::input("", "DP-GMM data has dimension 0"));
         }
-        if data.len() % dim != 0 || data.is_empty() {
+        if !data.len().is_multiple_of(dim) || data.is_empty() {
             return Err(SegmentError::input(
                 "",
                 format!("DP-GMM data of {} values is not n × {dim}", data.len()),
@@ -610,7 +610,7 @@ impl DpGmm {
                 break;
             }
         }
-        let labels: Vec<usize> = resp.chunks_exact(k).map(|r| argmax(r)).collect();
+        let labels: Vec<usize> = resp.chunks_exact(k).map(argmax).collect();
         let mut used = vec![false; k];
         labels.iter().for_each(|&l| used[l] = true);
         let eln_pi = expected_ln_pi(&sticks, k);

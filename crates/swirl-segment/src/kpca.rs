@@ -127,7 +127,7 @@ fn sqdist(a: &[f64], b: &[f64]) -> f64 {
 
 /// Embed `n` row-major points of dimension `q`.
 pub fn embed(data: &[f64], q: usize, p: &KpcaParams) -> Result<Embedding> {
-    if q == 0 || data.len() % q != 0 || data.is_empty() {
+    if q == 0 || !data.len().is_multiple_of(q) || data.is_empty() {
         return Err(SegmentError::input("", "kernel PCA needs n × q data"));
     }
     if p.components == 0 {

@@ -310,10 +310,10 @@ impl SegmentParams {
         pos("concentration", self.concentration)?;
         pos("concentration_shape", self.concentration_shape)?;
         pos("concentration_rate", self.concentration_rate)?;
-        if let Dof::Value(v) = self.dof {
-            if !v.is_finite() {
-                return Err(SegmentError::param("dof", "must be finite"));
-            }
+        if let Dof::Value(v) = self.dof
+            && !v.is_finite()
+        {
+            return Err(SegmentError::param("dof", "must be finite"));
         }
         if !(self.weight_mass > 0.0 && self.weight_mass <= 1.0) {
             return Err(SegmentError::param("weight_mass", "must be in (0, 1]"));
@@ -328,13 +328,13 @@ impl SegmentParams {
         }
         pos("transition_prior_sd", self.transition_prior_sd)?;
         pos("transition_mean_precision", self.transition_mean_precision)?;
-        if let Some(r) = self.prune {
-            if !(r > 0.0 && r <= 1.0) {
-                return Err(SegmentError::param(
-                    "prune",
-                    format!("must be in (0, 1], got {r}"),
-                ));
-            }
+        if let Some(r) = self.prune
+            && !(r > 0.0 && r <= 1.0)
+        {
+            return Err(SegmentError::param(
+                "prune",
+                format!("must be in (0, 1], got {r}"),
+            ));
         }
         if !(self.region_ridge >= 0.0 && self.region_ridge.is_finite()) {
             return Err(SegmentError::param(

@@ -164,13 +164,13 @@ impl SyntheticSpec {
         if self.gain >= 0.5 {
             return Err(SegmentError::param("gain", "must be below 0.5"));
         }
-        if let Some(s) = &self.speeds {
-            if s.len() != self.demos || s.iter().any(|v| !(*v > 0.1 && *v < 5.0)) {
-                return Err(SegmentError::param(
-                    "speeds",
-                    "one factor in (0.1, 5) per demonstration",
-                ));
-            }
+        if let Some(s) = &self.speeds
+            && (s.len() != self.demos || s.iter().any(|v| !(*v > 0.1 && *v < 5.0)))
+        {
+            return Err(SegmentError::param(
+                "speeds",
+                "one factor in (0.1, 5) per demonstration",
+            ));
         }
         Ok(())
     }

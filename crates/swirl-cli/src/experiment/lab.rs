@@ -80,15 +80,15 @@ impl PaperLab {
             Some(s) if s.param == DEMO_SWEEP => {
                 for (i, &v) in s.values.iter().enumerate() {
                     let n = v as usize;
-                    if let Some(m) = max_count {
-                        if n > m {
-                            return Err(Error::input(
-                                &src,
-                                format!(
-                                    "the sweep asks for {n} demonstrations but `demonstrations.count` is {m}"
-                                ),
-                            ));
-                        }
+                    if let Some(m) = max_count
+                        && n > m
+                    {
+                        return Err(Error::input(
+                            &src,
+                            format!(
+                                "the sweep asks for {n} demonstrations but `demonstrations.count` is {m}"
+                            ),
+                        ));
                     }
                     domains.push(file.domain.clone());
                     points.push(Point {
@@ -180,12 +180,11 @@ impl PaperLab {
             _ => return self.load_demos(),
         };
         let fp = self.demo_fingerprint();
-        if let Ok(text) = std::fs::read_to_string(cache) {
-            if let Ok(c) = serde_json::from_str::<DemoCache>(&text) {
-                if c.fingerprint == fp {
-                    return Ok(c.demos);
-                }
-            }
+        if let Ok(text) = std::fs::read_to_string(cache)
+            && let Ok(c) = serde_json::from_str::<DemoCache>(&text)
+            && c.fingerprint == fp
+        {
+            return Ok(c.demos);
         }
         let demos = self.load_demos()?;
         let c = DemoCache {
@@ -201,7 +200,7 @@ impl PaperLab {
         match &self.file.demonstrations {
             Demonstrations::Fixture { dir, count } => {
                 let p = self.base.join(dir);
-                let mut d = io::read_demos(&[p.clone()])?;
+                let mut d = io::read_demos(std::slice::from_ref(&p))?;
                 if let Some(n) = count {
                     if d.len() < *n {
                         return Err(Error::input(

@@ -249,9 +249,12 @@ fn figure_two(lab: &lab::PaperLab, exp: &Experiment, out: &Path) {
     }
 }
 
-/// The Table 1 domains: (experiment name, column title, paper's numbers per
-/// row: Q-learning, MaxEnt-IRL, SWIRL (MF), SWIRL (MB) as (Max, AUC)).
-pub const TABLE1: [(&str, &str, [(f64, f64); 4]); 6] = [
+/// One Table 1 domain: experiment name, column title, and the paper's
+/// (Max, AUC) per row: Q-learning, MaxEnt-IRL, SWIRL (MF), SWIRL (MB).
+pub type Table1Domain = (&'static str, &'static str, [(f64, f64); 4]);
+
+/// The Table 1 domains.
+pub const TABLE1: [Table1Domain; 6] = [
     (
         "gridworld",
         "GridWorld",

@@ -346,13 +346,13 @@ impl ExperimentFile {
                     format!("`sweep.values` holds {v}: expected finite numbers"),
                 ));
             }
-            if s.param == "demonstrations" {
-                if let Some(v) = s.values.iter().find(|v| **v < 1.0 || v.fract() != 0.0) {
-                    return Err(located(
-                        src,
-                        format!("a sweep over `demonstrations` needs whole counts ≥ 1, found {v}"),
-                    ));
-                }
+            if s.param == "demonstrations"
+                && let Some(v) = s.values.iter().find(|v| **v < 1.0 || v.fract() != 0.0)
+            {
+                return Err(located(
+                    src,
+                    format!("a sweep over `demonstrations` needs whole counts ≥ 1, found {v}"),
+                ));
             }
         }
         let phase =
