@@ -28,7 +28,11 @@
 //! - `loose box`: the car's centre in `[-0.3, 0.3] × [-0.95, -0.75]` with
 //!   the heading within 20°, instead of the whole car in the slot within 15°
 //!   (with `any speed`, and with the zero-speed test kept or at one
-//!   acceleration step from 0).
+//!   acceleration step from 0);
+//! - `stop in the open lane ahead`: no slot at all, a calibration of the
+//!   learner: the car must stop (v = 0, within 15°) with its centre in
+//!   `[0.3, 0.7] × [−0.7, −0.3]`, straight ahead of the start; collisions
+//!   end the episode as built.
 use rand::RngExt;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -81,6 +85,9 @@ struct Variant {
     /// `None`: no speed test.
     speed_tol: Option<f64>,
     loose_box: bool,
+    /// No slot: stop anywhere with the centre in `[0.3, 0.7] × [−0.7, −0.3]`
+    /// (the open lane ahead of the start), within 15°.
+    open_stop: bool,
 }
 
 #[derive(Clone)]
@@ -112,7 +119,11 @@ impl Probe {
     fn is_parked(&self, s: &[f64; 4]) -> bool {
         let v = self.variant;
         let speed_ok = v.speed_tol.is_none_or(|tol| s[3].abs() <= tol);
-        let pose_ok = if v.loose_box {
+        let pose_ok = if v.open_stop {
+            wrap_angle(s[2]).abs() <= 15f64.to_radians()
+                && (0.3..=0.7).contains(&s[0])
+                && (-0.7..=-0.3).contains(&s[1])
+        } else if v.loose_box {
             wrap_angle(s[2]).abs() <= 20f64.to_radians()
                 && (-0.3..=0.3).contains(&s[0])
                 && (-0.95..=-0.75).contains(&s[1])
@@ -281,42 +292,56 @@ fn main() {
             soft_walls: false,
             speed_tol: Some(1e-9),
             loose_box: false,
+            open_stop: false,
         },
         Variant {
             name: "soft walls",
             soft_walls: true,
             speed_tol: Some(1e-9),
             loose_box: false,
+            open_stop: false,
         },
         Variant {
             name: "soft walls, |v| <= 0.03",
             soft_walls: true,
             speed_tol: Some(0.031),
             loose_box: false,
+            open_stop: false,
         },
         Variant {
             name: "soft walls, any speed",
             soft_walls: true,
             speed_tol: None,
             loose_box: false,
+            open_stop: false,
         },
         Variant {
             name: "soft walls, any speed, loose box",
             soft_walls: true,
             speed_tol: None,
             loose_box: true,
+            open_stop: false,
         },
         Variant {
             name: "soft walls, v = 0, loose box",
             soft_walls: true,
             speed_tol: Some(1e-9),
             loose_box: true,
+            open_stop: false,
         },
         Variant {
             name: "soft walls, |v| <= 0.03, loose box",
             soft_walls: true,
             speed_tol: Some(0.031),
             loose_box: true,
+            open_stop: false,
+        },
+        Variant {
+            name: "as built, but stop in the open lane ahead (no slot), v = 0, within 15°",
+            soft_walls: false,
+            speed_tol: Some(1e-9),
+            loose_box: false,
+            open_stop: true,
         },
     ];
     let fo_rewards = swirl_mf_rewards(false);
@@ -328,17 +353,36 @@ fn main() {
     for v in variants {
         let r = random_success(v, 20_000);
         let q = q_learning_best(false, v, None, 250_000, 6);
-        let sw = q_learning_best(false, v, Some(fo_rewards.clone()), 250_000, 6);
         let qp = q_learning_best(true, v, None, 250_000, 6);
-        let swp = q_learning_best(true, v, Some(po_rewards.clone()), 250_000, 6);
+        // The sub-goals lead into the slot: no SWIRL columns without one.
+        let (sw, swp) = if v.open_stop {
+            ("-".to_string(), "-".to_string())
+        } else {
+            (
+                cell(&q_learning_best(
+                    false,
+                    v,
+                    Some(fo_rewards.clone()),
+                    250_000,
+                    6,
+                )),
+                cell(&q_learning_best(
+                    true,
+                    v,
+                    Some(po_rewards.clone()),
+                    250_000,
+                    6,
+                )),
+            )
+        };
         println!(
             "| {} | {:.2}% | {} | {} | {} | {} |",
             v.name,
             100.0 * r,
             cell(&q),
-            cell(&sw),
+            sw,
             cell(&qp),
-            cell(&swp)
+            swp
         );
     }
 }
