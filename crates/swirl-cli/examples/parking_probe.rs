@@ -4,8 +4,8 @@
 //! cargo run --release -p swirl-cli --example parking_probe
 //! ```
 //!
-//! For the parking domain as built (`swirl_envs::parking`) and for six
-//! relaxations of it, prints (1) how often a uniformly random policy parks
+//! For the parking domain as built (`swirl_envs::parking`), for six
+//! relaxations of it and for one calibration task without a slot, prints (1) how often a uniformly random policy parks
 //! within the 200-step episode (20,000 episodes) and (2) the best greedy
 //! success rate plain Q-learning on the true reward reaches in 250,000
 //! steps with the experiments' settings (1000 normalized RBFs of width
