@@ -10,7 +10,10 @@
 //!
 //! 1. **Open loop.** Each committed PP-FO demonstration's actions replayed
 //!    from its start state under the domain's steering noise (500 runs each):
-//!    how often the demonstrated manoeuvre parks without any feedback.
+//!    how often the demonstrated manoeuvre parks without any feedback; and
+//!    a uniformly random policy continuing from each demonstration's state
+//!    5, 10 and 20 steps before its end (2,000 runs each): how often
+//!    exploration meets the delayed reward once the car is nearly there.
 //! 2. **Hand-placed sub-goals.** Instead of Phase I's regions, `K` ∈ {4, 8,
 //!    16} regions at equal fractions `i/K` of every demonstration's duration
 //!    (mean of the demonstrations' states there; diagonal covariance, each
@@ -79,6 +82,36 @@ fn open_loop(demos: &[Trajectory]) -> Result<()> {
             "  demonstration {i} ({} steps): parked {parked}/500, crashed {crashed}/500",
             d.len() - 1
         );
+    }
+    Ok(())
+}
+
+/// Part 1b: a uniformly random policy continuing from each demonstration's
+/// state `k` steps before its end.
+fn random_from_demos(demos: &[Trajectory]) -> Result<()> {
+    use rand::RngExt;
+    let mut env = Parking::new(ParkingVariant::FullObs, &ParkingParams::default())?;
+    let mut rng = seed::rng(seed::derive(7, 1));
+    println!("a random policy from a demonstration's state k steps before its end (2,000 tries):");
+    for k in [5usize, 10, 20] {
+        let mut cells = Vec::with_capacity(demos.len());
+        for d in demos {
+            let t0 = d.len() - 1 - k.min(d.len() - 1);
+            let mut parked = 0u32;
+            for run in 0..2000u64 {
+                env.reset(Some(seed::derive(8, run)));
+                env.set_state(d.state(t0))?;
+                for _ in t0..env.max_steps() {
+                    let o = env.step(rng.random_range(0..9usize));
+                    if o.terminated || o.truncated {
+                        parked += env.success() as u32;
+                        break;
+                    }
+                }
+            }
+            cells.push(format!("{:.2}%", f64::from(parked) / 20.0));
+        }
+        println!("  k = {k:2}: parked {}", cells.join(", "));
     }
     Ok(())
 }
@@ -329,6 +362,7 @@ fn searched_demos() -> Result<Vec<Trajectory>> {
 fn main() -> Result<()> {
     let demos = committed_demos();
     open_loop(&demos)?;
+    random_from_demos(&demos)?;
     println!("hand-placed sub-goals, Q-learning with shaping, PP-FO, 250,000 steps, 6 seeds:");
     for k in [4, 8, 16] {
         learn_with_sub_goals("committed RRT demonstrations", &demos, k)?;
