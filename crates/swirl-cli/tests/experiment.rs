@@ -72,6 +72,18 @@ fn one_and_two_threads_give_identical_files() {
             "{m}"
         );
         assert_eq!(s["methods"][m]["final_success"]["n"], 3, "{m}");
+        // Every Q-learning-based method reports its learning episodes (2,000
+        // quick steps in episodes of at most 200); the SVM, which does not
+        // explore, reports none.
+        let metrics = &s["methods"][m]["metrics"];
+        if m == "svm" {
+            assert!(metrics["learning_episodes"].is_null(), "{m}: {metrics}");
+        } else {
+            let episodes = metrics["learning_episodes"]["mean"].as_f64().unwrap();
+            let parked = metrics["learning_successes"]["mean"].as_f64().unwrap();
+            assert!(episodes >= 10.0, "{m}: {metrics}");
+            assert!((0.0..=episodes).contains(&parked), "{m}: {metrics}");
+        }
     }
     // Figure 2: the parking domain with its demonstrations and sub-goals.
     let svg = String::from_utf8(read(&a.join("domain.svg"))).unwrap();
