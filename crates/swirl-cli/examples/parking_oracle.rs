@@ -28,7 +28,8 @@
 //!    distribution: a weighted A* search (weight 1.5) over the noise-free
 //!    dynamics, states merged on a 2 cm × 2 cm × 3° × one-speed-step grid,
 //!    ending in a parked state whose last motion is backward, as the RRT's
-//!    (about 10 s). With a directory argument
+//!    (a state parked after forward motion ends the episode, so it is a dead
+//!    end; about 15 s). With a directory argument
 //!    (`... --example parking_oracle -- DIR`) they are also written there as
 //!    demonstration CSV files, for `swirl segment` or an experiment file.
 //!
@@ -41,8 +42,10 @@ use swirl_core::{
     Demonstration, EllipsoidRegion, Env, Policy, PolicyTask, Result, RewardLearner, RewardSeq,
     Segmentation, Stage, TrainBudget, Trajectory, as_dyn, seed,
 };
+use swirl_envs::demos::replay_parking_plan;
 use swirl_envs::parking::{
-    Parking, ParkingDynamics, ParkingParams, ParkingVariant, is_parked, wrap_angle,
+    ACCELERATION, CAR_LENGTH, CAR_WIDTH, DT, MAX_SPEED, Parking, ParkingDynamics, ParkingParams,
+    ParkingVariant, SLOT, is_parked, wrap_angle,
 };
 use swirl_policy::{QLearner, QParams, RewardMode};
 use swirl_reward::{QuadraticLearner, QuadraticParams};
@@ -236,12 +239,16 @@ struct Node {
 }
 
 /// Lower bound on the steps from `s` to parked: the distance from the car's
-/// centre to the centre positions of a parked car at 0.09 m per step, and
-/// the braking steps.
+/// centre to the centres of a car lying straight in the slot (a tilted car
+/// needs more room, so this box contains every parked centre), at the
+/// largest distance a step covers, and the braking steps.
 fn steps_bound(s: &[f64; 4]) -> f64 {
-    let dx = (-0.25 - s[0]).max(s[0] - 0.25).max(0.0);
-    let dy = (-0.925 - s[1]).max(s[1] + 0.825).max(0.0);
-    ((dx * dx + dy * dy).sqrt() / 0.09).max((s[3] / 0.03).abs().round())
+    let (hl, hw) = (0.5 * CAR_LENGTH, 0.5 * CAR_WIDTH);
+    let dx = (SLOT[0] + hl - s[0]).max(s[0] - (SLOT[1] - hl)).max(0.0);
+    let dy = (SLOT[2] + hw - s[1]).max(s[1] - (SLOT[3] - hw)).max(0.0);
+    let per_step = MAX_SPEED * DT;
+    let dv = ACCELERATION * DT;
+    ((dx * dx + dy * dy).sqrt() / per_step).max((s[3] / dv).abs().round())
 }
 
 /// Weighted A* over the noise-free dynamics; `None` past `max_expansions`.
@@ -252,7 +259,7 @@ fn search(d: &ParkingDynamics, start: [f64; 4], max_expansions: usize) -> Option
             (s[0] / 0.02).round() as i32,
             (s[1] / 0.02).round() as i32,
             (wrap_angle(s[2]) / 3f64.to_radians()).round() as i32,
-            (s[3] / 0.03).round() as i32,
+            (s[3] / (ACCELERATION * DT)).round() as i32,
             backward,
         )
     };
@@ -299,7 +306,13 @@ fn search(d: &ParkingDynamics, start: [f64; 4], max_expansions: usize) -> Option
                 g,
                 backward,
             });
-            if is_parked(&s) && backward {
+            if is_parked(&s) && !backward {
+                // The episode ends here, parked forward: a dead end for a
+                // plan that must end by reversing.
+                nodes.pop();
+                continue;
+            }
+            if is_parked(&s) {
                 let mut plan = Vec::with_capacity(g as usize);
                 let mut c = nid;
                 while nodes[c as usize].parent != u32::MAX {
@@ -339,20 +352,10 @@ fn searched_demos() -> Result<Vec<Trajectory>> {
             println!("  start {i}: no plan within the search budget");
             continue;
         };
-        env.reset(Some(0));
-        env.set_state(&start)?;
-        let mut data = env.observation().to_vec();
-        for &a in &plan {
-            env.step(a);
-            data.extend_from_slice(env.observation());
-        }
-        assert!(
-            env.success(),
-            "a searched plan parks on the noise-free dynamics"
+        out.push(
+            replay_parking_plan(&mut env, start, &plan)
+                .map_err(|e| swirl_core::Error::Invalid(e.to_string()))?,
         );
-        let mut actions = plan.clone();
-        actions.push(*plan.last().unwrap_or(&4));
-        out.push(Trajectory::new(env.obs_names(), data, Some(actions))?);
     }
     let lens: Vec<usize> = out.iter().map(|d| d.len() - 1).collect();
     println!("time-optimal demonstrations: {lens:?} steps");

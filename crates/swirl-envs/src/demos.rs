@@ -46,32 +46,41 @@ pub fn parking_demos(
             plan = rrt::plan(&dynamics, start, rrt_params, &mut retry);
         }
         let actions = plan?;
-        env.reset(Some(0));
-        env.set_state(&start)
-            .map_err(|e| EnvError::Demo(e.to_string()))?;
-        let mut data = env.observation().to_vec();
-        for (t, &a) in actions.iter().enumerate() {
-            let o = env.step(a);
-            data.extend_from_slice(env.observation());
-            if o.terminated && t + 1 != actions.len() {
-                return Err(EnvError::Demo(format!(
-                    "parking demonstration {i}: the plan ended early at step {t}"
-                )));
-            }
-        }
-        if !env.success() || actions.len() > quiet.max_steps {
-            return Err(EnvError::Demo(format!(
-                "parking demonstration {i}: the replayed plan does not park"
-            )));
-        }
-        let mut acts = actions.clone();
-        acts.push(*actions.last().unwrap_or(&4));
         out.push(
-            Trajectory::new(env.obs_names(), data, Some(acts))
-                .map_err(|e| EnvError::Demo(e.to_string()))?,
+            replay_parking_plan(&mut env, start, &actions)
+                .map_err(|e| EnvError::Demo(format!("parking demonstration {i}: {e}")))?,
         );
     }
     Ok(out)
+}
+
+/// Replay a parking plan (an action sequence from `start`) in `env`, which
+/// should be noise-free, and record it as a demonstration: the observations
+/// from the start to the parked state and the action at each step (the
+/// parked state repeats the last action). The plan must park at its last
+/// step, not before, within the step limit.
+pub fn replay_parking_plan(
+    env: &mut Parking,
+    start: [f64; 4],
+    actions: &[usize],
+) -> Result<Trajectory> {
+    env.reset(Some(0));
+    env.set_state(&start)
+        .map_err(|e| EnvError::Demo(e.to_string()))?;
+    let mut data = env.observation().to_vec();
+    for (t, &a) in actions.iter().enumerate() {
+        let o = env.step(a);
+        data.extend_from_slice(env.observation());
+        if o.terminated && t + 1 != actions.len() {
+            return Err(EnvError::Demo(format!("the plan ended early at step {t}")));
+        }
+    }
+    if !env.success() || actions.len() > env.max_steps() {
+        return Err(EnvError::Demo("the replayed plan does not park".into()));
+    }
+    let mut acts = actions.to_vec();
+    acts.push(*actions.last().unwrap_or(&4));
+    Trajectory::new(env.obs_names(), data, Some(acts)).map_err(|e| EnvError::Demo(e.to_string()))
 }
 
 /// Check a parking demonstration against the deterministic dynamics: from
