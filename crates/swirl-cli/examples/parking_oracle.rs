@@ -45,7 +45,7 @@ use swirl_core::{
 use swirl_envs::demos::replay_parking_plan;
 use swirl_envs::parking::{
     ACCELERATION, CAR_LENGTH, CAR_WIDTH, DT, MAX_SPEED, Parking, ParkingDynamics, ParkingParams,
-    ParkingVariant, SLOT, is_parked, wrap_angle,
+    ParkingVariant, SLOT, wrap_angle,
 };
 use swirl_policy::{QLearner, QParams, RewardMode};
 use swirl_reward::{QuadraticLearner, QuadraticParams};
@@ -61,7 +61,7 @@ fn committed_demos() -> Vec<Trajectory> {
 
 /// Part 1: open-loop replays of each demonstration under the noise.
 fn open_loop(demos: &[Trajectory]) -> Result<()> {
-    let mut env = Parking::new(ParkingVariant::FullObs, &ParkingParams::default())?;
+    let mut env = Parking::new(ParkingVariant::FullObs, &ParkingParams::strict())?;
     println!("open-loop replays under the steering noise (500 each):");
     for (i, d) in demos.iter().enumerate() {
         let acts = d.actions().expect("parking demonstrations carry actions");
@@ -93,7 +93,7 @@ fn open_loop(demos: &[Trajectory]) -> Result<()> {
 /// state `k` steps before its end.
 fn random_from_demos(demos: &[Trajectory]) -> Result<()> {
     use rand::RngExt;
-    let mut env = Parking::new(ParkingVariant::FullObs, &ParkingParams::default())?;
+    let mut env = Parking::new(ParkingVariant::FullObs, &ParkingParams::strict())?;
     let mut rng = seed::rng(seed::derive(7, 1));
     println!("a random policy from a demonstration's state k steps before its end (2,000 tries):");
     for k in [5usize, 10, 20] {
@@ -176,7 +176,7 @@ fn learn_with_sub_goals(label: &str, demos: &[Trajectory], k: usize) -> Result<(
     let runs: Vec<Result<Run>> = (0..6u64)
         .into_par_iter()
         .map(|s| {
-            let mut env = Parking::new(ParkingVariant::FullObs, &ParkingParams::default())?;
+            let mut env = Parking::new(ParkingVariant::FullObs, &ParkingParams::strict())?;
             let task = PolicyTask {
                 demos: &[],
                 rewards: Some(rewards.clone()),
@@ -306,13 +306,13 @@ fn search(d: &ParkingDynamics, start: [f64; 4], max_expansions: usize) -> Option
                 g,
                 backward,
             });
-            if is_parked(&s) && !backward {
+            if d.geometry.is_parked(&s) && !backward {
                 // The episode ends here, parked forward: a dead end for a
                 // plan that must end by reversing.
                 nodes.pop();
                 continue;
             }
-            if is_parked(&s) {
+            if d.geometry.is_parked(&s) {
                 let mut plan = Vec::with_capacity(g as usize);
                 let mut c = nid;
                 while nodes[c as usize].parent != u32::MAX {
@@ -340,14 +340,14 @@ fn search(d: &ParkingDynamics, start: [f64; 4], max_expansions: usize) -> Option
 fn searched_demos() -> Result<Vec<Trajectory>> {
     let quiet = ParkingParams {
         noise: 0.0,
-        ..ParkingParams::default()
+        ..ParkingParams::strict()
     };
     let mut env = Parking::new(ParkingVariant::FullObs, &quiet)?;
     let dynamics = *env.dynamics();
     let mut out = Vec::new();
     for i in 0..5u64 {
         let mut rng = seed::rng(seed::derive(2017, i));
-        let start = Parking::sample_start(&mut rng);
+        let start = env.sample_start(&mut rng);
         let Some(plan) = search(&dynamics, start, 20_000_000) else {
             println!("  start {i}: no plan within the search budget");
             continue;

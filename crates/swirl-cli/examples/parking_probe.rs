@@ -42,7 +42,7 @@ use swirl_core::{
 use swirl_core::{RewardLearner, RewardSeq, Segmenter, Trajectory, as_dyn};
 use swirl_envs::parking::{
     ParkingDynamics, ParkingParams, ParkingVariant, ROOM_X, ROOM_Y, START_HEADING, START_X,
-    START_Y, corners, in_slot, wrap_angle,
+    ParkingGeometry, START_Y, corners, wrap_angle,
 };
 use swirl_policy::{QLearner, QParams, RewardMode};
 use swirl_reward::{QuadraticLearner, QuadraticParams};
@@ -103,7 +103,7 @@ struct Probe {
 
 impl Probe {
     fn new(variant: Variant, po: bool) -> Probe {
-        let dynamics = ParkingDynamics::new(ParkingVariant::FullObs, &ParkingParams::default())
+        let dynamics = ParkingDynamics::new(ParkingVariant::FullObs, &ParkingParams::strict())
             .expect("default parking parameters are valid");
         Probe {
             po,
@@ -128,7 +128,7 @@ impl Probe {
                 && (-0.3..=0.3).contains(&s[0])
                 && (-0.95..=-0.75).contains(&s[1])
         } else {
-            wrap_angle(s[2]).abs() <= 15f64.to_radians() && in_slot(s[0], s[1], s[2])
+            wrap_angle(s[2]).abs() <= 15f64.to_radians() && ParkingGeometry::strict().in_slot(s[0], s[1], s[2])
         };
         speed_ok && pose_ok
     }

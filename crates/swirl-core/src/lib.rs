@@ -41,7 +41,9 @@ pub use pipeline::{
     NoSegments, PolicyLearner, PolicyTask, RewardLearner, Segmenter, SingleSegment, Swirl,
     SwirlRun, TaskReward, Trained,
 };
-pub use policy::{CurvePoint, LearningCurve, Policy, TrainBudget, evaluate};
+pub use policy::{
+    CurvePoint, Evaluation, LearningCurve, Policy, TrainBudget, evaluate, evaluate_episodes,
+};
 pub use region::{EllipsoidRegion, TransitionRegion};
 pub use reward::{RewardSeq, Stage};
 pub use segmentation::Segmentation;

@@ -68,6 +68,11 @@ pub struct CurvePoint {
     pub mean_return: f64,
     /// Fraction of evaluation episodes that completed the task.
     pub success_rate: f64,
+    /// Fraction of evaluation episodes that ended before the step limit,
+    /// whatever ended them (success, collision, pit): what the authors'
+    /// earlier evaluation harness recorded as success.
+    #[serde(default)]
+    pub ended_early: f64,
 }
 
 /// A learning curve: greedy evaluations on the true reward along learning.
@@ -122,17 +127,41 @@ impl LearningCurve {
     }
 }
 
+/// What a greedy evaluation measured.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Evaluation {
+    /// Mean true return.
+    pub mean_return: f64,
+    /// Fraction of episodes that completed the task.
+    pub success_rate: f64,
+    /// Fraction of episodes that ended (terminated) before the step limit.
+    pub ended_early: f64,
+}
+
 /// Run `episodes` greedy episodes of `policy` on `env`'s true reward.
 /// Episode `e` is seeded with `seed::derive(seed, e)`, so an evaluation
-/// depends only on `(policy, seed)`. Returns `(mean return, success rate)`.
+/// depends only on `(policy, seed)`. Returns `(mean return, success rate)`;
+/// [`evaluate_episodes`] also counts the episodes that ended early.
 pub fn evaluate(
     env: &mut dyn Env,
     policy: &mut dyn Policy,
     episodes: usize,
     seed: u64,
 ) -> (f64, f64) {
+    let e = evaluate_episodes(env, policy, episodes, seed);
+    (e.mean_return, e.success_rate)
+}
+
+/// [`evaluate`], with every figure of the evaluation.
+pub fn evaluate_episodes(
+    env: &mut dyn Env,
+    policy: &mut dyn Policy,
+    episodes: usize,
+    seed: u64,
+) -> Evaluation {
     let mut total = 0.0;
     let mut wins = 0usize;
+    let mut early = 0usize;
     for e in 0..episodes {
         env.reset(Some(seed::derive(seed, e as u64)));
         policy.reset();
@@ -142,6 +171,7 @@ pub fn evaluate(
             let out = env.step(a);
             ret += out.reward;
             if out.terminated || out.truncated {
+                early += out.terminated as usize;
                 break;
             }
         }
@@ -149,7 +179,11 @@ pub fn evaluate(
         wins += env.success() as usize;
     }
     let n = episodes.max(1) as f64;
-    (total / n, wins as f64 / n)
+    Evaluation {
+        mean_return: total / n,
+        success_rate: wins as f64 / n,
+        ended_early: early as f64 / n,
+    }
 }
 
 #[cfg(test)]
@@ -165,6 +199,7 @@ mod tests {
                     step: i as u64 * 10,
                     mean_return: r,
                     success_rate: r,
+                    ended_early: r,
                 })
                 .collect(),
             ..LearningCurve::default()

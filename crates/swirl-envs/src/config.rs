@@ -215,6 +215,11 @@ impl DomainConfig {
         }))
     }
 
+    /// The parking parameters, on a parking domain.
+    pub fn parking_params(&self) -> Option<&ParkingParams> {
+        self.parking().map(|(_, p)| p)
+    }
+
     fn parking(&self) -> Option<(ParkingVariant, &ParkingParams)> {
         match self {
             DomainConfig::PpFo(p) => Some((ParkingVariant::FullObs, p)),

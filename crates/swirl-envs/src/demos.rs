@@ -8,7 +8,7 @@
 use swirl_core::{Demonstration, Env, Policy, Trajectory, seed};
 
 use crate::error::{EnvError, Result};
-use crate::parking::{Parking, ParkingDynamics, ParkingParams, ParkingVariant, is_parked};
+use crate::parking::{Parking, ParkingDynamics, ParkingParams, ParkingVariant};
 use crate::rrt::{self, RrtParams};
 
 /// `n` parking demonstrations: demonstration `i` starts from a state drawn
@@ -35,7 +35,7 @@ pub fn parking_demos(
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let mut rng = seed::rng(seed::derive(seed_value, i as u64));
-        let start = Parking::sample_start(&mut rng);
+        let start = env.sample_start(&mut rng);
         // Up to three planner runs, each with its own derived stream.
         let mut plan = rrt::plan(&dynamics, start, rrt_params, &mut rng);
         for attempt in 1..3u64 {
@@ -102,7 +102,7 @@ pub fn parking_demo_ok(dynamics: &ParkingDynamics, demo: &dyn Demonstration) -> 
         let Some(a) = demo.action(t) else {
             return false;
         };
-        if a >= 9 || is_parked(&s) {
+        if a >= 9 || dynamics.geometry.is_parked(&s) {
             return false;
         }
         let (n, hit) = dynamics.advance_branch(&s, a, 0);
@@ -115,7 +115,7 @@ pub fn parking_demo_ok(dynamics: &ParkingDynamics, demo: &dyn Demonstration) -> 
             return false;
         }
     }
-    is_parked(&s)
+    dynamics.geometry.is_parked(&s)
 }
 
 /// Roll out `policy` on `env` and keep the successful episodes until `n`

@@ -37,6 +37,7 @@ pub use grid::{GridDemoParams, GridMap, GridModel, GridParams, GridWorld};
 pub mod demos;
 pub mod parking;
 pub mod rrt;
+pub mod search;
 
 pub use parking::{Parking, ParkingModel, ParkingParams, ParkingVariant};
 pub use rrt::RrtParams;

@@ -52,18 +52,273 @@ pub const STEER: f64 = std::f64::consts::PI / 6.0;
 pub const HEADING_TOLERANCE: f64 = 15.0 * std::f64::consts::PI / 180.0;
 /// Speeds below this are "zero" (m/s).
 pub const ZERO_SPEED: f64 = 1e-9;
-/// The parked cars `[xmin, xmax, ymin, ymax]` (m).
+/// The strict layout's parked cars `[xmin, xmax, ymin, ymax]` (m).
 pub const OBSTACLES: [[f64; 4]; 2] = [[-1.0, -0.4, -1.0, -0.8], [0.4, 1.0, -1.0, -0.8]];
-/// The parking slot `[xmin, xmax, ymin, ymax]` (m): between the parked cars.
+/// The strict layout's parking slot `[xmin, xmax, ymin, ymax]` (m).
 pub const SLOT: [f64; 4] = [-0.4, 0.4, -1.0, -0.75];
 /// Target heading in the slot (rad).
 pub const TARGET_HEADING: f64 = 0.0;
-/// Start distribution: x range (m).
+/// The strict layout's start distribution: x range (m).
 pub const START_X: (f64, f64) = (-0.5, -0.1);
-/// Start distribution: y range (m).
+/// The strict layout's start distribution: y range (m).
 pub const START_Y: (f64, f64) = (-0.5, -0.4);
-/// Start distribution: heading half-range (rad): 5°.
+/// The strict layout's start distribution: heading half-range (rad): 5°.
 pub const START_HEADING: f64 = 5.0 * std::f64::consts::PI / 180.0;
+/// Speed change of one acceleration command over one step (m/s): 0.03.
+pub const SPEED_STEP: f64 = ACCELERATION * DT;
+
+/// What touching a wall of the room does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Walls {
+    /// The episode ends, as a collision with a parked car does.
+    End,
+    /// The car stops where it was (speed 0) and the episode goes on, as
+    /// RLPy's RCCar and the authors' car code clip at the walls.
+    Stop,
+}
+
+/// What "0 velocity" means in the success test.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ZeroSpeed {
+    /// `|v| < 1e-9`: stopped.
+    Exact,
+    /// `|v| <= 0.03`: within one acceleration increment of stopped.
+    OneIncrement,
+}
+
+/// The open parts of the parking domain: where the parked cars and the slot
+/// are, where the kinematic reference point sits on the car, what counts as
+/// parked, what a wall does and where the car starts. The paper fixes
+/// none of them; [`ParkingGeometry::strict`] is the first reconstruction,
+/// [`ParkingGeometry::calibrated`] the one chosen on plain Q-learning
+/// (docs/DOMAINS.md, *Calibration*).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParkingGeometry {
+    /// Distance (m) from the centre of the car's body back to the kinematic
+    /// reference point `(x, y)`: 0 puts it at the centre (mirror-symmetric
+    /// forward and backward motion); 0.1 at a rear axle 5 cm from the rear
+    /// bumper, the body ahead of it, as on a real car (rear off-tracking).
+    pub axle_offset: f64,
+    /// Length of the gap between the two parked cars (m).
+    pub slot_length: f64,
+    /// Depth of the parked cars, from the bottom wall (m).
+    pub slot_depth: f64,
+    /// Length of each parked car (m).
+    pub obstacle_length: f64,
+    /// How far the parked car's body may stick out of the slot into the lane (m).
+    pub tolerance: f64,
+    /// What "0 velocity" means.
+    pub zero_speed: ZeroSpeed,
+    /// What a wall does.
+    pub walls: Walls,
+    /// Start: range of the reference point's x (m).
+    pub start_x: (f64, f64),
+    /// Start: range of the reference point's y (m).
+    pub start_y: (f64, f64),
+    /// Start: heading half-range (degrees) around 0.
+    pub start_heading: f64,
+}
+
+impl ParkingGeometry {
+    /// The first reconstruction (the experiments `pp-fo-strict` and
+    /// `pp-po-strict`): reference at the centre, a 0.8 m slot between two
+    /// 0.6 m × 0.2 m parked cars, the whole car within 5 cm of the slot's
+    /// top, stopped exactly, walls end the episode, start in the lane
+    /// beside the slot.
+    pub const fn strict() -> Self {
+        ParkingGeometry {
+            axle_offset: 0.0,
+            slot_length: 0.8,
+            slot_depth: 0.2,
+            obstacle_length: 0.6,
+            tolerance: 0.05,
+            zero_speed: ZeroSpeed::Exact,
+            walls: Walls::End,
+            start_x: START_X,
+            start_y: START_Y,
+            start_heading: 5.0,
+        }
+    }
+
+    /// The layout chosen by the calibration on plain Q-learning
+    /// (docs/DOMAINS.md, *Calibration*): the default of every parking domain.
+    pub const fn calibrated() -> Self {
+        CALIBRATED
+    }
+
+    /// Check ranges.
+    pub fn validate(&self) -> Result<()> {
+        let finite_in = |v: f64, lo: f64, hi: f64| v.is_finite() && v >= lo && v <= hi;
+        if !finite_in(self.axle_offset, 0.0, 0.5 * CAR_LENGTH) {
+            return Err(EnvError::param("axle_offset", "must be in [0, 0.15] m"));
+        }
+        if !finite_in(self.slot_depth, CAR_WIDTH, 0.6) {
+            return Err(EnvError::param("slot_depth", "must be in [0.15, 0.6] m"));
+        }
+        if !finite_in(self.obstacle_length, 0.05, 1.2) {
+            return Err(EnvError::param("obstacle_length", "must be in [0.05, 1.2] m"));
+        }
+        if !finite_in(self.slot_length, CAR_LENGTH, 2.0 * ROOM_X - 2.0 * self.obstacle_length) {
+            return Err(EnvError::param(
+                "slot_length",
+                "must be at least the car's length (0.3 m) and leave room for both parked cars",
+            ));
+        }
+        if !finite_in(self.tolerance, 0.0, 0.5) {
+            return Err(EnvError::param("tolerance", "must be in [0, 0.5] m"));
+        }
+        let (x0, x1) = self.start_x;
+        let (y0, y1) = self.start_y;
+        if !(finite_in(x0, -ROOM_X, ROOM_X) && finite_in(x1, x0, ROOM_X)) {
+            return Err(EnvError::param("start_x", "must be an increasing range inside the room"));
+        }
+        if !(finite_in(y0, -ROOM_Y, ROOM_Y) && finite_in(y1, y0, ROOM_Y)) {
+            return Err(EnvError::param("start_y", "must be an increasing range inside the room"));
+        }
+        if !finite_in(self.start_heading, 0.0, 180.0) {
+            return Err(EnvError::param("start_heading", "must be in [0, 180] degrees"));
+        }
+        Ok(())
+    }
+
+    /// The parked cars `[xmin, xmax, ymin, ymax]` (m).
+    pub fn obstacles(&self) -> [[f64; 4]; 2] {
+        let h = 0.5 * self.slot_length;
+        let top = -ROOM_Y + self.slot_depth;
+        [
+            [-h - self.obstacle_length, -h, -ROOM_Y, top],
+            [h, h + self.obstacle_length, -ROOM_Y, top],
+        ]
+    }
+
+    /// The region a parked car's body must lie in `[xmin, xmax, ymin, ymax]`:
+    /// the gap, up to `tolerance` above the parked cars.
+    pub fn slot(&self) -> [f64; 4] {
+        let h = 0.5 * self.slot_length;
+        [-h, h, -ROOM_Y, -ROOM_Y + self.slot_depth + self.tolerance]
+    }
+
+    /// Centre of the car's body at pose `(x, y, heading)` of the reference point.
+    #[inline]
+    pub fn body_centre(&self, x: f64, y: f64, h: f64) -> (f64, f64) {
+        if self.axle_offset == 0.0 {
+            (x, y)
+        } else {
+            let (s, c) = h.sin_cos();
+            (x + self.axle_offset * c, y + self.axle_offset * s)
+        }
+    }
+
+    /// The four corners of the car's body at pose `(x, y, heading)`.
+    #[inline]
+    pub fn corners(&self, x: f64, y: f64, h: f64) -> [[f64; 2]; 4] {
+        let (bx, by) = self.body_centre(x, y, h);
+        corners(bx, by, h)
+    }
+
+    /// Whether the body leaves the room at this pose.
+    #[inline]
+    pub fn outside_room(&self, x: f64, y: f64, h: f64) -> bool {
+        self.corners(x, y, h)
+            .iter()
+            .any(|p| p[0].abs() > ROOM_X || p[1].abs() > ROOM_Y)
+    }
+
+    /// Whether the body overlaps a parked car at this pose.
+    #[inline]
+    pub fn hits_obstacle(&self, x: f64, y: f64, h: f64) -> bool {
+        let (bx, by) = self.body_centre(x, y, h);
+        let r = CAR_RADIUS + 1e-9;
+        let obstacles = self.obstacles();
+        if obstacles.iter().all(|o| {
+            let dx = (o[0] - bx).max(bx - o[1]).max(0.0);
+            let dy = (o[2] - by).max(by - o[3]).max(0.0);
+            dx * dx + dy * dy > r * r
+        }) {
+            return false;
+        }
+        let k = corners(bx, by, h);
+        obstacles.iter().any(|o| rect_overlaps(&k, bx, by, h, o))
+    }
+
+    /// Whether the car at this pose overlaps a parked car or leaves the room.
+    #[inline]
+    pub fn pose_collides(&self, x: f64, y: f64, h: f64) -> bool {
+        let (bx, by) = self.body_centre(x, y, h);
+        let r = CAR_RADIUS + 1e-9;
+        if bx.abs() + r < ROOM_X && by.abs() + r < ROOM_Y && !self.hits_obstacle(x, y, h) {
+            return false;
+        }
+        self.outside_room(x, y, h) || self.hits_obstacle(x, y, h)
+    }
+
+    /// Whether the whole body lies in [`slot`](Self::slot) at this pose.
+    #[inline]
+    pub fn in_slot(&self, x: f64, y: f64, h: f64) -> bool {
+        let slot = self.slot();
+        self.corners(x, y, h)
+            .iter()
+            .all(|p| p[0] >= slot[0] && p[0] <= slot[1] && p[1] > slot[2] && p[1] <= slot[3])
+    }
+
+    /// Whether the speed counts as "0 velocity".
+    #[inline]
+    pub fn stopped(&self, v: f64) -> bool {
+        match self.zero_speed {
+            ZeroSpeed::Exact => v.abs() < ZERO_SPEED,
+            ZeroSpeed::OneIncrement => v.abs() <= SPEED_STEP + 1e-9,
+        }
+    }
+
+    /// The parking success condition on a state.
+    #[inline]
+    pub fn is_parked(&self, s: &[f64]) -> bool {
+        self.stopped(s[3])
+            && wrap_angle(s[2] - TARGET_HEADING).abs() <= HEADING_TOLERANCE
+            && self.in_slot(s[0], s[1], s[2])
+    }
+
+    /// Draw a start state from the start distribution.
+    pub fn sample_start(&self, rng: &mut seed::Rng) -> [f64; 4] {
+        let hd = self.start_heading.to_radians();
+        let draw = |rng: &mut seed::Rng, (lo, hi): (f64, f64)| {
+            if hi > lo { rng.random_range(lo..hi) } else { lo }
+        };
+        [
+            draw(rng, self.start_x),
+            draw(rng, self.start_y),
+            if hd > 0.0 { rng.random_range(-hd..hd) } else { 0.0 },
+            0.0,
+        ]
+    }
+}
+
+/// The calibrated layout (docs/DOMAINS.md, *Calibration*).
+const CALIBRATED: ParkingGeometry = ParkingGeometry::strict();
+
+/// Which layout a parking domain uses.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub enum Layout {
+    /// [`ParkingGeometry::calibrated`] (the default).
+    #[default]
+    Calibrated,
+    /// [`ParkingGeometry::strict`].
+    Strict,
+    /// Any other layout.
+    Custom(ParkingGeometry),
+}
+
+impl Layout {
+    /// The geometry of this layout.
+    pub fn geometry(&self) -> ParkingGeometry {
+        match self {
+            Layout::Calibrated => ParkingGeometry::calibrated(),
+            Layout::Strict => ParkingGeometry::strict(),
+            Layout::Custom(g) => *g,
+        }
+    }
+}
 
 /// Acceleration command of action `a`.
 #[inline]
@@ -89,6 +344,9 @@ pub struct ParkingParams {
     pub left_bias: Option<f64>,
     /// Episode step limit (default 200).
     pub max_steps: usize,
+    /// The slot, parked cars, success test, walls and start (default
+    /// [`Layout::Calibrated`]; [`Layout::Strict`] is the first reconstruction).
+    pub layout: Layout,
 }
 
 impl Default for ParkingParams {
@@ -98,6 +356,7 @@ impl Default for ParkingParams {
             noise_angle: 5.0,
             left_bias: None,
             max_steps: 200,
+            layout: Layout::Calibrated,
         }
     }
 }
@@ -106,6 +365,14 @@ impl Default for ParkingParams {
 pub const TRANSFER_LEFT_BIAS: f64 = 5.0;
 
 impl ParkingParams {
+    /// The defaults on the strict layout.
+    pub fn strict() -> Self {
+        ParkingParams {
+            layout: Layout::Strict,
+            ..ParkingParams::default()
+        }
+    }
+
     /// Check ranges.
     pub fn validate(&self) -> Result<()> {
         if !(0.0..=1.0).contains(&self.noise) {
@@ -122,7 +389,7 @@ impl ParkingParams {
         if self.max_steps == 0 {
             return Err(EnvError::param("max_steps", "must be positive"));
         }
-        Ok(())
+        self.layout.geometry().validate()
     }
 }
 
@@ -170,6 +437,8 @@ pub struct ParkingDynamics {
     pub max_steps: usize,
     /// Variant.
     pub variant: ParkingVariant,
+    /// Layout.
+    pub geometry: ParkingGeometry,
     /// `tan` of the steering angle per steering command and noise branch.
     tan_table: [[f64; 3]; 3],
 }
@@ -198,6 +467,7 @@ impl ParkingDynamics {
             bias,
             max_steps: params.max_steps,
             variant,
+            geometry: params.layout.geometry(),
             tan_table,
         })
     }
@@ -225,7 +495,15 @@ impl ParkingDynamics {
             0.5 * (s[1] + n[1]),
             s[2] + 0.5 * wrap_angle(n[2] - s[2]),
         ];
-        let hit = pose_collides(n[0], n[1], n[2]) || pose_collides(mid[0], mid[1], mid[2]);
+        let g = &self.geometry;
+        let mut hit = g.hits_obstacle(n[0], n[1], n[2]) || g.hits_obstacle(mid[0], mid[1], mid[2]);
+        if !hit && (g.outside_room(n[0], n[1], n[2]) || g.outside_room(mid[0], mid[1], mid[2])) {
+            match g.walls {
+                Walls::End => hit = true,
+                // The car stops where it was.
+                Walls::Stop => return ([s[0], s[1], s[2], 0.0], false),
+            }
+        }
         if hit {
             let c = [
                 n[0].clamp(-ROOM_X, ROOM_X),
@@ -291,28 +569,6 @@ pub fn corners(x: f64, y: f64, h: f64) -> [[f64; 2]; 4] {
 /// Half the car's diagonal: the radius of its bounding circle.
 const CAR_RADIUS: f64 = 0.167_705_098_312_484_23; // sqrt(0.15² + 0.075²)
 
-/// Whether the car at this pose overlaps a parked car or leaves the room.
-#[inline]
-pub fn pose_collides(x: f64, y: f64, h: f64) -> bool {
-    // Bounding-circle prefilter: far from every wall and obstacle, no overlap.
-    let r = CAR_RADIUS + 1e-9;
-    if x.abs() + r < ROOM_X
-        && y.abs() + r < ROOM_Y
-        && OBSTACLES.iter().all(|o| {
-            let dx = (o[0] - x).max(x - o[1]).max(0.0);
-            let dy = (o[2] - y).max(y - o[3]).max(0.0);
-            dx * dx + dy * dy > r * r
-        })
-    {
-        return false;
-    }
-    let k = corners(x, y, h);
-    if k.iter().any(|p| p[0].abs() > ROOM_X || p[1].abs() > ROOM_Y) {
-        return true;
-    }
-    OBSTACLES.iter().any(|o| rect_overlaps(&k, x, y, h, o))
-}
-
 /// Separating-axis test of the car (corners `k`, pose `x, y, h`) against an
 /// axis-aligned box `[xmin, xmax, ymin, ymax]`. Touching is not overlapping.
 #[inline]
@@ -343,22 +599,6 @@ fn rect_overlaps(k: &[[f64; 2]; 4], x: f64, y: f64, h: f64, o: &[f64; 4]) -> boo
         }
     }
     true
-}
-
-/// Whether the whole car lies in the slot at this pose.
-#[inline]
-pub fn in_slot(x: f64, y: f64, h: f64) -> bool {
-    corners(x, y, h)
-        .iter()
-        .all(|p| p[0] >= SLOT[0] && p[0] <= SLOT[1] && p[1] > SLOT[2] && p[1] <= SLOT[3])
-}
-
-/// The parking success condition on a state.
-#[inline]
-pub fn is_parked(s: &[f64]) -> bool {
-    s[3].abs() < ZERO_SPEED
-        && wrap_angle(s[2] - TARGET_HEADING).abs() <= HEADING_TOLERANCE
-        && in_slot(s[0], s[1], s[2])
 }
 
 /// A parking environment.
@@ -400,14 +640,9 @@ impl Parking {
         }
     }
 
-    /// Draw a start state from the documented start distribution.
-    pub fn sample_start(rng: &mut seed::Rng) -> [f64; 4] {
-        [
-            rng.random_range(START_X.0..START_X.1),
-            rng.random_range(START_Y.0..START_Y.1),
-            rng.random_range(-START_HEADING..START_HEADING),
-            0.0,
-        ]
+    /// Draw a start state from this domain's start distribution.
+    pub fn sample_start(&self, rng: &mut seed::Rng) -> [f64; 4] {
+        self.dynamics.geometry.sample_start(rng)
     }
 
     #[inline]
@@ -443,7 +678,7 @@ impl Env for Parking {
         if let Some(s) = seed {
             self.rng = seed::rng(s);
         }
-        self.state = Parking::sample_start(&mut self.rng);
+        self.state = self.dynamics.geometry.sample_start(&mut self.rng);
         self.t = 0;
         self.success = false;
         self.refresh_obs();
@@ -466,7 +701,7 @@ impl Env for Parking {
         self.state = n;
         self.t += 1;
         self.refresh_obs();
-        let parked = !hit && is_parked(&n);
+        let parked = !hit && self.dynamics.geometry.is_parked(&n);
         self.success = parked;
         let terminated = hit || parked;
         StepOutcome {
@@ -578,7 +813,10 @@ impl Model for ParkingModel {
         }
     }
     fn is_terminal(&self, state: &[f64]) -> bool {
-        is_parked(state) || pose_collides(state[0], state[1], state[2])
+        let g = &self.dynamics.geometry;
+        g.is_parked(state)
+            || g.hits_obstacle(state[0], state[1], state[2])
+            || (g.walls == Walls::End && g.outside_room(state[0], state[1], state[2]))
     }
 }
 
@@ -586,9 +824,13 @@ impl Model for ParkingModel {
 mod tests {
     use super::*;
 
+    /// The tests pin the strict layout, whose numbers they quote.
+    const G: ParkingGeometry = ParkingGeometry::strict();
+
     fn quiet(v: ParkingVariant) -> Parking {
         let p = ParkingParams {
             noise: 0.0,
+            layout: Layout::Strict,
             ..Default::default()
         };
         Parking::new(v, &p).unwrap()
@@ -633,14 +875,14 @@ mod tests {
 
     #[test]
     fn collisions_with_obstacles_and_walls() {
-        assert!(!pose_collides(0.0, 0.0, 0.0));
-        assert!(pose_collides(0.7, -0.9, 0.0)); // inside the front car
-        assert!(pose_collides(0.5, -0.75, 0.0)); // overlaps its top edge
-        assert!(!pose_collides(0.5, -0.7, 0.0)); // just above it
-        assert!(pose_collides(1.45, 0.0, 0.0)); // nose through the right wall
-        assert!(pose_collides(0.0, 0.95, 0.0)); // side through the top wall
-        assert!(!pose_collides(0.0, -0.875, 0.0)); // in the slot
-        assert!(pose_collides(0.0, -0.95, 0.0)); // on the curb
+        assert!(!G.pose_collides(0.0, 0.0, 0.0));
+        assert!(G.pose_collides(0.7, -0.9, 0.0)); // inside the front car
+        assert!(G.pose_collides(0.5, -0.75, 0.0)); // overlaps its top edge
+        assert!(!G.pose_collides(0.5, -0.7, 0.0)); // just above it
+        assert!(G.pose_collides(1.45, 0.0, 0.0)); // nose through the right wall
+        assert!(G.pose_collides(0.0, 0.95, 0.0)); // side through the top wall
+        assert!(!G.pose_collides(0.0, -0.875, 0.0)); // in the slot
+        assert!(G.pose_collides(0.0, -0.95, 0.0)); // on the curb
     }
 
     #[test]
@@ -693,7 +935,7 @@ mod tests {
             let k = corners(x, y, h);
             let exact = k.iter().any(|p| p[0].abs() > ROOM_X || p[1].abs() > ROOM_Y)
                 || OBSTACLES.iter().any(|o| rect_overlaps(&k, x, y, h, o));
-            assert_eq!(pose_collides(x, y, h), exact, "({x}, {y}, {h})");
+            assert_eq!(G.pose_collides(x, y, h), exact, "({x}, {y}, {h})");
         }
     }
 
@@ -710,13 +952,13 @@ mod tests {
 
     #[test]
     fn slot_and_success() {
-        assert!(is_parked(&[0.0, -0.875, 0.0, 0.0]));
-        assert!(is_parked(&[0.0, -0.875, 0.2, 0.0]));
-        assert!(!is_parked(&[0.0, -0.875, 0.3, 0.0])); // > 15 degrees
-        assert!(!is_parked(&[0.0, -0.875, 0.0, 0.03])); // moving
-        assert!(!is_parked(&[0.3, -0.875, 0.0, 0.0])); // nose out of the slot
-        assert!(!is_parked(&[0.0, -0.7, 0.0, 0.0])); // sticking out
-        assert!(!is_parked(&[0.0, -0.875, std::f64::consts::PI, 0.0])); // facing backwards
+        assert!(G.is_parked(&[0.0, -0.875, 0.0, 0.0]));
+        assert!(G.is_parked(&[0.0, -0.875, 0.2, 0.0]));
+        assert!(!G.is_parked(&[0.0, -0.875, 0.3, 0.0])); // > 15 degrees
+        assert!(!G.is_parked(&[0.0, -0.875, 0.0, 0.03])); // moving
+        assert!(!G.is_parked(&[0.3, -0.875, 0.0, 0.0])); // nose out of the slot
+        assert!(!G.is_parked(&[0.0, -0.7, 0.0, 0.0])); // sticking out
+        assert!(!G.is_parked(&[0.0, -0.875, std::f64::consts::PI, 0.0])); // facing backwards
     }
 
     #[test]

@@ -85,7 +85,7 @@ pub fn render(config: &DomainConfig, demos: &[Trajectory], regions: &[EllipsoidR
                 None => Frame::new(-0.5, 9.5, -0.5, 9.5, true),
             }
         }
-        "pp-fo" | "pp-po" | "pp-transfer" => draw_parking(&mut body),
+        "pp-fo" | "pp-po" | "pp-transfer" => draw_parking(&mut body, config),
         _ => match config {
             DomainConfig::Cutting(p) => draw_cutting(&mut body, p),
             DomainConfig::Acrobot(_) => {
@@ -227,8 +227,13 @@ fn draw_grid(s: &mut String, m: &GridMap) -> Frame {
     f
 }
 
-fn draw_parking(s: &mut String) -> Frame {
-    use crate::parking::{OBSTACLES, ROOM_X, ROOM_Y, SLOT};
+fn draw_parking(s: &mut String, config: &DomainConfig) -> Frame {
+    use crate::parking::{ROOM_X, ROOM_Y};
+    let g = config
+        .parking_params()
+        .map(|p| p.layout.geometry())
+        .unwrap_or_else(crate::parking::ParkingGeometry::calibrated);
+    let (slot, obstacles) = (g.slot(), g.obstacles());
     let f = Frame::new(-ROOM_X, ROOM_X, -ROOM_Y, ROOM_Y, false);
     f.rect(
         s,
@@ -240,13 +245,13 @@ fn draw_parking(s: &mut String) -> Frame {
     );
     f.rect(
         s,
-        SLOT[0],
-        SLOT[1],
-        SLOT[2],
-        SLOT[3],
+        slot[0],
+        slot[1],
+        slot[2],
+        slot[3],
         r##"fill="#d8f0d8" stroke="#60a060" stroke-dasharray="4 3""##,
     );
-    for o in &OBSTACLES {
+    for o in &obstacles {
         f.rect(
             s,
             o[0],

@@ -22,7 +22,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{EnvError, Result};
-use crate::parking::{MAX_SPEED, ParkingDynamics, ROOM_X, ROOM_Y, SLOT, is_parked, wrap_angle};
+use crate::parking::{MAX_SPEED, ParkingDynamics, ROOM_X, ROOM_Y, wrap_angle};
 use swirl_core::seed;
 
 /// Parameters of the planner.
@@ -116,7 +116,7 @@ fn hold_action(
         if hit {
             return Hold::Hit;
         }
-        if is_parked(&n) {
+        if d.geometry.is_parked(&n) {
             // Parked from a backward motion, or from any motion when allowed.
             return if !reverse_in || s[3] < 0.0 {
                 Hold::Parked(k + 1)
@@ -156,7 +156,7 @@ fn stop(d: &ParkingDynamics, s: &[f64; 4]) -> Option<(Vec<usize>, bool)> {
         }
         acts.push(a);
         s = n;
-        if is_parked(&s) {
+        if d.geometry.is_parked(&s) {
             return Some((acts, true));
         }
     }
@@ -173,7 +173,7 @@ pub fn plan(
     rng: &mut seed::Rng,
 ) -> Result<Vec<usize>> {
     params.validate()?;
-    if is_parked(&start) {
+    if d.geometry.is_parked(&start) {
         return Ok(vec![]);
     }
     let mut nodes = vec![Node {
@@ -183,11 +183,18 @@ pub fn plan(
         hold: 0,
         depth: 0,
     }];
+    let g = d.geometry;
+    let slot = g.slot();
+    // The reference point of a car lying straight in the middle of the gap.
+    let (goal_x, goal_y) = (
+        0.5 * (slot[0] + slot[1]) - g.axle_offset,
+        -ROOM_Y + 0.5 * g.slot_depth,
+    );
     for _ in 0..params.max_iters {
         let target = if rng.random::<f64>() < params.goal_bias {
             [
-                rng.random_range(-0.1..0.1),
-                rng.random_range(-0.9..-0.85),
+                goal_x + rng.random_range(-0.1..0.1),
+                goal_y + rng.random_range(-0.025..0.025),
                 rng.random_range(-0.1..0.1),
                 if params.reverse_in {
                     rng.random_range(-0.1..0.0)
@@ -242,9 +249,10 @@ pub fn plan(
         });
         let id = nodes.len() - 1;
         // Goal connection near the slot.
-        if s[1] < SLOT[3] + 0.05
-            && s[0] > SLOT[0]
-            && s[0] < SLOT[1]
+        let (bx, by) = g.body_centre(s[0], s[1], s[2]);
+        if by < slot[3] + 0.05
+            && bx > slot[0]
+            && bx < slot[1]
             && s[3].abs() <= 0.12
             && (!params.reverse_in || s[3] < 0.0)
             && let Some((brake, true)) = stop(d, &s)

@@ -6,7 +6,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 use swirl_core::{
     CurvePoint, Env, LearningCurve, Policy, PolicyLearner, PolicyTask, RewardSeq, Stage, Trained,
-    evaluate, seed,
+    evaluate_episodes, seed,
 };
 
 use crate::error::{PolicyError, Result};
@@ -699,12 +699,17 @@ impl QLearner {
                     )));
                 }
                 let mut pol = make_policy(&w, &seen, &table)?;
-                let (mean_return, success_rate) =
-                    evaluate(eval_env.as_mut(), &mut pol, budget.eval_episodes, eval_seed);
+                let e = evaluate_episodes(
+                    eval_env.as_mut(),
+                    &mut pol,
+                    budget.eval_episodes,
+                    eval_seed,
+                );
                 curve.points.push(CurvePoint {
                     step: done,
-                    mean_return,
-                    success_rate,
+                    mean_return: e.mean_return,
+                    success_rate: e.success_rate,
+                    ended_early: e.ended_early,
                 });
             }
         }

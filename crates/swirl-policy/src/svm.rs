@@ -18,7 +18,7 @@ use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 use swirl_core::{
     CurvePoint, Demonstration, Env, LearningCurve, Policy, PolicyLearner, PolicyTask, Trained,
-    evaluate, seed,
+    evaluate_episodes, seed,
 };
 
 use crate::error::{PolicyError, Result};
@@ -904,14 +904,14 @@ impl SvmLearner {
         let fit = fit_svm(&x, env.obs_dim(), &y, &self.params, task.seed)?;
         let mut pol = fit.policy.clone();
         let eval_seed = seed::derive_str(task.seed, "eval");
-        let (mean_return, success_rate) =
-            evaluate(env, &mut pol, task.budget.eval_episodes, eval_seed);
+        let e = evaluate_episodes(env, &mut pol, task.budget.eval_episodes, eval_seed);
         let mut curve = LearningCurve::default();
         for step in eval_steps(task.budget.steps, task.budget.eval_every) {
             curve.points.push(CurvePoint {
                 step,
-                mean_return,
-                success_rate,
+                mean_return: e.mean_return,
+                success_rate: e.success_rate,
+                ended_early: e.ended_early,
             });
         }
         Ok((fit, curve))

@@ -72,6 +72,13 @@ pub struct MethodSummary {
     pub final_return: Interval,
     /// Best success rate along the curve.
     pub max_success: Interval,
+    /// The other reading of success: the share of greedy episodes that
+    /// ended before the step limit, whatever ended them (a collision too),
+    /// as the authors' earlier evaluation harness counted; at the last
+    /// evaluation, and the best along the curve.
+    pub final_ended_early: Interval,
+    /// Best share of greedy episodes that ended before the step limit.
+    pub max_ended_early: Interval,
     /// Steps to reach 60% success, over the seeds that reached it.
     pub steps_to_60: Option<Interval>,
     /// How many seeds reached 60% success.
@@ -181,6 +188,14 @@ fn summarize_method(units: &[&UnitResult]) -> MethodSummary {
                 .points
                 .iter()
                 .map(|p| p.success_rate)
+                .fold(0.0, f64::max)
+        }),
+        final_ended_early: col(&|u| u.curve.points.last().map_or(0.0, |p| p.ended_early)),
+        max_ended_early: col(&|u| {
+            u.curve
+                .points
+                .iter()
+                .map(|p| p.ended_early)
                 .fold(0.0, f64::max)
         }),
         steps_to_60: Interval::of(&reached),
@@ -297,16 +312,16 @@ pub fn table_md(plan: &Plan, title: &str, summary: &Summary) -> String {
     let header = |s: &mut String, first: &str| {
         let _ = write!(
             s,
-            "| {first}method | Max | AUC | final success | steps to 60% (mean curve) | segments |"
+            "| {first}method | Max | AUC | final success | ended early: final / best | steps to 60% (mean curve) | segments |"
         );
         for m in &metric_names {
             let _ = write!(s, " {m} |");
         }
         s.push('\n');
         s.push_str(if first.is_empty() {
-            "|---|---|---|---|---|---|"
-        } else {
             "|---|---|---|---|---|---|---|"
+        } else {
+            "|---|---|---|---|---|---|---|---|"
         });
         for _ in &metric_names {
             s.push_str("---|");
@@ -320,10 +335,12 @@ pub fn table_md(plan: &Plan, title: &str, summary: &Summary) -> String {
         }
         let _ = write!(
             s,
-            "{name} | {} | {} | {} | {} | {} |",
+            "{name} | {} | {} | {} | {} / {} | {} | {} |",
             m.max.show(),
             m.auc.show(),
             m.final_success.show(),
+            m.final_ended_early.show(),
+            m.max_ended_early.show(),
             steps_cell(m, plan.seeds),
             m.segments
         );

@@ -152,6 +152,7 @@ impl PolicyLearner for RandomSearch {
                 step,
                 mean_return: r,
                 success_rate: s,
+                ended_early: s,
             });
             step += task.budget.eval_every;
         }
@@ -515,6 +516,7 @@ fn summary_metrics_match_hand_computation() {
                 step: 10 * i as u64,
                 mean_return: x,
                 success_rate: x,
+                ended_early: x,
             })
             .collect(),
         ..LearningCurve::default()

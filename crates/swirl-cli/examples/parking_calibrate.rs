@@ -1,0 +1,268 @@
+//! The calibration of the parking domain's open parameters on plain
+//! Q-learning (docs/DOMAINS.md, *Calibration*). A measurement, not a feature.
+//!
+//! ```text
+//! cargo run --release -p swirl-cli --example parking_calibrate -- [OUT.csv]
+//! ```
+//!
+//! For every point of the grid below:
+//! 1. the project's A* search (`swirl_envs::search`, weight 1.5, 190 steps,
+//!    1.5 million expansions) looks for a *forward-only* park from three
+//!    start states (the start box's centre and its two x extremes); a point
+//!    where one is found is dropped, since the paper's manoeuvre
+//!    ("orienting the car correctly before reversing") must be required;
+//! 2. a uniformly random policy runs 2,000 PP-FO episodes;
+//! 3. plain Q-learning, with the experiment files' shared settings
+//!    (`QParams::car()`: 1000 RBFs of width range/25, α₀ 0.7, N₀ 700,
+//!    ε 0.3, γ 0.9), learns PP-FO and PP-PO for 250,000 steps with the
+//!    paper's schedule (20 evaluations of 10 greedy episodes), 10 seeds;
+//!    Max is the best point of each seed's curve, averaged over seeds, as
+//!    `summary.json` reports it.
+//!
+//! The chosen point minimises `(FO − 0.911)² + (PO − 0.311)²`, the paper's
+//! plain Q-learning Max on PP-FO and PP-PO (Table 1). Nothing of SWIRL runs
+//! here. The seeds are `0..10`, independent of the experiments' seeds.
+use rand::RngExt;
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use swirl_core::{Demonstration, Env, PolicyLearner, PolicyTask, TrainBudget, seed};
+use swirl_envs::parking::{
+    Layout, Parking, ParkingDynamics, ParkingGeometry, ParkingParams, ParkingVariant, ROOM_Y,
+    Walls, ZeroSpeed,
+};
+use swirl_envs::search::{Motion, SearchOutcome, search};
+use swirl_policy::{QLearner, QParams};
+
+const SEEDS: u64 = 10;
+const STEPS: u64 = 250_000;
+const PAPER_FO: f64 = 0.911;
+const PAPER_PO: f64 = 0.311;
+
+#[derive(Clone, Copy, Debug)]
+enum Start {
+    /// In the lane beside the slot (the strict layout's start).
+    Beside,
+    /// Alongside the front parked car, ready to reverse.
+    Ahead,
+    /// The room's centre, as the authors' car code started.
+    Centre,
+}
+
+fn geometry(
+    axle_offset: f64,
+    slot_length: f64,
+    tolerance: f64,
+    zero_speed: ZeroSpeed,
+    walls: Walls,
+    start: Start,
+) -> ParkingGeometry {
+    let base = ParkingGeometry::strict();
+    let lane_y = -ROOM_Y + base.slot_depth + 0.15;
+    let (start_x, start_y, start_heading) = match start {
+        Start::Beside => (base.start_x, base.start_y, 5.0),
+        // Body centre 5–25 cm past the front edge of the gap.
+        Start::Ahead => {
+            let x0 = 0.5 * slot_length + 0.05 - axle_offset;
+            ((x0, x0 + 0.2), (lane_y, lane_y + 0.05), 5.0)
+        }
+        Start::Centre => ((-0.05, 0.05), (-0.05, 0.05), 5.0),
+    };
+    ParkingGeometry {
+        axle_offset,
+        slot_length,
+        tolerance,
+        zero_speed,
+        walls,
+        start_x,
+        start_y,
+        start_heading,
+        ..base
+    }
+}
+
+fn params(g: ParkingGeometry, noise: bool) -> ParkingParams {
+    ParkingParams {
+        noise: if noise { 0.1 } else { 0.0 },
+        layout: Layout::Custom(g),
+        ..ParkingParams::default()
+    }
+}
+
+/// Whether the search finds a forward-only park from the start box's
+/// centre or its x extremes: `Some(true)` found, `Some(false)` exhausted
+/// everywhere, `None` budget reached somewhere without a find.
+fn forward_park(g: ParkingGeometry) -> Option<bool> {
+    let d = ParkingDynamics::new(ParkingVariant::FullObs, &params(g, false)).expect("valid");
+    let ymid = 0.5 * (g.start_y.0 + g.start_y.1);
+    let starts = [
+        [0.5 * (g.start_x.0 + g.start_x.1), ymid, 0.0, 0.0],
+        [g.start_x.0, ymid, 0.0, 0.0],
+        [g.start_x.1, ymid, 0.0, 0.0],
+    ];
+    let mut exhausted = true;
+    for s in starts {
+        match search(&d, s, Motion::ForwardOnly, 1.5, 190, 1_500_000) {
+            SearchOutcome::Found(_) => return Some(true),
+            SearchOutcome::Budget => exhausted = false,
+            SearchOutcome::Exhausted => {}
+        }
+    }
+    if exhausted { Some(false) } else { None }
+}
+
+fn random_success(g: ParkingGeometry, episodes: u64) -> f64 {
+    let mut env = Parking::new(ParkingVariant::FullObs, &params(g, true)).expect("valid");
+    let mut rng = seed::rng(0x7a11);
+    env.reset(Some(1));
+    let mut parked = 0;
+    for _ in 0..episodes {
+        env.reset(None);
+        loop {
+            let o = env.step(rng.random_range(0..9));
+            if o.terminated || o.truncated {
+                parked += env.success() as u64;
+                break;
+            }
+        }
+    }
+    parked as f64 / episodes as f64
+}
+
+fn q_max(g: ParkingGeometry, variant: ParkingVariant, s: u64) -> (f64, f64) {
+    let mut env = Parking::new(variant, &params(g, true)).expect("valid");
+    let demos: Vec<&dyn Demonstration> = Vec::new();
+    let task = PolicyTask {
+        demos: &demos,
+        rewards: None,
+        budget: TrainBudget::paper(STEPS),
+        seed: s,
+    };
+    let trained = QLearner::new(QParams::car())
+        .learn(&mut env, &task)
+        .expect("valid task");
+    let c = &trained.curve;
+    (c.max(), c.final_success())
+}
+
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len() as f64
+}
+
+fn main() {
+    let out = std::env::args().nth(1);
+    let mut grid = Vec::new();
+    for axle in [0.0, 0.1] {
+        for slot in [0.5, 0.6, 0.7] {
+            for tol in [0.05, 0.15] {
+                for zero in [ZeroSpeed::Exact, ZeroSpeed::OneIncrement] {
+                    for walls in [Walls::End, Walls::Stop] {
+                        for start in [Start::Beside, Start::Ahead, Start::Centre] {
+                            grid.push((axle, slot, tol, zero, walls, start));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("{} grid points", grid.len());
+    // 1. The forward-only filter.
+    let filtered: Vec<_> = grid
+        .par_iter()
+        .map(|&(a, l, t, z, w, st)| {
+            let g = geometry(a, l, t, z, w, st);
+            (a, l, t, z, w, st, g, forward_park(g))
+        })
+        .collect();
+    let kept: Vec<_> = filtered
+        .iter()
+        .filter(|p| p.7 != Some(true))
+        .cloned()
+        .collect();
+    eprintln!("{} points need the reversing manoeuvre", kept.len());
+    // 2.–3. Random policy and plain Q-learning on the kept points.
+    let jobs: Vec<(usize, bool, u64)> = (0..kept.len())
+        .flat_map(|i| (0..SEEDS).flat_map(move |s| [(i, false, s), (i, true, s)]))
+        .collect();
+    let runs: Vec<(usize, bool, f64, f64)> = jobs
+        .par_iter()
+        .map(|&(i, po, s)| {
+            let v = if po {
+                ParkingVariant::PartialObs
+            } else {
+                ParkingVariant::FullObs
+            };
+            let (m, f) = q_max(kept[i].6, v, s);
+            (i, po, m, f)
+        })
+        .collect();
+    let randoms: Vec<f64> = kept
+        .par_iter()
+        .map(|p| random_success(p.6, 2_000))
+        .collect();
+    let mut csv = String::from(
+        "axle_offset,slot_length,tolerance,zero_speed,walls,start,forward_park,random_parks,fo_max,po_max,fo_final,po_final,distance\n",
+    );
+    let mut rows = Vec::new();
+    for (a, l, t, z, w, st, _, fwd) in &filtered {
+        let fwd_s = match fwd {
+            Some(true) => "found",
+            Some(false) => "none (exhausted)",
+            None => "none (budget)",
+        };
+        let Some(i) = kept
+            .iter()
+            .position(|k| (k.0, k.1, k.2, k.3, k.4) == (*a, *l, *t, *z, *w) && format!("{:?}", k.5) == format!("{st:?}"))
+        else {
+            let _ = writeln!(csv, "{a},{l},{t},{z:?},{w:?},{st:?},{fwd_s},,,,,,");
+            continue;
+        };
+        let pick = |po: bool, fin: bool| {
+            let x: Vec<f64> = runs
+                .iter()
+                .filter(|r| r.0 == i && r.1 == po)
+                .map(|r| if fin { r.3 } else { r.2 })
+                .collect();
+            mean(&x)
+        };
+        let (fo, po, fof, pof) = (pick(false, false), pick(true, false), pick(false, true), pick(true, true));
+        let dist = ((fo - PAPER_FO).powi(2) + (po - PAPER_PO).powi(2)).sqrt();
+        let _ = writeln!(
+            csv,
+            "{a},{l},{t},{z:?},{w:?},{st:?},{fwd_s},{:.4},{fo:.3},{po:.3},{fof:.3},{pof:.3},{dist:.3}",
+            randoms[i]
+        );
+        rows.push((dist, *a, *l, *t, *z, *w, *st, randoms[i], fo, po, fof, pof, fwd_s));
+    }
+    rows.sort_by(|x, y| x.0.total_cmp(&y.0));
+    println!(
+        "| rank | axle offset | slot length | tolerance | zero speed | walls | start | forward-only park | random parks | PP-FO Q Max | PP-PO Q Max | PP-FO final | PP-PO final | distance |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (k, r) in rows.iter().enumerate() {
+        println!(
+            "| {} | {} | {} | {} | {:?} | {:?} | {:?} | {} | {:.2}% | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            k + 1,
+            r.1,
+            r.2,
+            r.3,
+            r.4,
+            r.5,
+            r.6,
+            r.12,
+            100.0 * r.7,
+            r.8,
+            r.9,
+            r.10,
+            r.11,
+            r.0
+        );
+    }
+    let dropped = filtered.len() - kept.len();
+    println!("\n{dropped} of {} points dropped: a forward-only park exists.", filtered.len());
+    if let Some(path) = out {
+        let tmp = format!("{path}.tmp");
+        std::fs::write(&tmp, csv).expect("write the CSV");
+        std::fs::rename(&tmp, &path).expect("rename the CSV");
+        eprintln!("-> {path}");
+    }
+}
