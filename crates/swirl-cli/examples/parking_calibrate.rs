@@ -7,7 +7,7 @@
 //!
 //! For every point of the grid below:
 //! 1. the project's A* search (`swirl_envs::search`, weight 1.5, 190 steps,
-//!    1.5 million expansions) looks for a *forward-only* park from three
+//!    400,000 expansions) looks for a *forward-only* park from three
 //!    start states (the start box's centre and its two x extremes); a point
 //!    where one is found is dropped, since the paper's manoeuvre
 //!    ("orienting the car correctly before reversing") must be required;
@@ -101,7 +101,7 @@ fn forward_park(g: ParkingGeometry) -> Option<bool> {
     ];
     let mut exhausted = true;
     for s in starts {
-        match search(&d, s, Motion::ForwardOnly, 1.5, 190, 1_500_000) {
+        match search(&d, s, Motion::ForwardOnly, 1.5, 190, 400_000) {
             SearchOutcome::Found(_) => return Some(true),
             SearchOutcome::Budget => exhausted = false,
             SearchOutcome::Exhausted => {}

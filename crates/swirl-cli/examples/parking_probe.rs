@@ -51,7 +51,7 @@ use swirl_segment::{SegmentParams, TscSegmenter};
 /// SWIRL's model-free rewards from the committed PP-FO demonstrations, on
 /// PP-FO's observations or (`po`) PP-PO's.
 fn swirl_mf_rewards(po: bool) -> Arc<dyn RewardSeq> {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/demos/pp-fo");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/demos/pp-fo-strict");
     let demos = swirl_core::io::read_demos(&[std::path::PathBuf::from(dir)])
         .expect("committed demonstrations");
     let seg0 = TscSegmenter::new(SegmentParams::default())

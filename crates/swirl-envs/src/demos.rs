@@ -46,6 +46,18 @@ pub fn parking_demos(
             plan = rrt::plan(&dynamics, start, rrt_params, &mut retry);
         }
         let actions = plan?;
+        let actions = if rrt_params.smooth_ratio > 0.0 {
+            rrt::smooth(
+                &dynamics,
+                start,
+                &actions,
+                rrt_params.smooth_ratio,
+                rrt_params.reverse_in,
+            )
+            .0
+        } else {
+            actions
+        };
         out.push(
             replay_parking_plan(&mut env, start, &actions)
                 .map_err(|e| EnvError::Demo(format!("parking demonstration {i}: {e}")))?,

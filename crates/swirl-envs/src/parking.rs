@@ -118,6 +118,11 @@ pub struct ParkingGeometry {
     pub start_y: (f64, f64),
     /// Start: heading half-range (degrees) around 0.
     pub start_heading: f64,
+    /// Start: range of the forward speed (m/s), drawn uniformly among the
+    /// multiples of one acceleration increment (0.03 m/s) in the range: a
+    /// car that pulls up still rolling. Default `(0, 0)`: at rest.
+    #[serde(default)]
+    pub start_speed: (f64, f64),
 }
 
 impl ParkingGeometry {
@@ -138,6 +143,7 @@ impl ParkingGeometry {
             start_x: START_X,
             start_y: START_Y,
             start_heading: 5.0,
+            start_speed: (0.0, 0.0),
         }
     }
 
@@ -178,6 +184,13 @@ impl ParkingGeometry {
         }
         if !finite_in(self.start_heading, 0.0, 180.0) {
             return Err(EnvError::param("start_heading", "must be in [0, 180] degrees"));
+        }
+        let (v0, v1) = self.start_speed;
+        if !(finite_in(v0, -MAX_SPEED, MAX_SPEED) && finite_in(v1, v0, MAX_SPEED)) {
+            return Err(EnvError::param(
+                "start_speed",
+                "must be an increasing range within the speed limit (|v| <= 0.3)",
+            ));
         }
         Ok(())
     }
@@ -285,12 +298,23 @@ impl ParkingGeometry {
         let draw = |rng: &mut seed::Rng, (lo, hi): (f64, f64)| {
             if hi > lo { rng.random_range(lo..hi) } else { lo }
         };
-        [
-            draw(rng, self.start_x),
-            draw(rng, self.start_y),
-            if hd > 0.0 { rng.random_range(-hd..hd) } else { 0.0 },
-            0.0,
-        ]
+        let x = draw(rng, self.start_x);
+        let y = draw(rng, self.start_y);
+        let h = if hd > 0.0 { rng.random_range(-hd..hd) } else { 0.0 };
+        // Multiples of the acceleration increment, so that braking reaches
+        // exactly 0.
+        let (k0, k1) = (
+            (self.start_speed.0 / SPEED_STEP).ceil() as i64,
+            (self.start_speed.1 / SPEED_STEP).floor() as i64,
+        );
+        let v = if k1 > k0 {
+            rng.random_range(k0..=k1) as f64 * SPEED_STEP
+        } else if k1 == k0 {
+            k0 as f64 * SPEED_STEP
+        } else {
+            0.0
+        };
+        [x, y, h, v]
     }
 }
 

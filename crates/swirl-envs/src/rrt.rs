@@ -40,6 +40,10 @@ pub struct RrtParams {
     /// Accept only plans that end by reversing into the slot, as a driver
     /// parallel-parks (default true).
     pub reverse_in: bool,
+    /// Shortcut-smooth each plan ([`smooth`]) until it is at most this many
+    /// times the A* plan's length from its start (default 1.25; 0 keeps
+    /// the raw RRT plan).
+    pub smooth_ratio: f64,
 }
 
 impl Default for RrtParams {
@@ -50,6 +54,7 @@ impl Default for RrtParams {
             max_hold: 4,
             max_steps: 190,
             reverse_in: true,
+            smooth_ratio: 1.25,
         }
     }
 }
@@ -61,6 +66,12 @@ impl RrtParams {
             return Err(EnvError::param(
                 "goal_bias",
                 "must be a probability in [0, 1]",
+            ));
+        }
+        if !(self.smooth_ratio == 0.0 || (self.smooth_ratio >= 1.0 && self.smooth_ratio.is_finite())) {
+            return Err(EnvError::param(
+                "smooth_ratio",
+                "must be 0 (no smoothing) or at least 1",
             ));
         }
         if self.max_hold == 0 || self.max_steps == 0 || self.max_iters == 0 {
@@ -267,4 +278,102 @@ pub fn plan(
         "the RRT found no parking plan from ({:.3}, {:.3}, {:.3}, {:.3}) in {} iterations",
         start[0], start[1], start[2], start[3], params.max_iters
     )))
+}
+
+/// Shortcut-smooth and re-time a parking plan, so that it is locally
+/// optimal as SWIRL assumes of demonstrations: walking back from the end of
+/// the plan, the tail from each visited state is replaced by the project's
+/// A* plan from that state (`crate::search`, weight 1.5, same motion
+/// constraint) whenever that is shorter, until the plan is at most `ratio`
+/// times the A* plan from the start (or the start is reached). The RRT's
+/// positioning is kept where it is already efficient; its wandering and its
+/// held actions are replaced by a direct, re-timed completion. Returns the
+/// new plan and the A* plan's length from the start (`None` if the search
+/// found none within its budget).
+pub fn smooth(
+    d: &ParkingDynamics,
+    start: [f64; 4],
+    plan: &[usize],
+    ratio: f64,
+    reverse_in: bool,
+) -> (Vec<usize>, Option<usize>) {
+    use crate::search::{Motion, SearchOutcome, search};
+    const BUDGET: usize = 400_000;
+    let motion = if reverse_in {
+        Motion::EndsBackward
+    } else {
+        Motion::Any
+    };
+    let states = |plan: &[usize]| {
+        let mut s = start;
+        let mut out = vec![s];
+        for &a in plan {
+            s = d.advance_branch(&s, a, 0).0;
+            out.push(s);
+        }
+        out
+    };
+    let optimal = match search(d, start, motion, 1.5, plan.len(), 4 * BUDGET) {
+        SearchOutcome::Found(p) => Some(p.len()),
+        _ => None,
+    };
+    let mut plan = plan.to_vec();
+    let mut i = plan.len().saturating_sub(2);
+    loop {
+        if optimal.is_some_and(|o| plan.len() as f64 <= ratio * o as f64) {
+            break;
+        }
+        let s = states(&plan)[i];
+        let rest = plan.len() - i;
+        if let SearchOutcome::Found(p) = search(d, s, motion, 1.5, rest - 1, BUDGET)
+            && p.len() < rest
+        {
+            plan.truncate(i);
+            plan.extend(p);
+        }
+        if i == 0 {
+            break;
+        }
+        i -= 1;
+    }
+    (plan, optimal)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parking::{ParkingParams, ParkingVariant};
+
+    #[test]
+    fn smoothing_shortens_keeps_parking_and_meets_its_ratio() {
+        let quiet = ParkingParams {
+            noise: 0.0,
+            ..ParkingParams::strict()
+        };
+        let d = ParkingDynamics::new(ParkingVariant::FullObs, &quiet).unwrap();
+        let start = [-0.3, -0.45, 0.02, 0.0];
+        let raw_params = RrtParams {
+            smooth_ratio: 0.0,
+            ..RrtParams::default()
+        };
+        let raw = plan(&d, start, &raw_params, &mut seed::rng(11)).unwrap();
+        let (smooth_plan, optimal) = smooth(&d, start, &raw, 1.25, true);
+        assert!(smooth_plan.len() <= raw.len());
+        let optimal = optimal.expect("the strict layout has a reverse park");
+        assert!(smooth_plan.len() as f64 <= 1.25 * optimal as f64);
+        // The smoothed plan parks at its last step, backward, without a collision.
+        let (mut s, mut last_motion) = (start, 0.0);
+        for (t, &a) in smooth_plan.iter().enumerate() {
+            let (n, hit) = d.advance_branch(&s, a, 0);
+            assert!(!hit);
+            assert_eq!(d.geometry.is_parked(&n), t + 1 == smooth_plan.len());
+            if n[3] != 0.0 {
+                last_motion = n[3];
+            } else if s[3] != 0.0 {
+                last_motion = s[3];
+            }
+            s = n;
+        }
+        assert!(last_motion < 0.0, "the plan must end by reversing");
+    }
 }
