@@ -32,8 +32,10 @@ use crate::error::{EnvError, Result};
 
 /// The built-in map of the paper's GridWorld (Figure 1).
 pub const GRIDWORLD_MAP: &str = include_str!("../../../envs/maps/gridworld.txt");
-/// The built-in map of GridWorld-2.
+/// The built-in map of GridWorld-2 (calibrated on plain Q-learning, docs/DOMAINS.md).
 pub const GRIDWORLD2_MAP: &str = include_str!("../../../envs/maps/gridworld2.txt");
+/// The first GridWorld-2 map, kept as the experiment `gridworld2-strict`.
+pub const GRIDWORLD2_STRICT_MAP: &str = include_str!("../../../envs/maps/gridworld2-strict.txt");
 /// The built-in map of Two-Bridges.
 pub const TWO_BRIDGES_MAP: &str = include_str!("../../../envs/maps/two-bridges.txt");
 
@@ -847,6 +849,7 @@ mod tests {
         for (src, rows, cols) in [
             (GRIDWORLD_MAP, 10, 7),
             (GRIDWORLD2_MAP, 11, 10),
+            (GRIDWORLD2_STRICT_MAP, 11, 10),
             (TWO_BRIDGES_MAP, 9, 11),
         ] {
             let m = GridMap::parse(src, "m").unwrap();
@@ -859,8 +862,63 @@ mod tests {
                 from = g;
             }
         }
+        let pits = |src: &str| {
+            let m = GridMap::parse(src, "m").unwrap();
+            m.cells.iter().filter(|c| **c == Cell::Pit).count()
+        };
+        assert!(pits(GRIDWORLD2_STRICT_MAP) >= 10);
+        assert!(pits(GRIDWORLD2_MAP) > pits(GRIDWORLD_MAP));
+    }
+
+    /// The demonstrator's path (safe costs, first best move in action order).
+    fn safe_path(m: &GridMap, from: (usize, usize), to: (usize, usize)) -> Vec<(usize, usize)> {
+        let pen = GridDemoParams::default().pit_penalty;
+        let cost = m.safe_costs_to(to, pen);
+        let enter = |r: usize, c: usize| 1 + if m.next_to_pit(r, c) { pen } else { 0 };
+        let (mut r, mut c) = from;
+        let mut path = vec![(r, c)];
+        while (r, c) != to {
+            let here = cost[r * m.cols + c];
+            let a = (0..4)
+                .find(|&a| {
+                    let (nr, nc) = m.next(r, c, a);
+                    (nr, nc) != (r, c)
+                        && cost[nr * m.cols + nc] != u64::MAX
+                        && cost[nr * m.cols + nc] + enter(nr, nc) == here
+                })
+                .unwrap();
+            (r, c) = m.next(r, c, a);
+            path.push((r, c));
+            assert!(path.len() <= m.rows * m.cols);
+        }
+        path
+    }
+
+    #[test]
+    fn gridworld_maps_need_a_non_stationary_decision() {
+        // As on GridWorld, the way back from goal "0" to goal "1" retraces
+        // cells of the way out, where it needs another action: the
+        // calibration protocol's validity test (docs/DOMAINS.md).
+        for (src, min_shared) in [(GRIDWORLD_MAP, 3), (GRIDWORLD2_MAP, 3)] {
+            let m = GridMap::parse(src, "m").unwrap();
+            let out = safe_path(&m, m.start, m.goals[0]);
+            let back = safe_path(&m, m.goals[0], m.goals[1]);
+            let shared = back[1..back.len() - 1]
+                .iter()
+                .filter(|p| out.contains(p))
+                .count();
+            assert!(shared >= min_shared, "{shared}");
+        }
+        // GridWorld-2's second goal is near the start (Manhattan 2-4), pits
+        // near it (within 2) and along the route.
         let m = GridMap::parse(GRIDWORLD2_MAP, "m").unwrap();
-        assert!(m.cells.iter().filter(|c| **c == Cell::Pit).count() >= 10);
+        let (s, g1) = (m.start, m.goals[1]);
+        assert!((2..=4).contains(&(s.0.abs_diff(g1.0) + s.1.abs_diff(g1.1))));
+        let near = (0..m.rows)
+            .flat_map(|r| (0..m.cols).map(move |c| (r, c)))
+            .filter(|&(r, c)| m.cell(r, c) == Cell::Pit && r.abs_diff(g1.0) + c.abs_diff(g1.1) <= 2)
+            .count();
+        assert!(near >= 2, "{near}");
     }
 
     #[test]
@@ -1035,6 +1093,7 @@ mod tests {
         for (src, name) in [
             (GRIDWORLD_MAP, "gridworld"),
             (GRIDWORLD2_MAP, "gridworld2"),
+            (GRIDWORLD2_STRICT_MAP, "gridworld2"),
             (TWO_BRIDGES_MAP, "two-bridges"),
         ] {
             let m = GridMap::parse(src, name).unwrap();

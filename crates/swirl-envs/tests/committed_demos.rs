@@ -25,8 +25,21 @@ fn load(domain: &str) -> Vec<swirl_core::Trajectory> {
 
 #[test]
 fn grid_demos_reach_the_goals_in_order_and_regenerate() {
-    for (domain, n) in [("gridworld", 3), ("gridworld2", 4), ("two-bridges", 4)] {
-        let c = DomainConfig::from_name(domain).unwrap();
+    for (domain, n) in [
+        ("gridworld", 3),
+        ("gridworld2", 4),
+        ("gridworld2-strict", 4),
+        ("two-bridges", 4),
+    ] {
+        let c = if domain == "gridworld2-strict" {
+            let mut c = DomainConfig::from_name("gridworld2").unwrap();
+            let map = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../../envs/maps/gridworld2-strict.txt");
+            c.set("map", map.to_str().unwrap()).unwrap();
+            c
+        } else {
+            DomainConfig::from_name(domain).unwrap()
+        };
         let map: GridMap = c.grid_map().unwrap().unwrap();
         let demos = load(domain);
         assert_eq!(demos.len(), n, "{domain}");

@@ -51,6 +51,17 @@ fn value_text(v: f64) -> String {
     }
 }
 
+/// A grid domain's relative `map` file is relative to the experiment file.
+fn resolve_map(d: &mut DomainConfig, base: &Path) {
+    if let DomainConfig::GridWorld(p) | DomainConfig::GridWorld2(p) | DomainConfig::TwoBridges(p) =
+        d
+        && let Some(m) = &p.map
+        && Path::new(m).is_relative()
+    {
+        p.map = Some(base.join(m).display().to_string());
+    }
+}
+
 impl PaperLab {
     /// The lab of `file` (read from `path`).
     pub fn new(file: ExperimentFile, path: &Path) -> Result<PaperLab> {
@@ -59,6 +70,13 @@ impl PaperLab {
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_else(|| PathBuf::from("."));
+        let mut file = file;
+        for d in std::iter::once(&mut file.domain)
+            .chain(file.reward_domain.as_mut())
+            .chain(file.demo_domain.as_mut())
+        {
+            resolve_map(d, &base);
+        }
         let max_count = match &file.demonstrations {
             Demonstrations::Fixture { count, .. } => *count,
             Demonstrations::Generate { count, .. } | Demonstrations::Rollout { count, .. } => {
