@@ -21,7 +21,13 @@
 //!    SWIRL-MF and SWIRL-MB as shipped, with hand-placed regions at the
 //!    authors' earlier sub-goal tip heights (0.7, 0.75, 0.8, then 1), and
 //!    with the torque noise at 0 and at 0.3 N·m;
-//! 4. plain Q-learning's mean success curve over 200,000 steps.
+//! 4. plain Q-learning's mean success curve over 200,000 steps;
+//! 5. with `-- pump`: four hand-written energy-pumping controllers (torque
+//!    = ±sign of one joint velocity), their success rate and episode length
+//!    (100 episodes), and the four methods with 5 demonstrations of the
+//!    most reliable one (ties: the shortest), Phase I as shipped. This
+//!    demonstrator is not the paper's; it asks whether shorter, more
+//!    regular demonstrations change the ranking.
 use rayon::prelude::*;
 use std::sync::Arc;
 use swirl_core::{
@@ -228,8 +234,100 @@ fn scale(label: &str, r: &dyn RewardSeq, demos: &[Trajectory]) {
     }
 }
 
+/// Torque ±1 (actions 2 / 0) in the direction `sign · sign(velocity of joint)`.
+struct Pump {
+    joint: usize,
+    sign: f64,
+}
+
+impl swirl_core::Policy for Pump {
+    fn reset(&mut self) {}
+    fn act(&mut self, obs: &[f64]) -> usize {
+        if self.sign * obs[2 + self.joint] >= 0.0 {
+            2
+        } else {
+            0
+        }
+    }
+}
+
+fn pump(c: &DomainConfig) {
+    let model = c.build_model().expect("model").expect("acrobot model");
+    let mut best: Option<(f64, f64, usize, f64)> = None;
+    for joint in 0..2 {
+        for sign in [1.0, -1.0] {
+            let mut env = c.build_env().expect("env");
+            let mut p = Pump { joint, sign };
+            let (mut wins, mut len) = (0.0, 0.0);
+            for e in 0..100u64 {
+                env.reset(Some(seed::derive(5, e)));
+                let mut t = 0;
+                loop {
+                    let o = env.step(swirl_core::Policy::act(&mut p, env.observation()));
+                    t += 1;
+                    if o.terminated || o.truncated {
+                        break;
+                    }
+                }
+                wins += env.success() as u8 as f64;
+                len += t as f64;
+            }
+            println!(
+                "pump: torque = {sign:+} sign(dtheta{}): success {:.2}, mean length {:.0}",
+                joint + 1,
+                wins / 100.0,
+                len / 100.0
+            );
+            let key = (wins, -len);
+            if best.is_none_or(|b| key > (b.0, b.1)) {
+                best = Some((wins, -len, joint, sign));
+            }
+        }
+    }
+    let (_, _, joint, sign) = best.expect("four controllers");
+    let mut env = c.build_env().expect("env");
+    let demos = swirl_envs::demos::rollout_demos(env.as_mut(), &mut Pump { joint, sign }, 5, 1)
+        .expect("pump demonstrations");
+    let lens: Vec<usize> = demos.iter().map(|d| d.len()).collect();
+    let dd = as_dyn(&demos);
+    let phase1 = TscSegmenter::new(SegmentParams {
+        window: 6,
+        ..SegmentParams::default()
+    })
+    .expect("parameters")
+    .segment(&dd)
+    .expect("Phase I");
+    println!(
+        "pump demonstrations (torque = {sign:+} sign(dtheta{})): lengths {lens:?}; Phase I: {} regions, transitions {:?}",
+        joint + 1,
+        phase1.regions.len(),
+        phase1.transitions
+    );
+    let single = SingleSegment::default().segment(&dd).expect("one segment");
+    let maxent: Arc<dyn RewardSeq> = Arc::from(
+        MaxEntLearner::new(MaxEntParams::default())
+            .expect("parameters")
+            .learn(&dd, &single, Some(model.as_ref()))
+            .expect("Phase II")
+            .expect("rewards"),
+    );
+    let (mf, mb) = learn(&demos, &phase1, model.as_ref());
+    let b = TrainBudget::paper(STEPS);
+    println!(
+        "| pump demonstrations | {} | {} | {} | {} |",
+        cell(&run(c, &demos, None, "q-learning", b, 1.0)),
+        cell(&run(c, &demos, Some(maxent), "maxent-irl", b, 1.0)),
+        cell(&run(c, &demos, Some(mf), "swirl-mf", b, 1.0)),
+        cell(&run(c, &demos, Some(mb), "swirl-mb", b, 1.0)),
+    );
+}
+
 fn main() {
     let c = DomainConfig::from_name("acrobot").expect("acrobot");
+    if std::env::args().nth(1).as_deref() == Some("pump") {
+        pump(&c);
+        return;
+    }
     let model = c.build_model().expect("model").expect("acrobot model");
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/demos/acrobot");
     let demos = swirl_core::io::read_demos(&[std::path::PathBuf::from(dir)]).expect("demos");
