@@ -20,7 +20,9 @@
 //! 3. Max / AUC [95% interval] / final success of Q-learning, MaxEnt-IRL,
 //!    SWIRL-MF and SWIRL-MB as shipped, with hand-placed regions at the
 //!    authors' earlier sub-goal tip heights (0.7, 0.75, 0.8, then 1), and
-//!    with the torque noise at 0 and at 0.3 N·m;
+//!    with the torque noise at 0 and at 0.3 N·m, with the shaping
+//!    temperature at 100 and 10,000, and with the discount at 0.99 for every
+//!    method;
 //! 4. plain Q-learning's mean success curve over 200,000 steps;
 //! 5. with `-- pump`: four hand-written energy-pumping controllers (torque
 //!    = ±sign of one joint velocity), their success rate and episode length
@@ -61,9 +63,11 @@ fn tip(s: &[f64]) -> f64 {
     -s[0].cos() - (s[0] + s[1]).cos()
 }
 
-fn q_params(temperature: f64) -> QParams {
+/// The experiment's Q-learning settings with the shaping temperature and the discount of a row.
+fn q_params((temperature, discount): (f64, f64)) -> QParams {
     QParams {
         shaping_temperature: temperature,
+        discount,
         alpha0: 0.7,
         n0: 700.0,
         representation: Representation::Rbf(Default::default()),
@@ -120,7 +124,7 @@ fn run(
     rewards: Option<Arc<dyn RewardSeq>>,
     method: &str,
     budget: TrainBudget,
-    temperature: f64,
+    temperature: (f64, f64),
 ) -> Vec<(f64, f64, f64, Vec<f64>)> {
     (0..SEEDS)
         .into_par_iter()
@@ -191,7 +195,7 @@ fn learn(
 
 /// The shaping potential along the demonstrations.
 fn scale(label: &str, r: &dyn RewardSeq, demos: &[Trajectory]) {
-    let p = q_params(1.0);
+    let p = q_params((1.0, 0.9));
     let (mut slope, mut n) = (0usize, 0usize);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut ends = vec![];
@@ -315,10 +319,10 @@ fn pump(c: &DomainConfig) {
     let b = TrainBudget::paper(STEPS);
     println!(
         "| pump demonstrations | {} | {} | {} | {} |",
-        cell(&run(c, &demos, None, "q-learning", b, 1.0)),
-        cell(&run(c, &demos, Some(maxent), "maxent-irl", b, 1.0)),
-        cell(&run(c, &demos, Some(mf), "swirl-mf", b, 1.0)),
-        cell(&run(c, &demos, Some(mb), "swirl-mb", b, 1.0)),
+        cell(&run(c, &demos, None, "q-learning", b, (1.0, 0.9))),
+        cell(&run(c, &demos, Some(maxent), "maxent-irl", b, (1.0, 0.9))),
+        cell(&run(c, &demos, Some(mf), "swirl-mf", b, (1.0, 0.9))),
+        cell(&run(c, &demos, Some(mb), "swirl-mb", b, (1.0, 0.9))),
     );
 }
 
@@ -396,14 +400,14 @@ fn main() {
         cn.set("noise", &format!("{noise}")).expect("noise");
         println!(
             "| {label} | {} | {} | {} | {} |",
-            cell(&run(&cn, &demos, None, "q-learning", b, 1.0)),
+            cell(&run(&cn, &demos, None, "q-learning", b, (1.0, 0.9))),
             cell(&run(
                 &cn,
                 &demos,
                 Some(shipped.maxent.clone()),
                 "maxent-irl",
                 b,
-                1.0
+                (1.0, 0.9)
             )),
             cell(&run(
                 &cn,
@@ -411,7 +415,7 @@ fn main() {
                 Some(shipped.mf.clone()),
                 "swirl-mf",
                 b,
-                1.0
+                (1.0, 0.9)
             )),
             cell(&run(
                 &cn,
@@ -419,14 +423,28 @@ fn main() {
                 Some(shipped.mb.clone()),
                 "swirl-mb",
                 b,
-                1.0
+                (1.0, 0.9)
             )),
         );
     }
     println!(
         "| hand-placed tip heights 0.7, 0.75, 0.8, 1 | - | - | {} | {} |",
-        cell(&run(&c, &demos, Some(hmf.clone()), "swirl-mf", b, 1.0)),
-        cell(&run(&c, &demos, Some(hmb.clone()), "swirl-mb", b, 1.0)),
+        cell(&run(
+            &c,
+            &demos,
+            Some(hmf.clone()),
+            "swirl-mf",
+            b,
+            (1.0, 0.9)
+        )),
+        cell(&run(
+            &c,
+            &demos,
+            Some(hmb.clone()),
+            "swirl-mb",
+            b,
+            (1.0, 0.9)
+        )),
     );
     for t in [100.0, 10_000.0] {
         println!(
@@ -437,18 +455,47 @@ fn main() {
                 Some(shipped.maxent.clone()),
                 "maxent-irl",
                 b,
-                t
+                (t, 0.9)
             )),
-            cell(&run(&c, &demos, Some(shipped.mf.clone()), "swirl-mf", b, t)),
-            cell(&run(&c, &demos, Some(shipped.mb.clone()), "swirl-mb", b, t)),
+            cell(&run(
+                &c,
+                &demos,
+                Some(shipped.mf.clone()),
+                "swirl-mf",
+                b,
+                (t, 0.9)
+            )),
+            cell(&run(
+                &c,
+                &demos,
+                Some(shipped.mb.clone()),
+                "swirl-mb",
+                b,
+                (t, 0.9)
+            )),
         );
     }
+    let g = (1.0, 0.99);
+    println!(
+        "| discount 0.99 for every method (default 0.9) | {} | {} | {} | {} |",
+        cell(&run(&c, &demos, None, "q-learning", b, g)),
+        cell(&run(
+            &c,
+            &demos,
+            Some(shipped.maxent.clone()),
+            "maxent-irl",
+            b,
+            g
+        )),
+        cell(&run(&c, &demos, Some(shipped.mf.clone()), "swirl-mf", b, g)),
+        cell(&run(&c, &demos, Some(shipped.mb.clone()), "swirl-mb", b, g)),
+    );
     let long = TrainBudget {
         steps: 200_000,
         eval_every: 10_000,
         eval_episodes: 10,
     };
-    let q = run(&c, &demos, None, "q-learning", long, 1.0);
+    let q = run(&c, &demos, None, "q-learning", long, (1.0, 0.9));
     let curve: Vec<String> = (0..20)
         .map(|k| {
             format!(
