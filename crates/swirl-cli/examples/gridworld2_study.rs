@@ -16,7 +16,8 @@
 //!   of the γ = 0.9 optimal such policy (the one Q-learning converges to);
 //! - SWIRL-MB and SWIRL-MF with Phase I's regions (the shipped pipeline;
 //!   it repeats `swirl experiment`), then with one change per row: oracle
-//!   regions (one at each goal cell), and twice the budget.
+//!   regions (one at each goal cell), twice the budget, and Phase I's
+//!   regions with one of them left out.
 use rayon::prelude::*;
 use std::sync::Arc;
 use swirl_core::{
@@ -318,5 +319,40 @@ fn main() {
                 cell(&run(&c, &demos, mf.clone(), "swirl-mf", steps)),
             );
         }
+    }
+    // Phase I's regions with one of them left out (the last, at goal "1", kept).
+    for drop in 0..phase1.regions.len() - 1 {
+        let keep: Vec<usize> = (0..phase1.regions.len()).filter(|&j| j != drop).collect();
+        let seg = Segmentation {
+            regions: keep.iter().map(|&j| phase1.regions[j].clone()).collect(),
+            transitions: phase1
+                .transitions
+                .iter()
+                .map(|t| keep.iter().map(|&j| t[j]).collect())
+                .collect(),
+            ..phase1.clone()
+        };
+        let dd = as_dyn(&demos);
+        let mb: Arc<dyn RewardSeq> = Arc::from(
+            MaxEntLearner::new(MaxEntParams::default())
+                .expect("parameters")
+                .learn(&dd, &seg, Some(model.as_ref()))
+                .expect("Phase II")
+                .expect("rewards"),
+        );
+        let mf: Arc<dyn RewardSeq> = Arc::from(
+            QuadraticLearner::new(QuadraticParams::default())
+                .expect("parameters")
+                .learn(&dd, &seg, None)
+                .expect("Phase II")
+                .expect("rewards"),
+        );
+        println!(
+            "| Phase I without {} ({}) | 150000 | {} | {} |",
+            means[drop],
+            seg.regions.len(),
+            cell(&run(&c, &demos, mb, "swirl-mb", 150_000)),
+            cell(&run(&c, &demos, mf, "swirl-mf", 150_000)),
+        );
     }
 }
