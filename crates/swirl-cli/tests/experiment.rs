@@ -291,3 +291,41 @@ fn table1_quick_runs_end_to_end() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn a_relative_map_is_relative_to_the_experiment_file() {
+    // Run from an unrelated directory: `maps/gridworld2-strict.txt` must be
+    // found next to the experiment file, not in the working directory.
+    let d = tmp("relmap");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../envs/gridworld2-strict.ron");
+    let out = d.join("out");
+    let o = Command::new(BIN)
+        .current_dir(&d)
+        .args(["experiment", file.to_str().unwrap(), "--quick", "--quiet"])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("summary.json").exists());
+    // A missing map is reported with the path it was looked for at.
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("maps/gridworld2-strict.txt", "maps/no-such-map.txt")
+        .replace(
+            "../fixtures",
+            &format!("{}/../../fixtures", env!("CARGO_MANIFEST_DIR")),
+        );
+    let bad = d.join("bad.ron");
+    std::fs::write(&bad, text).unwrap();
+    let o = Command::new(BIN)
+        .current_dir(&d)
+        .args(["experiment", bad.to_str().unwrap(), "--quick", "--quiet"])
+        .args(["--out", d.join("bad-out").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("maps/no-such-map.txt"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
