@@ -2,8 +2,11 @@
 //! Q-learning (docs/DOMAINS.md, *Calibration*). A measurement, not a feature.
 //!
 //! ```text
-//! cargo run --release -p swirl-cli --example parking_calibrate -- [OUT.csv]
+//! cargo run --release -p swirl-cli --example parking_calibrate -- [--round 2] [OUT.csv]
 //! ```
+//!
+//! Round 1 (the default) and round 2 are the grids declared in
+//! docs/DOMAINS.md, *Calibration*; progress goes to standard error.
 //!
 //! For every point of the grid below:
 //! 1. the project's A* search (`swirl_envs::search`, weight 1.5, 190 steps,
@@ -46,16 +49,31 @@ enum Start {
     Ahead,
     /// The room's centre, as the authors' car code started.
     Centre,
+    /// Anywhere along the lane, from beside the slot to ahead of it.
+    Lane,
 }
 
-fn geometry(
-    axle_offset: f64,
-    slot_length: f64,
-    tolerance: f64,
-    zero_speed: ZeroSpeed,
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    axle: f64,
+    slot: f64,
+    tol: f64,
+    zero: ZeroSpeed,
     walls: Walls,
     start: Start,
-) -> ParkingGeometry {
+    rolling: bool,
+}
+
+fn geometry(p: &Point) -> ParkingGeometry {
+    let Point {
+        axle: axle_offset,
+        slot: slot_length,
+        tol: tolerance,
+        zero: zero_speed,
+        walls,
+        start,
+        rolling,
+    } = *p;
     let base = ParkingGeometry::strict();
     let lane_y = -ROOM_Y + base.slot_depth + 0.15;
     let (start_x, start_y, start_heading) = match start {
@@ -66,6 +84,10 @@ fn geometry(
             ((x0, x0 + 0.2), (lane_y, lane_y + 0.05), 5.0)
         }
         Start::Centre => ((-0.05, 0.05), (-0.05, 0.05), 5.0),
+        Start::Lane => {
+            let x0 = 0.5 * slot_length - 0.2 - axle_offset;
+            ((x0, x0 + 0.45), (lane_y, lane_y + 0.05), 5.0)
+        }
     };
     ParkingGeometry {
         axle_offset,
@@ -76,6 +98,7 @@ fn geometry(
         start_x,
         start_y,
         start_heading,
+        start_speed: if rolling { (0.0, 0.15) } else { (0.0, 0.0) },
         ..base
     }
 }
@@ -149,15 +172,36 @@ fn mean(x: &[f64]) -> f64 {
 }
 
 fn main() {
-    let out = std::env::args().nth(1);
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let round2 = args.windows(2).any(|w| w[0] == "--round" && w[1] == "2");
+    let out = args
+        .iter()
+        .rfind(|a| a.ends_with(".csv"))
+        .cloned();
     let mut grid = Vec::new();
-    for axle in [0.0, 0.1] {
-        for slot in [0.5, 0.6, 0.7] {
-            for tol in [0.05, 0.15] {
-                for zero in [ZeroSpeed::Exact, ZeroSpeed::OneIncrement] {
-                    for walls in [Walls::End, Walls::Stop] {
-                        for start in [Start::Beside, Start::Ahead, Start::Centre] {
-                            grid.push((axle, slot, tol, zero, walls, start));
+    if !round2 {
+        for axle in [0.0, 0.1] {
+            for slot in [0.5, 0.6, 0.7] {
+                for tol in [0.05, 0.15] {
+                    for zero in [ZeroSpeed::Exact, ZeroSpeed::OneIncrement] {
+                        for walls in [Walls::End, Walls::Stop] {
+                            for start in [Start::Beside, Start::Ahead, Start::Centre] {
+                                grid.push(Point { axle, slot, tol, zero, walls, start, rolling: false });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    } else {
+        for axle in [0.0, 0.1] {
+            for slot in [0.8, 0.9] {
+                for tol in [0.25, 0.35] {
+                    for zero in [ZeroSpeed::Exact, ZeroSpeed::OneIncrement] {
+                        for start in [Start::Ahead, Start::Lane] {
+                            for rolling in [false, true] {
+                                grid.push(Point { axle, slot, tol, zero, walls: Walls::Stop, start, rolling });
+                            }
                         }
                     }
                 }
@@ -166,23 +210,23 @@ fn main() {
     }
     eprintln!("{} grid points", grid.len());
     // 1. The forward-only filter.
-    let filtered: Vec<_> = grid
+    let filtered: Vec<(Point, ParkingGeometry, Option<bool>)> = grid
         .par_iter()
-        .map(|&(a, l, t, z, w, st)| {
-            let g = geometry(a, l, t, z, w, st);
-            (a, l, t, z, w, st, g, forward_park(g))
+        .map(|p| {
+            let g = geometry(p);
+            (*p, g, forward_park(g))
         })
         .collect();
-    let kept: Vec<_> = filtered
-        .iter()
-        .filter(|p| p.7 != Some(true))
-        .cloned()
+    let kept: Vec<usize> = (0..filtered.len())
+        .filter(|&i| filtered[i].2 != Some(true))
         .collect();
     eprintln!("{} points need the reversing manoeuvre", kept.len());
     // 2.–3. Random policy and plain Q-learning on the kept points.
-    let jobs: Vec<(usize, bool, u64)> = (0..kept.len())
-        .flat_map(|i| (0..SEEDS).flat_map(move |s| [(i, false, s), (i, true, s)]))
+    let jobs: Vec<(usize, bool, u64)> = kept
+        .iter()
+        .flat_map(|&i| (0..SEEDS).flat_map(move |s| [(i, false, s), (i, true, s)]))
         .collect();
+    let done = std::sync::atomic::AtomicUsize::new(0);
     let runs: Vec<(usize, bool, f64, f64)> = jobs
         .par_iter()
         .map(|&(i, po, s)| {
@@ -191,29 +235,34 @@ fn main() {
             } else {
                 ParkingVariant::FullObs
             };
-            let (m, f) = q_max(kept[i].6, v, s);
+            let (m, f) = q_max(filtered[i].1, v, s);
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            if n % 100 == 0 {
+                eprintln!("{n} of {} learning runs", jobs.len());
+            }
             (i, po, m, f)
         })
         .collect();
-    let randoms: Vec<f64> = kept
+    let randoms: Vec<(usize, f64)> = kept
         .par_iter()
-        .map(|p| random_success(p.6, 2_000))
+        .map(|&i| (i, random_success(filtered[i].1, 2_000)))
         .collect();
     let mut csv = String::from(
-        "axle_offset,slot_length,tolerance,zero_speed,walls,start,forward_park,random_parks,fo_max,po_max,fo_final,po_final,distance\n",
+        "axle_offset,slot_length,tolerance,zero_speed,walls,start,rolling_start,forward_park,random_parks,fo_max,po_max,fo_final,po_final,distance\n",
     );
     let mut rows = Vec::new();
-    for (a, l, t, z, w, st, _, fwd) in &filtered {
+    for (i, (p, _, fwd)) in filtered.iter().enumerate() {
         let fwd_s = match fwd {
             Some(true) => "found",
             Some(false) => "none (exhausted)",
             None => "none (budget)",
         };
-        let Some(i) = kept
-            .iter()
-            .position(|k| (k.0, k.1, k.2, k.3, k.4) == (*a, *l, *t, *z, *w) && format!("{:?}", k.5) == format!("{st:?}"))
-        else {
-            let _ = writeln!(csv, "{a},{l},{t},{z:?},{w:?},{st:?},{fwd_s},,,,,,");
+        let key = format!(
+            "{},{},{},{:?},{:?},{:?},{}",
+            p.axle, p.slot, p.tol, p.zero, p.walls, p.start, p.rolling
+        );
+        let Some(&(_, random)) = randoms.iter().find(|r| r.0 == i) else {
+            let _ = writeln!(csv, "{key},{fwd_s},,,,,,");
             continue;
         };
         let pick = |po: bool, fin: bool| {
@@ -224,41 +273,50 @@ fn main() {
                 .collect();
             mean(&x)
         };
-        let (fo, po, fof, pof) = (pick(false, false), pick(true, false), pick(false, true), pick(true, true));
+        let (fo, po, fof, pof) = (
+            pick(false, false),
+            pick(true, false),
+            pick(false, true),
+            pick(true, true),
+        );
         let dist = ((fo - PAPER_FO).powi(2) + (po - PAPER_PO).powi(2)).sqrt();
         let _ = writeln!(
             csv,
-            "{a},{l},{t},{z:?},{w:?},{st:?},{fwd_s},{:.4},{fo:.3},{po:.3},{fof:.3},{pof:.3},{dist:.3}",
-            randoms[i]
+            "{key},{fwd_s},{random:.4},{fo:.3},{po:.3},{fof:.3},{pof:.3},{dist:.3}"
         );
-        rows.push((dist, *a, *l, *t, *z, *w, *st, randoms[i], fo, po, fof, pof, fwd_s));
+        rows.push((dist, *p, random, fo, po, fof, pof, fwd_s));
     }
     rows.sort_by(|x, y| x.0.total_cmp(&y.0));
     println!(
-        "| rank | axle offset | slot length | tolerance | zero speed | walls | start | forward-only park | random parks | PP-FO Q Max | PP-PO Q Max | PP-FO final | PP-PO final | distance |"
+        "| rank | axle offset | slot length | tolerance | zero speed | walls | start | rolling start | forward-only park | random parks | PP-FO Q Max | PP-PO Q Max | PP-FO final | PP-PO final | distance |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (k, r) in rows.iter().enumerate() {
+        let p = r.1;
         println!(
-            "| {} | {} | {} | {} | {:?} | {:?} | {:?} | {} | {:.2}% | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            "| {} | {} | {} | {} | {:?} | {:?} | {:?} | {} | {} | {:.2}% | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
             k + 1,
-            r.1,
-            r.2,
+            p.axle,
+            p.slot,
+            p.tol,
+            p.zero,
+            p.walls,
+            p.start,
+            p.rolling,
+            r.7,
+            100.0 * r.2,
             r.3,
             r.4,
             r.5,
             r.6,
-            r.12,
-            100.0 * r.7,
-            r.8,
-            r.9,
-            r.10,
-            r.11,
             r.0
         );
     }
     let dropped = filtered.len() - kept.len();
-    println!("\n{dropped} of {} points dropped: a forward-only park exists.", filtered.len());
+    println!(
+        "\n{dropped} of {} points dropped: a forward-only park exists.",
+        filtered.len()
+    );
     if let Some(path) = out {
         let tmp = format!("{path}.tmp");
         std::fs::write(&tmp, csv).expect("write the CSV");
