@@ -2,10 +2,10 @@
 //! Q-learning (docs/DOMAINS.md, *Calibration*). A measurement, not a feature.
 //!
 //! ```text
-//! cargo run --release -p swirl-cli --example parking_calibrate -- [--round 2] [OUT.csv]
+//! cargo run --release -p swirl-cli --example parking_calibrate -- [--round 1|2|3] [OUT.csv]
 //! ```
 //!
-//! Round 1 (the default) and round 2 are the grids declared in
+//! Rounds 1 (the default), 2 and 3 are the grids declared in
 //! docs/DOMAINS.md, *Calibration*; progress goes to standard error.
 //!
 //! For every point of the grid below:
@@ -62,6 +62,8 @@ struct Point {
     walls: Walls,
     start: Start,
     rolling: bool,
+    /// Fastest rolling start (m/s), when `rolling`.
+    vmax: f64,
 }
 
 fn geometry(p: &Point) -> ParkingGeometry {
@@ -73,6 +75,7 @@ fn geometry(p: &Point) -> ParkingGeometry {
         walls,
         start,
         rolling,
+        vmax,
     } = *p;
     let base = ParkingGeometry::strict();
     let lane_y = -ROOM_Y + base.slot_depth + 0.15;
@@ -98,7 +101,7 @@ fn geometry(p: &Point) -> ParkingGeometry {
         start_x,
         start_y,
         start_heading,
-        start_speed: if rolling { (0.0, 0.15) } else { (0.0, 0.0) },
+        start_speed: if rolling { (0.0, vmax) } else { (0.0, 0.0) },
         ..base
     }
 }
@@ -173,22 +176,44 @@ fn mean(x: &[f64]) -> f64 {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let round2 = args.windows(2).any(|w| w[0] == "--round" && w[1] == "2");
+    let round = args
+        .windows(2)
+        .find(|w| w[0] == "--round")
+        .map_or(1, |w| w[1].parse::<u32>().expect("--round 1, 2 or 3"));
     let out = args
         .iter()
         .rfind(|a| a.ends_with(".csv"))
         .cloned();
     let mut grid = Vec::new();
-    if !round2 {
+    if round == 1 {
         for axle in [0.0, 0.1] {
             for slot in [0.5, 0.6, 0.7] {
                 for tol in [0.05, 0.15] {
                     for zero in [ZeroSpeed::Exact, ZeroSpeed::OneIncrement] {
                         for walls in [Walls::End, Walls::Stop] {
                             for start in [Start::Beside, Start::Ahead, Start::Centre] {
-                                grid.push(Point { axle, slot, tol, zero, walls, start, rolling: false });
+                                grid.push(Point { axle, slot, tol, zero, walls, start, rolling: false, vmax: 0.0 });
                             }
                         }
+                    }
+                }
+            }
+        }
+    } else if round == 3 {
+        for vmax in [0.15, 0.21, 0.3] {
+            for tol in [0.25, 0.3] {
+                for axle in [0.0, 0.1] {
+                    for zero in [ZeroSpeed::Exact, ZeroSpeed::OneIncrement] {
+                        grid.push(Point {
+                            axle,
+                            slot: 0.8,
+                            tol,
+                            zero,
+                            walls: Walls::Stop,
+                            start: Start::Ahead,
+                            rolling: true,
+                            vmax,
+                        });
                     }
                 }
             }
@@ -200,7 +225,7 @@ fn main() {
                     for zero in [ZeroSpeed::Exact, ZeroSpeed::OneIncrement] {
                         for start in [Start::Ahead, Start::Lane] {
                             for rolling in [false, true] {
-                                grid.push(Point { axle, slot, tol, zero, walls: Walls::Stop, start, rolling });
+                                grid.push(Point { axle, slot, tol, zero, walls: Walls::Stop, start, rolling, vmax: 0.15 });
                             }
                         }
                     }
@@ -248,7 +273,7 @@ fn main() {
         .map(|&i| (i, random_success(filtered[i].1, 2_000)))
         .collect();
     let mut csv = String::from(
-        "axle_offset,slot_length,tolerance,zero_speed,walls,start,rolling_start,forward_park,random_parks,fo_max,po_max,fo_final,po_final,distance\n",
+        "axle_offset,slot_length,tolerance,zero_speed,walls,start,start_speed_max,forward_park,random_parks,fo_max,po_max,fo_final,po_final,distance\n",
     );
     let mut rows = Vec::new();
     for (i, (p, _, fwd)) in filtered.iter().enumerate() {
@@ -259,7 +284,7 @@ fn main() {
         };
         let key = format!(
             "{},{},{},{:?},{:?},{:?},{}",
-            p.axle, p.slot, p.tol, p.zero, p.walls, p.start, p.rolling
+            p.axle, p.slot, p.tol, p.zero, p.walls, p.start, p.vmax
         );
         let Some(&(_, random)) = randoms.iter().find(|r| r.0 == i) else {
             let _ = writeln!(csv, "{key},{fwd_s},,,,,,");
@@ -288,7 +313,7 @@ fn main() {
     }
     rows.sort_by(|x, y| x.0.total_cmp(&y.0));
     println!(
-        "| rank | axle offset | slot length | tolerance | zero speed | walls | start | rolling start | forward-only park | random parks | PP-FO Q Max | PP-PO Q Max | PP-FO final | PP-PO final | distance |"
+        "| rank | axle offset | slot length | tolerance | zero speed | walls | start | fastest start speed | forward-only park | random parks | PP-FO Q Max | PP-PO Q Max | PP-FO final | PP-PO final | distance |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (k, r) in rows.iter().enumerate() {
@@ -302,7 +327,7 @@ fn main() {
             p.zero,
             p.walls,
             p.start,
-            p.rolling,
+            p.vmax,
             r.7,
             100.0 * r.2,
             r.3,

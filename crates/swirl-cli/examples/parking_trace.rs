@@ -30,7 +30,8 @@ fn main() -> Res<()> {
     let mb = args.first().is_none_or(|a| a == "mb");
     let domain = args.get(1).cloned().unwrap_or_else(|| "pp-po".into());
     let seeds: u64 = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(3);
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/demos/pp-fo-strict");
+    // The default (calibrated) layout and its demonstrations.
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/demos/pp-fo");
     let demos = io::read_demos(&[PathBuf::from(dir)])?;
     let seg = TscSegmenter::new(SegmentParams::default())?.segment(&as_dyn(&demos))?;
     let cfg = DomainConfig::from_name(&domain)?;

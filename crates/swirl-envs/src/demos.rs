@@ -96,20 +96,24 @@ pub fn replay_parking_plan(
 }
 
 /// Check a parking demonstration against the deterministic dynamics: from
-/// its first state (speed 0 when the speed is not observed), replaying its
-/// actions reproduces its states (within 1e-9), never collides, and ends
-/// parked, within the step limit.
+/// its first state, replaying its actions reproduces its states (within
+/// 1e-9), never collides, and ends parked, within the step limit. When the
+/// speed is not observed, some start speed among the multiples of the
+/// acceleration increment (the start distribution's speeds) must do so.
 pub fn parking_demo_ok(dynamics: &ParkingDynamics, demo: &dyn Demonstration) -> bool {
     if demo.is_empty() || demo.len() > dynamics.max_steps + 1 {
         return false;
     }
     let first = demo.state(0);
-    let mut s = [
-        first[0],
-        first[1],
-        first[2],
-        first.get(3).copied().unwrap_or(0.0),
-    ];
+    if let Some(&v) = first.get(3) {
+        return replays(dynamics, demo, v);
+    }
+    (-10..=10).any(|k| replays(dynamics, demo, k as f64 * crate::parking::SPEED_STEP))
+}
+
+fn replays(dynamics: &ParkingDynamics, demo: &dyn Demonstration, v0: f64) -> bool {
+    let first = demo.state(0);
+    let mut s = [first[0], first[1], first[2], v0];
     for t in 0..demo.len() - 1 {
         let Some(a) = demo.action(t) else {
             return false;

@@ -7,7 +7,8 @@ use swirl_core::{Demonstration, io};
 use swirl_envs::cutting::{CuttingParams, cutting_demo_ok};
 use swirl_envs::demos::parking_demo_ok;
 use swirl_envs::grid::grid_demo_ok;
-use swirl_envs::parking::{ParkingDynamics, ParkingParams, ParkingVariant};
+use swirl_envs::parking::{Layout, ParkingDynamics, ParkingParams, ParkingVariant};
+use swirl_envs::search::{Motion, SearchOutcome, search};
 use swirl_envs::{DomainConfig, GridMap};
 
 /// The seed recorded in fixtures/demos/README.md.
@@ -56,20 +57,43 @@ fn grid_demos_reach_the_goals_in_order_and_regenerate() {
 
 #[test]
 fn parking_demos_park_without_collision() {
-    let quiet = ParkingParams {
-        noise: 0.0,
-        ..Default::default()
-    };
-    for (domain, v, dim) in [
-        ("pp-fo", ParkingVariant::FullObs, 4),
-        ("pp-po", ParkingVariant::PartialObs, 3),
+    for (domain, v, dim, layout) in [
+        ("pp-fo", ParkingVariant::FullObs, 4, Layout::Calibrated),
+        ("pp-po", ParkingVariant::PartialObs, 3, Layout::Calibrated),
+        ("pp-fo-strict", ParkingVariant::FullObs, 4, Layout::Strict),
+        ("pp-po-strict", ParkingVariant::PartialObs, 3, Layout::Strict),
     ] {
+        let quiet = ParkingParams {
+            noise: 0.0,
+            layout,
+            ..Default::default()
+        };
         let d = ParkingDynamics::new(v, &quiet).unwrap();
         let demos = load(domain);
         assert_eq!(demos.len(), 5);
         for demo in &demos {
             assert_eq!(demo.dim(), dim);
             assert!(parking_demo_ok(&d, demo), "{}", demo.source());
+        }
+        // Each is within 1.5 times the A* plan from its start (the
+        // demonstrator smooths to 1.25).
+        if dim == 4 {
+            for demo in &demos {
+                let s = demo.state(0);
+                let start = [s[0], s[1], s[2], s[3]];
+                if let SearchOutcome::Found(p) =
+                    search(&d, start, Motion::EndsBackward, 1.5, 190, 2_000_000)
+                    && layout == Layout::Calibrated
+                {
+                    assert!(
+                        (demo.len() - 1) as f64 <= 1.5 * p.len() as f64,
+                        "{}: {} steps against the A* plan's {}",
+                        demo.source(),
+                        demo.len() - 1,
+                        p.len()
+                    );
+                }
+            }
         }
     }
     // PP-PO's set is PP-FO's without the speed.
@@ -79,6 +103,15 @@ fn parking_demos_park_without_collision() {
         for t in 0..a.len() {
             assert_eq!(&a.state(t)[..3], b.state(t));
         }
+        assert_eq!(a.actions(), b.actions());
+    }
+    // The calibrated set regenerates exactly from its seed.
+    let again = DomainConfig::from_name("pp-fo")
+        .unwrap()
+        .demonstrate(5, SEED)
+        .unwrap();
+    for (a, b) in fo.iter().zip(&again) {
+        assert_eq!(a.data(), b.data());
         assert_eq!(a.actions(), b.actions());
     }
 }
