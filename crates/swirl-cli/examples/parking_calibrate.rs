@@ -284,7 +284,13 @@ fn main() {
         };
         let key = format!(
             "{},{},{},{:?},{:?},{:?},{}",
-            p.axle, p.slot, p.tol, p.zero, p.walls, p.start, p.vmax
+            p.axle,
+            p.slot,
+            p.tol,
+            p.zero,
+            p.walls,
+            p.start,
+            if p.rolling { p.vmax } else { 0.0 }
         );
         let Some(&(_, random)) = randoms.iter().find(|r| r.0 == i) else {
             let _ = writeln!(csv, "{key},{fwd_s},,,,,,");
@@ -327,7 +333,7 @@ fn main() {
             p.zero,
             p.walls,
             p.start,
-            p.vmax,
+            if p.rolling { p.vmax } else { 0.0 },
             r.7,
             100.0 * r.2,
             r.3,

@@ -200,14 +200,12 @@ mod tests {
     #[test]
     fn rrt_demos_park_without_collision() {
         let params = ParkingParams::default();
-        let demos = parking_demos(
-            ParkingVariant::FullObs,
-            &params,
-            2,
-            3,
-            &RrtParams::default(),
-        )
-        .unwrap();
+        // The raw RRT plans (smoothing has its own test in `rrt`).
+        let raw = RrtParams {
+            smooth_ratio: 0.0,
+            ..RrtParams::default()
+        };
+        let demos = parking_demos(ParkingVariant::FullObs, &params, 2, 3, &raw).unwrap();
         let quiet = ParkingParams {
             noise: 0.0,
             ..params

@@ -318,24 +318,24 @@ impl ParkingGeometry {
     }
 }
 
-/// The calibrated layout (docs/DOMAINS.md, *Calibration*): round 2's
-/// nearest point to the paper's plain Q-learning Max (0.911 PP-FO, 0.311
-/// PP-PO). Reference at the centre, a 0.8 m gap between the parked cars,
-/// the body may stick out 0.25 m into the lane, stopped exactly, walls stop
-/// the car, start alongside the front parked car still rolling forward at
-/// up to 0.15 m/s.
+/// The calibrated layout (docs/DOMAINS.md, *Calibration*): the nearest
+/// point of the three calibration rounds to the paper's plain Q-learning
+/// Max (0.911 PP-FO, 0.311 PP-PO). Reference at the centre, a 0.8 m gap
+/// between the parked cars, the body may stick out 0.25 m into the lane,
+/// stopped within one acceleration increment, walls stop the car, start
+/// alongside the front parked car still rolling forward at up to 0.3 m/s.
 const CALIBRATED: ParkingGeometry = ParkingGeometry {
     axle_offset: 0.0,
     slot_length: 0.8,
     slot_depth: 0.2,
     obstacle_length: 0.6,
     tolerance: 0.25,
-    zero_speed: ZeroSpeed::Exact,
+    zero_speed: ZeroSpeed::OneIncrement,
     walls: Walls::Stop,
     start_x: (0.45, 0.65),
     start_y: (-0.65, -0.6),
     start_heading: 5.0,
-    start_speed: (0.0, 0.15),
+    start_speed: (0.0, 0.3),
 };
 
 /// Which layout a parking domain uses.

@@ -287,7 +287,8 @@ pub fn plan(
 /// constraint) whenever that is shorter, until the plan is at most `ratio`
 /// times the A* plan from the start (or the start is reached). The RRT's
 /// positioning is kept where it is already efficient; its wandering and its
-/// held actions are replaced by a direct, re-timed completion. Returns the
+/// held actions are replaced by a direct, re-timed completion; if no
+/// shortcut gets within `ratio`, the A* plan replaces the whole. Returns the
 /// new plan and the A* plan's length from the start (`None` if the search
 /// found none within its budget).
 pub fn smooth(
@@ -298,7 +299,7 @@ pub fn smooth(
     reverse_in: bool,
 ) -> (Vec<usize>, Option<usize>) {
     use crate::search::{Motion, SearchOutcome, search};
-    const BUDGET: usize = 400_000;
+    const BUDGET: usize = 100_000;
     let motion = if reverse_in {
         Motion::EndsBackward
     } else {
@@ -313,14 +314,15 @@ pub fn smooth(
         }
         out
     };
-    let optimal = match search(d, start, motion, 1.5, plan.len(), 4 * BUDGET) {
-        SearchOutcome::Found(p) => Some(p.len()),
+    let optimal = match search(d, start, motion, 1.5, plan.len(), 16 * BUDGET) {
+        SearchOutcome::Found(p) => Some(p),
         _ => None,
     };
+    let target = optimal.as_ref().map(|o| ratio * o.len() as f64);
     let mut plan = plan.to_vec();
     let mut i = plan.len().saturating_sub(2);
     loop {
-        if optimal.is_some_and(|o| plan.len() as f64 <= ratio * o as f64) {
+        if target.is_some_and(|t| plan.len() as f64 <= t) {
             break;
         }
         let s = states(&plan)[i];
@@ -336,7 +338,13 @@ pub fn smooth(
         }
         i -= 1;
     }
-    (plan, optimal)
+    // Where no shortcut got within the ratio, the A* plan itself.
+    if let Some(o) = &optimal
+        && target.is_some_and(|t| plan.len() as f64 > t)
+    {
+        plan = o.clone();
+    }
+    (plan, optimal.map(|o| o.len()))
 }
 
 #[cfg(test)]
@@ -348,10 +356,10 @@ mod tests {
     fn smoothing_shortens_keeps_parking_and_meets_its_ratio() {
         let quiet = ParkingParams {
             noise: 0.0,
-            ..ParkingParams::strict()
+            ..ParkingParams::default()
         };
         let d = ParkingDynamics::new(ParkingVariant::FullObs, &quiet).unwrap();
-        let start = [-0.3, -0.45, 0.02, 0.0];
+        let start = [0.6, -0.62, 0.02, 0.21];
         let raw_params = RrtParams {
             smooth_ratio: 0.0,
             ..RrtParams::default()
@@ -359,7 +367,7 @@ mod tests {
         let raw = plan(&d, start, &raw_params, &mut seed::rng(11)).unwrap();
         let (smooth_plan, optimal) = smooth(&d, start, &raw, 1.25, true);
         assert!(smooth_plan.len() <= raw.len());
-        let optimal = optimal.expect("the strict layout has a reverse park");
+        let optimal = optimal.expect("the calibrated layout has a reverse park");
         assert!(smooth_plan.len() as f64 <= 1.25 * optimal as f64);
         // The smoothed plan parks at its last step, backward, without a collision.
         let (mut s, mut last_motion) = (start, 0.0);

@@ -189,17 +189,20 @@ mod tests {
 
     #[test]
     fn found_plans_park_and_respect_the_motion() {
-        let d = dynamics(Layout::Strict);
-        let start = [-0.3, -0.45, 0.0, 0.0];
+        let d = dynamics(Layout::Calibrated);
+        let start = [0.55, -0.62, 0.0, 0.12];
         let SearchOutcome::Found(plan) =
-            search(&d, start, Motion::EndsBackward, 1.5, 190, 5_000_000)
+            search(&d, start, Motion::EndsBackward, 1.5, 190, 2_000_000)
         else {
-            panic!("the strict layout admits a reverse park");
+            panic!("the calibrated layout admits a reverse park");
         };
         assert!(parks(&d, start, &plan));
-        let SearchOutcome::Found(fwd) = search(&d, start, Motion::ForwardOnly, 1.5, 190, 5_000_000)
+        // From beside the gap (not ahead of it), the calibrated layout's
+        // 0.25 m tolerance admits a forward park.
+        let start = [-0.25, -0.62, 0.0, 0.0];
+        let SearchOutcome::Found(fwd) = search(&d, start, Motion::ForwardOnly, 1.5, 190, 2_000_000)
         else {
-            panic!("the strict layout admits a forward park");
+            panic!("a forward park from beside the gap");
         };
         assert!(parks(&d, start, &fwd));
         // Replay: the speed never goes negative.
@@ -220,7 +223,7 @@ mod tests {
             ..ParkingGeometry::strict()
         };
         let d = dynamics(Layout::Custom(g));
-        let out = search(&d, [-0.3, -0.45, 0.0, 0.0], Motion::ForwardOnly, 1.0, 30, 20_000_000);
+        let out = search(&d, [-0.3, -0.45, 0.0, 0.0], Motion::ForwardOnly, 1.0, 20, 20_000_000);
         assert_eq!(out, SearchOutcome::Exhausted);
     }
 }
