@@ -48,6 +48,11 @@ pub struct GridParams {
     pub seed: u64,
     /// Largest number of cells accepted.
     pub max_cells: usize,
+    /// The box the grid spans, one `(low, high)` per state dimension;
+    /// `None` (the default) = the model's whole state box. A smaller box puts
+    /// the cells where the demonstrations are; successors outside it fall in
+    /// the nearest boundary cell.
+    pub bounds: Option<Vec<(f64, f64)>>,
 }
 
 impl Default for GridParams {
@@ -58,6 +63,7 @@ impl Default for GridParams {
             samples_per_cell: 8,
             seed: 0,
             max_cells: 20_000,
+            bounds: None,
         }
     }
 }
@@ -106,6 +112,14 @@ impl GridParams {
             return Err(RewardError::param(
                 "grid.samples_per_cell",
                 "must be positive",
+            ));
+        }
+        if let Some(b) = &self.bounds
+            && b.iter().any(|&(lo, hi)| !(lo.is_finite() && hi.is_finite() && lo < hi))
+        {
+            return Err(RewardError::param(
+                "grid.bounds",
+                "every (low, high) must be finite with low < high",
             ));
         }
         if self.max_cells == 0 {
@@ -215,10 +229,10 @@ pub fn discretize(model: &dyn Model, params: &GridParams) -> Result<Discretized>
             "the model has no state dimension or no action".into(),
         ));
     }
-    let bounds = model.state_bounds();
+    let bounds = params.bounds.clone().unwrap_or_else(|| model.state_bounds());
     if bounds.len() != d {
         return Err(RewardError::Invalid(format!(
-            "the model reports {} state bounds for {d} state dimensions",
+            "{} state bounds (grid.bounds or the model's) for {d} state dimensions",
             bounds.len()
         )));
     }
