@@ -45,3 +45,8 @@ pub use policy::{CurvePoint, LearningCurve, Policy, TrainBudget, evaluate};
 pub use region::{EllipsoidRegion, TransitionRegion};
 pub use reward::{RewardSeq, Stage};
 pub use segmentation::Segmentation;
+
+/// The README's examples, compiled and run as doctests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

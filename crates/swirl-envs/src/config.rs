@@ -204,9 +204,9 @@ impl DomainConfig {
     /// The grid map of a grid domain (its `map` file, else the built-in one).
     pub fn grid_map(&self) -> Result<Option<GridMap>> {
         let (p, builtin, name) = match self {
-            DomainConfig::GridWorld(p) => (p, GRIDWORLD_MAP, "envs/maps/gridworld.txt"),
-            DomainConfig::GridWorld2(p) => (p, GRIDWORLD2_MAP, "envs/maps/gridworld2.txt"),
-            DomainConfig::TwoBridges(p) => (p, TWO_BRIDGES_MAP, "envs/maps/two-bridges.txt"),
+            DomainConfig::GridWorld(p) => (p, GRIDWORLD_MAP, "swirl-envs/maps/gridworld.txt"),
+            DomainConfig::GridWorld2(p) => (p, GRIDWORLD2_MAP, "swirl-envs/maps/gridworld2.txt"),
+            DomainConfig::TwoBridges(p) => (p, TWO_BRIDGES_MAP, "swirl-envs/maps/two-bridges.txt"),
             _ => return Ok(None),
         };
         Ok(Some(match &p.map {

@@ -1,6 +1,6 @@
 //! Grid worlds: the paper's GridWorld (Figure 1), GridWorld-2 and Two-Bridges.
 //!
-//! A map is a text file (see `envs/maps/`): one line per row, one character
+//! A map is a text file (the built-in ones are in the crate's `maps/`): one line per row, one character
 //! per cell — `.` empty, `#` wall, `S` start, `X` pit (terminal, reward
 //! `pit_reward`), `0`..`9` goals to visit in that order. Lines starting
 //! with `//` and blank lines are skipped.
@@ -31,11 +31,11 @@ use swirl_core::{Env, Model, StepOutcome, TabularMdp, seed};
 use crate::error::{EnvError, Result};
 
 /// The built-in map of the paper's GridWorld (Figure 1).
-pub const GRIDWORLD_MAP: &str = include_str!("../../../envs/maps/gridworld.txt");
+pub const GRIDWORLD_MAP: &str = include_str!("../maps/gridworld.txt");
 /// The built-in map of GridWorld-2.
-pub const GRIDWORLD2_MAP: &str = include_str!("../../../envs/maps/gridworld2.txt");
+pub const GRIDWORLD2_MAP: &str = include_str!("../maps/gridworld2.txt");
 /// The built-in map of Two-Bridges.
-pub const TWO_BRIDGES_MAP: &str = include_str!("../../../envs/maps/two-bridges.txt");
+pub const TWO_BRIDGES_MAP: &str = include_str!("../maps/two-bridges.txt");
 
 /// Action deltas `(drow, dcol)`: up, down, left, right.
 pub const ACTIONS: [(i32, i32); 4] = [(-1, 0), (1, 0), (0, -1), (0, 1)];

@@ -7,7 +7,7 @@
 //! dynamics as known — [`swirl_core::Model`]:
 //!
 //! - [`grid`]: GridWorld (the paper's Figure 1), GridWorld-2, Two-Bridges,
-//!   maps as text files in `envs/maps/`; exact tabular model.
+//!   maps as text files in the crate's `maps/` (built in); exact tabular model.
 //! - [`parking`]: Parallel Parking (PP-FO, PP-PO, transfer) on noisy
 //!   bicycle dynamics, with the kinodynamic RRT demonstrator in [`rrt`].
 //! - [`acrobot`]: Gymnasium's Acrobot-v1 (bit-for-bit in spirit: same
@@ -48,3 +48,8 @@ pub mod acrobot;
 pub use acrobot::{Acrobot, AcrobotModel, AcrobotParams};
 pub mod cutting;
 pub use cutting::{CutLine, Cutting, CuttingErrors, CuttingParams, cutting_errors};
+
+/// The README's examples, compiled and run as doctests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

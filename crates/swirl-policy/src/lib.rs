@@ -54,3 +54,8 @@ pub use qlearn::{
 pub use svm::{
     Kernel, Multiclass, SvmFit, SvmLearner, SvmModel, SvmParams, SvmPolicy, eval_steps, fit_svm,
 };
+
+/// The README's examples, compiled and run as doctests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

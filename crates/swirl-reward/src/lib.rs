@@ -60,3 +60,8 @@ pub use maxent::{
 };
 pub use quadratic::{QuadraticLearner, QuadraticParams, quadratic_reward};
 pub use rewards::{FitSummary, LearnedRewards, LearnedRewardsRecord, LocalReward, SegmentReward};
+
+/// The README's examples, compiled and run as doctests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

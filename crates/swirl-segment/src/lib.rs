@@ -52,3 +52,8 @@ mod tsc;
 pub use error::SegmentError;
 pub use params::{Dof, Kernel, Representation, SegmentParams, TimeSplit, WindowAnchor};
 pub use tsc::{DroppedColumn, TscSegmenter};
+
+/// The README's examples, compiled and run as doctests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
