@@ -1,33 +1,54 @@
 //! `swirl train`: Phase III, learn a policy on a domain.
 //!
 //! Methods: `swirl` (Q-learning on the augmented state with the learned
-//! rewards of `--rewards`), `q` (plain Q-learning on the true reward) and
-//! `svm` (the supervised baseline fitted to the `--demos` pairs). Writes
-//! `DIR/policy.json` (or `.ron`), `DIR/curve.csv`
-//! (`step,mean_return,success_rate`) and `DIR/summary.json`, each atomically.
+//! rewards of `--rewards`; without `--rewards`, Phases I and II run first on
+//! `--demos`), `q` (plain Q-learning on the true reward) and `svm` (the
+//! supervised baseline fitted to the `--demos` pairs). Every phase takes
+//! the settings of `--preset` (default: the domain's experiment file, see
+//! [`crate::preset`]). Writes `DIR/policy.json` (or `.ron`), `DIR/curve.csv`
+//! (`step,mean_return,success_rate`) and `DIR/summary.json`, each
+//! atomically, and, when Phases I and II ran, `DIR/segmentation.json` and
+//! `DIR/rewards.json`.
 use std::path::PathBuf;
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 use swirl_core::io::{Format, atomic_write, read_demos, read_value, write_value};
-use swirl_core::{LearningCurve, PolicyTask, RewardSeq, TrainBudget, as_dyn};
+use swirl_core::{
+    Demonstration, LearningCurve, PolicyTask, RewardSeq, Segmenter, TrainBudget, Trajectory, as_dyn,
+};
 use swirl_envs::DomainConfig;
 use swirl_policy::{QLearner, QModel, QParams, SvmLearner, SvmParams, SvmPolicy};
-use swirl_reward::LearnedRewards;
+use swirl_reward::{LearnedRewards, MaxEntLearner, QuadraticLearner};
+use swirl_segment::TscSegmenter;
 
 use crate::CliResult;
+use crate::preset::Preset;
 
 /// Arguments of `swirl train`.
 #[derive(clap::Args)]
 pub struct Args {
     /// The domain (see `swirl env list`).
     pub domain: String,
-    /// Demonstration files or directories (needed by `--method svm`).
+    /// Demonstration files or directories (needed by `--method svm`, and by
+    /// `--method swirl` without `--rewards`).
     #[arg(long, num_args = 1..)]
     pub demos: Vec<PathBuf>,
-    /// Learned rewards (`swirl reward` output; needed by `--method swirl`).
+    /// Learned rewards (`swirl reward` output). Without it, `--method swirl`
+    /// runs Phases I and II on `--demos` itself.
     #[arg(long, value_name = "FILE")]
     pub rewards: Option<PathBuf>,
+    /// Settings of every phase: an experiment name or file (its `segment`,
+    /// `maxent`, `quadratic`, `q` and `svm`), or `paper` (the paper's own:
+    /// library defaults, learned rewards replacing the true reward).
+    /// Default: the experiment named like the domain, else `paper`.
+    #[arg(long, value_name = "NAME|FILE|paper")]
+    pub preset: Option<String>,
+    /// Phase II when `--method swirl` runs it: `maxent` (MaxEnt-IRL on the
+    /// domain's dynamics model) or `quadratic` (model-free). Default:
+    /// `maxent` when the domain has a model.
+    #[arg(long, value_name = "maxent|quadratic")]
+    pub reward_learner: Option<String>,
     /// `swirl` (augmented Q-learning on the learned rewards), `q` (plain
     /// Q-learning on the true reward) or `svm` (supervised baseline).
     #[arg(long, default_value = "swirl", value_name = "swirl|q|svm")]
@@ -45,8 +66,7 @@ pub struct Args {
     #[arg(long, default_value_t = 10)]
     pub eval_episodes: usize,
     /// Learner parameters (JSON or RON): `QParams` for swirl/q, `SvmParams`
-    /// for svm. Unknown fields are rejected. Default: the authors' grid
-    /// settings on grid domains, their car settings elsewhere.
+    /// for svm. Unknown fields are rejected. Default: the preset's.
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
     /// Override a domain parameter, `KEY=VALUE` (repeatable).
@@ -117,15 +137,33 @@ pub fn run(args: Args) -> CliResult {
         read_demos(&args.demos)?
     };
     let demo_refs = as_dyn(&demos);
+    if !matches!(args.method.as_str(), "swirl" | "q" | "svm") {
+        return Err(format!("--method must be swirl, q or svm, not `{}`", args.method).into());
+    }
+    if args.reward_learner.is_some() && (args.method != "swirl" || args.rewards.is_some()) {
+        return Err(
+            "--reward-learner applies only to --method swirl without --rewards (when Phase II runs here)"
+                .into(),
+        );
+    }
+    let preset = Preset::choose(args.preset.as_deref(), &args.domain)?;
 
     let (policy, curve): (PolicyFile, LearningCurve) = match args.method.as_str() {
         "swirl" | "q" => {
+            let mut train_demos = demos.clone();
             let rewards: Option<Arc<dyn RewardSeq>> = if args.method == "swirl" {
-                let path = args.rewards.as_ref().ok_or(
-                    "--method swirl needs --rewards FILE (the output of `swirl reward`); use --method q for plain Q-learning",
-                )?;
-                let r = LearnedRewards::read(path)?;
-                Some(Arc::new(r))
+                match &args.rewards {
+                    Some(path) => Some(Arc::new(LearnedRewards::read(path)?)),
+                    None => {
+                        if demos.is_empty() {
+                            return Err("--method swirl needs --demos DIR (Phases I and II run on them) or --rewards FILE (the output of `swirl reward`); use --method q for plain Q-learning".into());
+                        }
+                        let (d, r) =
+                            phases_one_two(&args, &config, &preset, &demos, &env.obs_names())?;
+                        train_demos = d;
+                        Some(Arc::new(r))
+                    }
+                }
             } else {
                 if args.rewards.is_some() {
                     return Err("--method q learns on the true reward; drop --rewards or use --method swirl".into());
@@ -134,11 +172,11 @@ pub fn run(args: Args) -> CliResult {
             };
             let params: QParams = match &args.params {
                 Some(p) => read_value(p)?,
-                None if env.n_discrete_states().is_some() => QParams::grid(),
-                None => QParams::car(),
+                None => preset.q_params(env.n_discrete_states().is_some()),
             };
+            let train_refs = as_dyn(&train_demos);
             let task = PolicyTask {
-                demos: &demo_refs,
+                demos: &train_refs,
                 rewards,
                 budget,
                 seed: args.seed,
@@ -152,7 +190,7 @@ pub fn run(args: Args) -> CliResult {
             }
             let params: SvmParams = match &args.params {
                 Some(p) => read_value(p)?,
-                None => SvmParams::default(),
+                None => preset.svm.clone(),
             };
             let task = PolicyTask {
                 demos: &demo_refs,
@@ -163,7 +201,7 @@ pub fn run(args: Args) -> CliResult {
             let (fit, curve) = SvmLearner::new(params).learn_svm(env.as_mut(), &task)?;
             (PolicyFile::Svm(fit.policy), curve)
         }
-        other => return Err(format!("--method must be swirl, q or svm, not `{other}`").into()),
+        other => unreachable!("method `{other}` checked above"),
     };
 
     let ext = if format == Format::Ron { "ron" } else { "json" };
@@ -199,4 +237,65 @@ pub fn run(args: Args) -> CliResult {
         args.out.display()
     );
     Ok(())
+}
+
+/// Phases I and II on `demos` with the preset's settings: the segmentation
+/// (on the demonstrations' own columns) and the rewards (on the columns the
+/// environment observes, `obs`). Writes `segmentation.json` and
+/// `rewards.json` into the output directory. Returns the demonstrations
+/// projected onto `obs` and the rewards.
+fn phases_one_two(
+    args: &Args,
+    config: &DomainConfig,
+    preset: &Preset,
+    demos: &[Trajectory],
+    obs: &[String],
+) -> Result<(Vec<Trajectory>, LearnedRewards), Box<dyn std::error::Error>> {
+    let seg = TscSegmenter::new(preset.segment.clone())?.segment(&as_dyn(demos))?;
+    let (demos, seg) = match crate::experiment::engine::projection(demos[0].column_names(), obs)? {
+        None => (demos.to_vec(), seg),
+        Some(idx) => (
+            demos
+                .iter()
+                .map(|d| d.select_columns(&idx))
+                .collect::<swirl_core::Result<Vec<_>>>()?,
+            seg.marginal(&idx)?,
+        ),
+    };
+    let dd: Vec<&dyn Demonstration> = as_dyn(&demos);
+    let model = config.build_model()?;
+    let learner = match args.reward_learner.as_deref() {
+        Some("maxent") => "maxent",
+        Some("quadratic") => "quadratic",
+        None if model.is_some() => "maxent",
+        None => "quadratic",
+        Some(s) => {
+            return Err(format!("--reward-learner must be maxent or quadratic, not `{s}`").into());
+        }
+    };
+    let rewards = if learner == "maxent" {
+        let model = model.ok_or_else(|| {
+            format!(
+                "domain `{}` has no dynamics model for MaxEnt-IRL; use --reward-learner quadratic",
+                args.domain
+            )
+        })?;
+        MaxEntLearner::new(preset.maxent.clone())?.learn_rewards(&dd, &seg, Some(&*model))?
+    } else {
+        QuadraticLearner::new(preset.quadratic)?.learn_rewards(&dd, &seg)?
+    };
+    write_value(
+        &args.out.join("segmentation.json"),
+        &seg,
+        Some(Format::Json),
+    )?;
+    rewards.write(&args.out.join("rewards.json"), Some(Format::Json))?;
+    println!(
+        "Phase I: {} regions from {} demonstrations; Phase II: {} local rewards ({learner}); settings of {}",
+        seg.len(),
+        demos.len(),
+        rewards.len(),
+        preset.source
+    );
+    Ok((demos, rewards))
 }

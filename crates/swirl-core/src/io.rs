@@ -274,17 +274,47 @@ pub fn read_demo(path: &Path) -> Result<Trajectory> {
         )
     })?;
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_demo(&text, format, &src)
+}
+
+/// Parse one demonstration from its text (`source` names it in errors and
+/// becomes its [`Demonstration::source`]).
+pub fn parse_demo(text: &str, format: Format, source: &str) -> Result<Trajectory> {
     if text.trim().is_empty() {
-        return Err(Error::input(&src, "empty file"));
+        return Err(Error::input(source, "empty file"));
     }
     let t: Trajectory = match format {
-        Format::Csv => return parse_csv_demo(&text, &src),
-        f => from_str(&text, f, &src)?,
+        Format::Csv => return parse_csv_demo(text, source),
+        f => from_str(text, f, source)?,
     };
     if t.is_empty() {
-        return Err(Error::input(&src, "no states"));
+        return Err(Error::input(source, "no states"));
     }
-    Ok(t.with_source(src))
+    Ok(t.with_source(source))
+}
+
+/// Check that demonstrations share their columns (the first one's); the
+/// error names the first that differs.
+pub fn check_same_columns(demos: &[Trajectory]) -> Result<()> {
+    for i in 1..demos.len() {
+        same_columns(&demos[0], &demos[i])?;
+    }
+    Ok(())
+}
+
+fn same_columns(first: &Trajectory, d: &Trajectory) -> Result<()> {
+    if first.column_names() == d.column_names() {
+        return Ok(());
+    }
+    Err(Error::input(
+        d.source(),
+        format!(
+            "columns [{}] differ from [{}] of {}",
+            d.column_names().join(","),
+            first.column_names().join(","),
+            first.source()
+        ),
+    ))
 }
 
 /// Write one demonstration (format by extension), atomically.
@@ -339,18 +369,8 @@ pub fn read_demos(paths: &[PathBuf]) -> Result<Vec<Trajectory>> {
     let mut demos: Vec<Trajectory> = Vec::with_capacity(files.len());
     for f in &files {
         let d = read_demo(f)?;
-        if let Some(first) = demos.first()
-            && first.column_names() != d.column_names()
-        {
-            return Err(Error::input(
-                f.display().to_string(),
-                format!(
-                    "columns [{}] differ from [{}] of {}",
-                    d.column_names().join(","),
-                    first.column_names().join(","),
-                    first.source()
-                ),
-            ));
+        if let Some(first) = demos.first() {
+            same_columns(first, &d)?;
         }
         demos.push(d);
     }

@@ -207,7 +207,7 @@ pub struct Outcome {
 
 /// Project demonstrations onto `columns` (by name). Returns `None` when they
 /// already have exactly these columns.
-fn projection(demo_cols: &[String], target: &[String]) -> Result<Option<Vec<usize>>> {
+pub fn projection(demo_cols: &[String], target: &[String]) -> Result<Option<Vec<usize>>> {
     if demo_cols == target {
         return Ok(None);
     }
@@ -228,8 +228,17 @@ fn projection(demo_cols: &[String], target: &[String]) -> Result<Option<Vec<usiz
 /// Run every unit of `plan` that has no valid unit file in `out/units/`,
 /// in parallel, and return all units' results read back from disk.
 pub fn run_units(lab: &dyn Lab, plan: &Plan, out: &Path) -> Result<Outcome> {
-    budget_check(plan)?;
-    remove_stale_temporaries(&out.join("units"));
+    let (phase_one, computed) = compute_missing(lab, plan, out, &unit_keys(plan), true)?;
+    let units = read_units(plan, out)?;
+    Ok(Outcome {
+        units,
+        phase_one,
+        computed,
+    })
+}
+
+/// Every unit of `plan`, in output order (point, method, seed).
+pub fn unit_keys(plan: &Plan) -> Vec<UnitKey> {
     let mut keys = Vec::new();
     for point in 0..plan.points.len() {
         for method in 0..plan.methods.len() {
@@ -241,6 +250,70 @@ pub fn run_units(lab: &dyn Lab, plan: &Plan, out: &Path) -> Result<Outcome> {
                 });
             }
         }
+    }
+    keys
+}
+
+/// The units of shard `index` (0-based) of `count`: every `count`-th unit
+/// of [`unit_keys`], starting at the `index`-th, so every shard gets a
+/// share of every method.
+pub fn shard_keys(plan: &Plan, index: usize, count: usize) -> Vec<UnitKey> {
+    unit_keys(plan)
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| count > 0 && i % count == index)
+        .map(|(_, k)| k)
+        .collect()
+}
+
+/// Compute the units of `keys` that have no valid unit file (one shard of a
+/// run). Other shards may be writing into the same directory, so their
+/// temporary files are left alone. Returns the Phase I results computed and
+/// the number of units computed.
+pub fn run_some(
+    lab: &dyn Lab,
+    plan: &Plan,
+    out: &Path,
+    keys: &[UnitKey],
+) -> Result<(Vec<PhaseOne>, usize)> {
+    compute_missing(lab, plan, out, keys, false)
+}
+
+/// Every unit's result read back from `out/units/`, in output order; an
+/// error names how many are missing and the first missing file.
+pub fn read_units(plan: &Plan, out: &Path) -> Result<Vec<UnitResult>> {
+    let keys = unit_keys(plan);
+    let mut units = Vec::with_capacity(keys.len());
+    let mut missing: Vec<PathBuf> = vec![];
+    for k in &keys {
+        let path = unit_path(out, plan, k);
+        match read_unit(&path, plan, k) {
+            Some(u) => units.push(u),
+            None => missing.push(path),
+        }
+    }
+    if let Some(first) = missing.first() {
+        return Err(Error::Invalid(format!(
+            "{}: {} of {} units have no valid unit file (first: {}); run the missing units (or shards) first",
+            plan.name,
+            missing.len(),
+            keys.len(),
+            first.display()
+        )));
+    }
+    Ok(units)
+}
+
+fn compute_missing(
+    lab: &dyn Lab,
+    plan: &Plan,
+    out: &Path,
+    keys: &[UnitKey],
+    clean_temporaries: bool,
+) -> Result<(Vec<PhaseOne>, usize)> {
+    budget_check(plan)?;
+    if clean_temporaries {
+        remove_stale_temporaries(&out.join("units"));
     }
     let pending: Vec<UnitKey> = keys
         .iter()
@@ -256,21 +329,7 @@ pub fn run_units(lab: &dyn Lab, plan: &Plan, out: &Path) -> Result<Outcome> {
     } else {
         pool.install(|| compute(lab, plan, out, &pending))?
     };
-    let mut units = Vec::with_capacity(keys.len());
-    for k in &keys {
-        let path = unit_path(out, plan, k);
-        units.push(read_unit(&path, plan, k).ok_or_else(|| {
-            Error::Invalid(format!(
-                "{}: unit file missing after the run",
-                path.display()
-            ))
-        })?);
-    }
-    Ok(Outcome {
-        units,
-        phase_one,
-        computed: pending.len(),
-    })
+    Ok((phase_one, pending.len()))
 }
 
 /// A run killed while writing a unit leaves `.<name>.tmp<pid>`; such a file

@@ -1,7 +1,7 @@
 //! The shipped [`Lab`]: the paper's domains (swirl-envs) and methods
 //! (swirl-segment, swirl-reward, swirl-policy) as an experiment file names them.
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use swirl_core::{
@@ -14,7 +14,7 @@ use swirl_reward::{MaxEntLearner, QuadraticLearner};
 use swirl_segment::TscSegmenter;
 
 use super::engine::{Lab, Pipeline, Point};
-use super::spec::{Demonstrations, ExperimentFile, Method};
+use super::spec::{Base, Demonstrations, Experiment, ExperimentFile, Method};
 
 /// Name of the sweep parameter that varies the number of demonstrations.
 pub const DEMO_SWEEP: &str = "demonstrations";
@@ -22,8 +22,10 @@ pub const DEMO_SWEEP: &str = "demonstrations";
 /// The paper's lab for one experiment file.
 pub struct PaperLab {
     file: ExperimentFile,
-    /// Directory relative paths of the file are resolved against.
-    base: PathBuf,
+    /// Where relative paths of the file resolve.
+    base: Base,
+    /// The file as errors name it.
+    src: String,
     /// Per sweep point, the policy domain.
     domains: Vec<DomainConfig>,
     /// Per demonstration set, how many demonstrations it uses.
@@ -52,13 +54,18 @@ fn value_text(v: f64) -> String {
 }
 
 impl PaperLab {
-    /// The lab of `file` (read from `path`).
-    pub fn new(file: ExperimentFile, path: &Path) -> Result<PaperLab> {
-        let src = path.display().to_string();
-        let base = path
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_else(|| PathBuf::from("."));
+    /// The lab of a loaded experiment.
+    pub fn of(exp: &Experiment) -> Result<PaperLab> {
+        PaperLab::with_base(
+            exp.file.clone(),
+            &exp.path.display().to_string(),
+            exp.base.clone(),
+        )
+    }
+
+    /// The lab of `file`, named `src` in errors, its relative paths resolving against `base`.
+    pub fn with_base(file: ExperimentFile, src: &str, base: Base) -> Result<PaperLab> {
+        let src = src.to_string();
         let max_count = match &file.demonstrations {
             Demonstrations::Fixture { count, .. } => *count,
             Demonstrations::Generate { count, .. } | Demonstrations::Rollout { count, .. } => {
@@ -124,6 +131,7 @@ impl PaperLab {
         Ok(PaperLab {
             file,
             base,
+            src,
             domains,
             set_counts,
             points,
@@ -199,12 +207,32 @@ impl PaperLab {
     fn load_demos(&self) -> Result<Vec<Trajectory>> {
         match &self.file.demonstrations {
             Demonstrations::Fixture { dir, count } => {
-                let p = self.base.join(dir);
-                let mut d = io::read_demos(std::slice::from_ref(&p))?;
+                let (mut d, shown) = match &self.base {
+                    Base::Dir(base) => {
+                        let p = base.join(dir);
+                        (
+                            io::read_demos(std::slice::from_ref(&p))?,
+                            p.display().to_string(),
+                        )
+                    }
+                    Base::BuiltIn(base) => {
+                        let not_built_in = || {
+                            Error::input(
+                                &self.src,
+                                format!(
+                                    "`demonstrations.dir` \"{dir}\" is not built into this binary"
+                                ),
+                            )
+                        };
+                        let v = super::shipped::join(base, dir).ok_or_else(not_built_in)?;
+                        let d = super::shipped::demos(&v).ok_or_else(not_built_in)??;
+                        (d, format!("built-in {v}"))
+                    }
+                };
                 if let Some(n) = count {
                     if d.len() < *n {
                         return Err(Error::input(
-                            p.display().to_string(),
+                            shown,
                             format!("holds {} demonstrations, {n} wanted", d.len()),
                         ));
                     }

@@ -1,5 +1,6 @@
 //! `swirl experiment`: run an experiment of the paper (an `envs/NAME.ron`
-//! file) or `table1` (the six domains of Table 1).
+//! file, built into the binary or found on the search path, see
+//! [`resolve`]), any experiment file, or `table1` (the six domains of Table 1).
 //!
 //! Layout: [`spec`] parses and checks experiment files, [`engine`] runs the
 //! units of work (point, method, seed) in parallel and resumably against a
@@ -15,6 +16,7 @@ pub mod engine;
 pub mod lab;
 pub mod plot;
 pub mod report;
+pub mod shipped;
 pub mod spec;
 #[cfg(test)]
 mod tests;
@@ -26,8 +28,10 @@ use spec::{Experiment, Method, Overrides};
 /// Arguments of `swirl experiment`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// An experiment name (`envs/NAME.ron`), a path to a `.ron` experiment
-    /// file, or `table1` (GridWorld, GridWorld-2, Two-Bridges, PP-FO, PP-PO, Acrobot).
+    /// An experiment file (any path; its relative paths resolve against its
+    /// directory), an experiment NAME (`NAME.ron` in `$SWIRL_EXPERIMENTS`,
+    /// then `./envs`, then the built-in `envs/NAME.ron`), or `table1`
+    /// (GridWorld, GridWorld-2, Two-Bridges, PP-FO, PP-PO, Acrobot).
     pub experiment: String,
     /// Seeds per method (default: the file's, at least 10 in the shipped files).
     #[arg(long)]
@@ -52,37 +56,76 @@ pub struct Args {
     /// Check the experiment file and print its units without running them.
     #[arg(long)]
     pub dry_run: bool,
+    /// Compute only shard I of N (1 ≤ I ≤ N) of the units into `--out`, and
+    /// write no curves, summary, table or plots (`--merge` does, once every
+    /// shard has finished). Shards may run at once on machines sharing the
+    /// output directory.
+    #[arg(long, value_name = "I/N", conflicts_with_all = ["merge", "dry_run"])]
+    pub shard: Option<String>,
+    /// Compute nothing: assemble curves, summary, table and plots from the
+    /// unit files of `--out` (every unit must be there, e.g. from `--shard`
+    /// runs).
+    #[arg(long, conflicts_with = "dry_run")]
+    pub merge: bool,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
 }
 
-/// The workspace this binary was built from (fallback for `envs/NAME.ron`).
-fn workspace_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+/// The environment variable holding extra directories of experiment files
+/// (separated like `PATH`), searched first.
+pub const SEARCH_VAR: &str = "SWIRL_EXPERIMENTS";
+
+/// Where an experiment file was found.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    /// A file on disk.
+    File(PathBuf),
+    /// The built-in `envs/NAME.ron`.
+    BuiltIn(String),
 }
 
-/// `NAME` → `envs/NAME.ron` (current directory first, then the workspace);
-/// anything that looks like a path is taken as it is.
-pub fn resolve(name: &str) -> Result<PathBuf, Error> {
+/// The directories searched for `NAME.ron`, in order: every directory of
+/// `$SWIRL_EXPERIMENTS`, then `./envs`.
+fn search_dirs() -> Vec<PathBuf> {
+    let mut dirs: Vec<PathBuf> = std::env::var_os(SEARCH_VAR)
+        .map(|v| std::env::split_paths(&v).collect())
+        .unwrap_or_default();
+    dirs.retain(|d| !d.as_os_str().is_empty());
+    dirs.push(PathBuf::from("envs"));
+    dirs
+}
+
+/// Find the experiment the user named: an existing file is taken as it is
+/// (whatever its name); anything else that looks like a path is an error;
+/// a bare `NAME` is `NAME.ron` in the first search directory holding it
+/// (`$SWIRL_EXPERIMENTS`, then `./envs`), else the built-in `envs/NAME.ron`.
+pub fn resolve(name: &str) -> Result<Source, Error> {
     let p = Path::new(name);
+    if p.is_file() {
+        return Ok(Source::File(p.to_path_buf()));
+    }
     if name.ends_with(".ron") || name.contains('/') || name.contains(std::path::MAIN_SEPARATOR) {
-        if p.is_file() {
-            return Ok(p.to_path_buf());
+        let why = if p.is_dir() {
+            "is a directory, not an experiment file"
+        } else {
+            "no such experiment file"
+        };
+        return Err(Error::input(name, why));
+    }
+    let dirs = search_dirs();
+    for d in &dirs {
+        let f = d.join(format!("{name}.ron"));
+        if f.is_file() {
+            return Ok(Source::File(f));
         }
-        return Err(Error::input(name, "no such experiment file"));
     }
-    let rel = Path::new("envs").join(format!("{name}.ron"));
-    if rel.is_file() {
-        return Ok(rel);
+    if shipped::experiment(name).is_some() {
+        return Ok(Source::BuiltIn(name.to_string()));
     }
-    let ws = workspace_dir().join(&rel);
-    if ws.is_file() {
-        return Ok(ws);
-    }
-    let mut known: Vec<String> = ["envs".into(), workspace_dir().join("envs")]
+    let mut known: Vec<String> = dirs
         .iter()
-        .filter_map(|d: &PathBuf| std::fs::read_dir(d).ok())
+        .filter_map(|d| std::fs::read_dir(d).ok())
         .flatten()
         .filter_map(|e| {
             let p = e.ok()?.path();
@@ -91,13 +134,22 @@ pub fn resolve(name: &str) -> Result<PathBuf, Error> {
             }
             Some(p.file_stem()?.to_string_lossy().into_owned())
         })
+        .chain(shipped::experiment_names())
         .collect();
     known.sort();
     known.dedup();
     Err(Error::Invalid(format!(
-        "unknown experiment `{name}`: expected one of table1, {} or a path to a .ron file",
+        "unknown experiment `{name}`: expected one of table1, {} or a path to an experiment file",
         known.join(", ")
     )))
+}
+
+/// Load the experiment the user named (see [`resolve`]).
+pub fn load(name: &str, overrides: &Overrides) -> Result<Experiment, Error> {
+    match resolve(name)? {
+        Source::File(p) => spec::load(&p, overrides),
+        Source::BuiltIn(n) => spec::load_builtin(&n, overrides),
+    }
 }
 
 fn overrides(args: &Args) -> Overrides {
@@ -107,6 +159,17 @@ fn overrides(args: &Args) -> Overrides {
         base_seed: args.seed,
         quick: args.quick,
     }
+}
+
+/// Command-line values no experiment accepts, named as the user typed them.
+fn check_overrides(args: &Args) -> CliResult {
+    if args.seeds == Some(0) {
+        return Err("--seeds must be at least 1".into());
+    }
+    if args.steps == Some(0) {
+        return Err("--steps must be at least 1".into());
+    }
+    Ok(())
 }
 
 fn threads(args: &Args) -> usize {
@@ -120,13 +183,18 @@ pub fn run(args: Args) -> CliResult {
     if args.threads == Some(0) {
         return Err("--threads must be at least 1".into());
     }
+    check_overrides(&args)?;
     if args.experiment == "table1" {
+        if args.shard.is_some() || args.merge {
+            return Err(
+                "--shard and --merge take one experiment, not table1 (run them per domain)".into(),
+            );
+        }
         return table1(&args);
     }
-    let path = resolve(&args.experiment)?;
-    let exp = spec::load(&path, &overrides(&args))?;
+    let exp = load(&args.experiment, &overrides(&args))?;
     if args.dry_run {
-        let lab = lab::PaperLab::new(exp.file.clone(), &exp.path)?;
+        let lab = lab::PaperLab::of(&exp)?;
         let f = &exp.file;
         println!(
             "{}: {} point(s) x {} method(s) x {} seed(s) = {} units of {} steps",
@@ -143,7 +211,23 @@ pub fn run(args: Args) -> CliResult {
         .out
         .clone()
         .unwrap_or_else(|| default_out(&exp.name, args.quick));
-    let done = run_experiment(&exp, &out, threads(&args), !args.quiet)?;
+    if let Some(text) = &args.shard {
+        let (index, count) = parse_shard(text)?;
+        let (share, computed) = run_shard(&exp, &out, index, count, threads(&args), !args.quiet)?;
+        if !args.quiet {
+            println!(
+                "shard {}/{count}: {share} units ({computed} computed now) -> {}; assemble with --merge",
+                index + 1,
+                out.display()
+            );
+        }
+        return Ok(());
+    }
+    let done = if args.merge {
+        merge_experiment(&exp, &out, threads(&args))?
+    } else {
+        run_experiment(&exp, &out, threads(&args), !args.quiet)?
+    };
     if !args.quiet {
         print!(
             "{}",
@@ -178,16 +262,25 @@ pub struct Done {
     pub computed: usize,
 }
 
-/// Run one experiment into `out` (resuming finished units).
-pub fn run_experiment(
-    exp: &Experiment,
-    out: &Path,
-    threads: usize,
-    progress: bool,
-) -> Result<Done, Error> {
-    let lab = lab::PaperLab::new(exp.file.clone(), &exp.path)?.with_cache(out.join("demos.json"));
+/// `I/N` (1 ≤ I ≤ N) as a 0-based shard index and the shard count.
+pub fn parse_shard(text: &str) -> Result<(usize, usize), Error> {
+    let bad = || {
+        Error::Invalid(format!(
+            "--shard expects I/N with 1 ≤ I ≤ N (e.g. 2/8), got `{text}`"
+        ))
+    };
+    let (i, n) = text.split_once('/').ok_or_else(bad)?;
+    let i: usize = i.trim().parse().map_err(|_| bad())?;
+    let n: usize = n.trim().parse().map_err(|_| bad())?;
+    if i == 0 || i > n {
+        return Err(bad());
+    }
+    Ok((i - 1, n))
+}
+
+fn plan_of(exp: &Experiment, lab: &lab::PaperLab, threads: usize, progress: bool) -> Plan {
     let f = &exp.file;
-    let plan = Plan {
+    Plan {
         name: exp.name.clone(),
         methods: f.methods.iter().map(|m| m.name().to_string()).collect(),
         seeds: f.seeds,
@@ -197,28 +290,80 @@ pub fn run_experiment(
         fingerprint: engine::fingerprint(&f.fingerprint_text()),
         threads,
         progress,
-    };
-    let outcome = engine::run_units(&lab, &plan, out)?;
-    for p in outcome
-        .phase_one
-        .iter()
-        .filter(|p| p.segmenter_key != "none")
-    {
+    }
+}
+
+fn write_phase_one(phase_one: &[engine::PhaseOne], out: &Path) -> Result<(), Error> {
+    for p in phase_one.iter().filter(|p| p.segmenter_key != "none") {
         let file = out
             .join("phase1")
             .join(format!("set{}-{}.json", p.demo_set, p.segmenter_key));
         io::write_value(&file, &p.segmentation, None)?;
     }
+    Ok(())
+}
+
+/// Compute shard `index` (0-based) of `count` of an experiment's units into
+/// `out` (resuming finished ones). Returns the shard's number of units and
+/// how many were computed now.
+pub fn run_shard(
+    exp: &Experiment,
+    out: &Path,
+    index: usize,
+    count: usize,
+    threads: usize,
+    progress: bool,
+) -> Result<(usize, usize), Error> {
+    let lab = lab::PaperLab::of(exp)?.with_cache(out.join("demos.json"));
+    let plan = plan_of(exp, &lab, threads, progress);
+    let keys = engine::shard_keys(&plan, index, count);
+    let (phase_one, computed) = engine::run_some(&lab, &plan, out, &keys)?;
+    write_phase_one(&phase_one, out)?;
+    Ok((keys.len(), computed))
+}
+
+/// Assemble an experiment's outputs from the unit files in `out` (computing nothing).
+pub fn merge_experiment(exp: &Experiment, out: &Path, threads: usize) -> Result<Done, Error> {
+    let lab = lab::PaperLab::of(exp)?.with_cache(out.join("demos.json"));
+    let plan = plan_of(exp, &lab, threads, false);
+    let units = engine::read_units(&plan, out)?;
+    finish(exp, &lab, &plan, units, 0, out)
+}
+
+/// Run one experiment into `out` (resuming finished units).
+pub fn run_experiment(
+    exp: &Experiment,
+    out: &Path,
+    threads: usize,
+    progress: bool,
+) -> Result<Done, Error> {
+    let lab = lab::PaperLab::of(exp)?.with_cache(out.join("demos.json"));
+    let plan = plan_of(exp, &lab, threads, progress);
+    let outcome = engine::run_units(&lab, &plan, out)?;
+    write_phase_one(&outcome.phase_one, out)?;
+    finish(exp, &lab, &plan, outcome.units, outcome.computed, out)
+}
+
+/// Write the curves, summary, table and plots of finished units.
+fn finish(
+    exp: &Experiment,
+    lab: &lab::PaperLab,
+    plan: &Plan,
+    units: Vec<engine::UnitResult>,
+    computed: usize,
+    out: &Path,
+) -> Result<Done, Error> {
+    let f = &exp.file;
     let sweep = f.sweep.as_ref().map(|s| SweepLabel {
         param: s.param.clone(),
         label: s.label.clone().unwrap_or_else(|| s.param.clone()),
     });
-    let summary = report::write_outputs(&plan, &f.title, sweep.as_ref(), &outcome.units, out)?;
-    figure_two(&lab, exp, out);
+    let summary = report::write_outputs(plan, &f.title, sweep.as_ref(), &units, out)?;
+    figure_two(lab, exp, out);
     Ok(Done {
         summary,
-        units: outcome.units.len(),
-        computed: outcome.computed,
+        units: units.len(),
+        computed,
     })
 }
 
@@ -329,8 +474,7 @@ fn table1(args: &Args) -> CliResult {
     let root = args.out.clone().unwrap_or_else(|| PathBuf::from("results"));
     let mut summaries = vec![];
     for (name, _, _) in TABLE1 {
-        let path = resolve(name)?;
-        let exp = spec::load(&path, &overrides(args))?;
+        let exp = load(name, &overrides(args))?;
         let out = root.join(if args.quick {
             format!("{name}-quick")
         } else {

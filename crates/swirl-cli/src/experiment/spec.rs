@@ -285,13 +285,25 @@ pub struct Overrides {
     pub quick: bool,
 }
 
+/// Where the relative paths of an experiment file resolve.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Base {
+    /// A directory on disk (the file's own directory).
+    Dir(PathBuf),
+    /// A directory of the files built into the binary (`envs`).
+    BuiltIn(String),
+}
+
 /// A parsed, checked experiment with its overrides applied.
 #[derive(Clone, Debug)]
 pub struct Experiment {
     /// Name (file stem).
     pub name: String,
-    /// The file it came from.
+    /// The file it came from, as errors name it (for a built-in file,
+    /// `NAME (built-in envs/NAME.ron)`).
     pub path: PathBuf,
+    /// Where its relative paths resolve.
+    pub base: Base,
     /// The resolved contents.
     pub file: ExperimentFile,
 }
@@ -425,9 +437,49 @@ impl ExperimentFile {
 
 /// Parse and check an experiment file.
 pub fn load(path: &Path, overrides: &Overrides) -> Result<Experiment> {
-    let src = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let mut file: ExperimentFile = from_str(&text, Format::Ron, &src).map_err(|e| match e {
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "experiment".into());
+    let base = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    load_text(
+        &text,
+        &path.display().to_string(),
+        name,
+        Base::Dir(base),
+        overrides,
+    )
+}
+
+/// Parse and check the built-in experiment `name` (`envs/NAME.ron` built
+/// into the binary).
+pub fn load_builtin(name: &str, overrides: &Overrides) -> Result<Experiment> {
+    let text = super::shipped::experiment(name)
+        .ok_or_else(|| Error::Invalid(format!("no built-in experiment `{name}`")))?;
+    let label = format!("{name} (built-in envs/{name}.ron)");
+    load_text(
+        text,
+        &label,
+        name.to_string(),
+        Base::BuiltIn("envs".into()),
+        overrides,
+    )
+}
+
+/// Parse and check an experiment file's text; `src` names it in errors.
+pub fn load_text(
+    text: &str,
+    src: &str,
+    name: String,
+    base: Base,
+    overrides: &Overrides,
+) -> Result<Experiment> {
+    let mut file: ExperimentFile = from_str(text, Format::Ron, src).map_err(|e| match e {
         Error::Input {
             file,
             line,
@@ -439,16 +491,13 @@ pub fn load(path: &Path, overrides: &Overrides) -> Result<Experiment> {
         },
         e => e,
     })?;
-    file.validate(&src)?;
+    file.validate(src)?;
     file.apply(overrides);
-    file.validate(&src)?;
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "experiment".into());
+    file.validate(src)?;
     Ok(Experiment {
         name,
-        path: path.to_path_buf(),
+        path: PathBuf::from(src),
+        base,
         file,
     })
 }

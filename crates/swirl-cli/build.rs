@@ -1,0 +1,123 @@
+//! Embeds the shipped experiment files (`envs/*.ron` of the repository)
+//! and the demonstration fixtures they name into the `swirl` binary, so an
+//! installed binary runs `swirl experiment NAME` without the source tree.
+//!
+//! The files are taken from the repository this crate sits in
+//! (`crates/swirl-cli/../../envs`). A build outside the repository (for
+//! example from the published crate) embeds none; `swirl experiment` then
+//! finds experiment files on its search path only (docs/EXPERIMENTS.md).
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+fn main() {
+    let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("set by cargo"));
+    let out = PathBuf::from(std::env::var("OUT_DIR").expect("set by cargo")).join("shipped.rs");
+    let root = manifest.join("../..");
+    let in_repo = root
+        .join("crates/swirl-cli")
+        .canonicalize()
+        .ok()
+        .zip(manifest.canonicalize().ok())
+        .is_some_and(|(a, b)| a == b);
+    let envs = root.join("envs");
+    let mut files: Vec<(String, PathBuf)> = vec![];
+    if in_repo && envs.is_dir() {
+        println!("cargo::rerun-if-changed={}", envs.display());
+        let mut rons: Vec<PathBuf> = std::fs::read_dir(&envs)
+            .expect("envs/ is readable")
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "ron"))
+            .collect();
+        rons.sort();
+        let mut dirs: Vec<String> = vec![];
+        for p in &rons {
+            let text = std::fs::read_to_string(p).expect("experiment file is readable");
+            let name = p.file_name().unwrap().to_string_lossy();
+            files.push((format!("envs/{name}"), p.clone()));
+            for d in fixture_dirs(&text) {
+                if let Some(v) = virtual_join("envs", &d)
+                    && !dirs.contains(&v)
+                {
+                    dirs.push(v);
+                }
+            }
+        }
+        for v in dirs {
+            let dir = root.join(&v);
+            if !dir.is_dir() {
+                continue; // reported at run time, naming the experiment
+            }
+            println!("cargo::rerun-if-changed={}", dir.display());
+            let mut demo_files: Vec<PathBuf> = std::fs::read_dir(&dir)
+                .expect("fixture directory is readable")
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.is_file()
+                        && p.extension()
+                            .is_some_and(|x| x == "csv" || x == "json" || x == "ron")
+                })
+                .collect();
+            demo_files.sort();
+            for f in demo_files {
+                let name = f.file_name().unwrap().to_string_lossy().into_owned();
+                files.push((format!("{v}/{name}"), f));
+            }
+        }
+    }
+    let mut code = String::from(
+        "/// Built-in files: (virtual path, contents), sorted by path.\npub static FILES: &[(&str, &str)] = &[\n",
+    );
+    files.sort();
+    for (v, p) in &files {
+        let abs = p.canonicalize().expect("embedded file exists");
+        let _ = writeln!(
+            code,
+            "    ({v:?}, include_str!({:?})),",
+            abs.display().to_string()
+        );
+    }
+    code.push_str("];\n");
+    write_if_changed(&out, &code);
+}
+
+/// The `dir` of every `Fixture(...)` in an experiment file (outside `//` comments).
+fn fixture_dirs(text: &str) -> Vec<String> {
+    let mut dirs = vec![];
+    for line in text.lines() {
+        let code = line.split("//").next().unwrap_or("");
+        let Some(at) = code.find("Fixture") else {
+            continue;
+        };
+        let rest = &code[at..];
+        let Some(d) = rest.find("dir:") else { continue };
+        let rest = &rest[d + 4..];
+        let Some(q) = rest.find('"') else { continue };
+        let rest = &rest[q + 1..];
+        if let Some(end) = rest.find('"') {
+            dirs.push(rest[..end].to_string());
+        }
+    }
+    dirs
+}
+
+/// `base/rel` with `.` and `..` resolved, `None` if it leaves the root.
+fn virtual_join(base: &str, rel: &str) -> Option<String> {
+    let mut parts: Vec<&str> = base.split('/').filter(|s| !s.is_empty()).collect();
+    for c in rel.split('/') {
+        match c {
+            "" | "." => {}
+            ".." => {
+                parts.pop()?;
+            }
+            c => parts.push(c),
+        }
+    }
+    Some(parts.join("/"))
+}
+
+fn write_if_changed(path: &Path, text: &str) {
+    if std::fs::read_to_string(path).is_ok_and(|t| t == text) {
+        return;
+    }
+    std::fs::write(path, text).expect("OUT_DIR is writable");
+}
