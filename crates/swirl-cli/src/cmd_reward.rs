@@ -36,6 +36,10 @@ pub struct Args {
     /// `MaxEntParams` with it. Unknown fields are rejected.
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
+    /// Take the learner's parameters (`quadratic`, or `maxent` with
+    /// `--model`) from an experiment: a name (e.g. `gridworld`) or file.
+    #[arg(long, value_name = "NAME|FILE", conflicts_with = "params")]
+    pub preset: Option<String>,
     /// Seed of the discretization's sample points (MaxEnt-IRL on a continuous domain).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -76,9 +80,10 @@ pub fn run(args: Args) -> CliResult {
             if args.seed.is_some() {
                 return Err("--seed only applies with --model (MaxEnt-IRL)".into());
             }
-            let params: QuadraticParams = match &args.params {
-                Some(p) => read_value(p)?,
-                None => QuadraticParams::default(),
+            let params: QuadraticParams = match (&args.params, &args.preset) {
+                (Some(p), _) => read_value(p)?,
+                (None, Some(name)) => crate::preset::Preset::load(name)?.quadratic,
+                (None, None) => QuadraticParams::default(),
             };
             QuadraticLearner::new(params)?.learn_rewards(&dyn_demos, &segmentation)?
         }
@@ -93,9 +98,10 @@ pub fn run(args: Args) -> CliResult {
             let model: Box<dyn Model> = config
                 .build_model()?
                 .ok_or_else(|| format!("domain `{name}` has no dynamics model for MaxEnt-IRL"))?;
-            let mut params: MaxEntParams = match &args.params {
-                Some(p) => read_value(p)?,
-                None => MaxEntParams::default(),
+            let mut params: MaxEntParams = match (&args.params, &args.preset) {
+                (Some(p), _) => read_value(p)?,
+                (None, Some(name)) => crate::preset::Preset::load(name)?.maxent,
+                (None, None) => MaxEntParams::default(),
             };
             if let Some(s) = args.seed {
                 params.grid.seed = s;

@@ -28,8 +28,12 @@ pub struct Args {
     #[arg(long)]
     params: Option<PathBuf>,
     /// Start from the paper's plain pipeline instead of the default one.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["params", "preset"])]
     plain: bool,
+    /// Start from the Phase I settings (`segment`) of an experiment: a name
+    /// (e.g. `gridworld`) or file; flags override them.
+    #[arg(long, value_name = "NAME|FILE", conflicts_with = "params")]
+    preset: Option<String>,
     /// Window length w (states per window).
     #[arg(long)]
     window: Option<usize>,
@@ -93,7 +97,10 @@ fn params(a: &Args) -> Result<SegmentParams, Box<dyn std::error::Error>> {
     let mut p = match &a.params {
         Some(path) => io::read_value::<SegmentParams>(path)?,
         None if a.plain => SegmentParams::plain(),
-        None => SegmentParams::default(),
+        None => match &a.preset {
+            Some(name) => crate::preset::Preset::load(name)?.segment,
+            None => SegmentParams::default(),
+        },
     };
     if let Some(w) = a.window {
         p.window = w;

@@ -291,3 +291,154 @@ fn table1_quick_runs_end_to_end() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+fn ok_in(dir: &Path, args: &[&str]) -> Output {
+    let o = Command::new(BIN)
+        .args(args)
+        .current_dir(dir)
+        .env_remove("SWIRL_EXPERIMENTS")
+        .output()
+        .expect("the swirl binary runs");
+    assert!(
+        o.status.success(),
+        "swirl {args:?} in {} failed: {}",
+        dir.display(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+#[test]
+fn three_shards_then_merge_equal_one_run() {
+    let d = tmp("shards");
+    let (one, sharded) = (d.join("one"), d.join("sharded"));
+    let base = ["experiment", "gridworld", "--quick", "--quiet", "--out"];
+    let with = |out: &Path, extra: &[&str]| -> Vec<String> {
+        base.iter()
+            .map(|s| s.to_string())
+            .chain([out.to_str().unwrap().to_string()])
+            .chain(extra.iter().map(|s| s.to_string()))
+            .collect()
+    };
+    let run = |args: Vec<String>| ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    run(with(&one, &[]));
+    run(with(&sharded, &["--shard", "1/3"]));
+    // A merge before every shard has finished names what is missing.
+    let args = with(&sharded, &["--merge"]);
+    let o = swirl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!o.status.success());
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("units have no valid unit file"), "{err}");
+    assert!(!sharded.join("summary.json").exists());
+    run(with(&sharded, &["--shard", "2/3"]));
+    run(with(&sharded, &["--shard", "3/3"]));
+    let units = std::fs::read_dir(sharded.join("units")).unwrap().count();
+    assert_eq!(units, 10, "5 methods x 2 seeds");
+    run(with(&sharded, &["--merge"]));
+    for f in ["curves.csv", "summary.json"] {
+        assert_eq!(
+            read(&one.join(f)),
+            read(&sharded.join(f)),
+            "{f} differs between one run and 3 shards + merge"
+        );
+    }
+    for bad in ["0/3", "4/3", "x", "1/0"] {
+        let args = with(&sharded, &["--shard", bad]);
+        let o = swirl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(!o.status.success(), "{bad}");
+        assert!(
+            String::from_utf8(o.stderr)
+                .unwrap()
+                .contains("--shard expects I/N"),
+            "{bad}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn built_in_experiments_run_from_an_empty_directory() {
+    // The binary carries the shipped experiment files and their fixtures:
+    // nothing of the source tree is read at run time.
+    let d = tmp("empty-cwd");
+    let o = ok_in(&d, &["experiment", "gridworld", "--dry-run"]);
+    assert!(
+        String::from_utf8(o.stdout)
+            .unwrap()
+            .contains("x 10 seed(s)")
+    );
+    ok_in(
+        &d,
+        &[
+            "experiment",
+            "gridworld",
+            "--quick",
+            "--quiet",
+            "--out",
+            "X",
+        ],
+    );
+    assert!(d.join("X/summary.json").is_file() && d.join("X/curves.csv").is_file());
+    // Errors name what the user typed.
+    let o = Command::new(BIN)
+        .args(["experiment", "gridworld", "--seeds", "0"])
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(!o.status.success() && err.contains("--seeds"), "{err}");
+    assert!(!err.contains("crates/swirl-cli"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn any_experiment_file_resolves_its_paths_against_its_directory() {
+    let d = tmp("any-file");
+    let exp = d.join("mine");
+    std::fs::create_dir_all(&exp).unwrap();
+    ok(&[
+        "env",
+        "demos",
+        "gridworld",
+        "-n",
+        "3",
+        "--seed",
+        "1",
+        "--out",
+        exp.join("demos").to_str().unwrap(),
+    ]);
+    let text = r#"(
+    title: "mine",
+    domain: GridWorld(()),
+    demonstrations: Fixture(dir: "demos"),
+    methods: ["q-learning", "svm"],
+    budget: (steps: 1000, eval_points: 2, eval_episodes: 2),
+    seeds: 1,
+)"#;
+    // Any file name, not only NAME.ron.
+    std::fs::write(exp.join("mine.experiment"), text).unwrap();
+    let elsewhere = d.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    ok_in(
+        &elsewhere,
+        &[
+            "experiment",
+            "../mine/mine.experiment",
+            "--quiet",
+            "--out",
+            "R",
+        ],
+    );
+    assert!(elsewhere.join("R/summary.json").is_file());
+    // $SWIRL_EXPERIMENTS is searched for NAME.ron before the built-in files.
+    std::fs::write(exp.join("gridworld.ron"), text).unwrap();
+    let o = Command::new(BIN)
+        .args(["experiment", "gridworld", "--dry-run"])
+        .current_dir(&elsewhere)
+        .env("SWIRL_EXPERIMENTS", &exp)
+        .output()
+        .unwrap();
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(out.contains("2 method(s) x 1 seed(s)"), "{out}");
+    let _ = std::fs::remove_dir_all(&d);
+}

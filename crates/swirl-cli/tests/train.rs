@@ -232,3 +232,70 @@ fn bad_invocations_fail_with_one_line() {
     assert!(!ok);
     assert!(stderr.contains("no action"), "{stderr}");
 }
+
+#[test]
+fn swirl_without_rewards_runs_phases_one_and_two_with_the_preset() {
+    let dir = tmp("onestep");
+    let demos = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/demos/gridworld");
+    for (extra, learner) in [
+        (vec![], "maxent"),
+        (vec!["--reward-learner", "quadratic"], "quadratic"),
+        (vec!["--preset", "paper"], "maxent"),
+    ] {
+        let out = dir.join(learner).join(extra.len().to_string());
+        let mut a = vec![
+            "train",
+            "gridworld",
+            "--demos",
+            p(&demos),
+            "--method",
+            "swirl",
+            "--steps",
+            "2000",
+            "--out",
+            p(&out),
+        ];
+        a.extend(extra.iter().copied());
+        let (ok, stdout, stderr) = swirl(&a);
+        assert!(ok, "{a:?}: {stderr}");
+        // The default preset is the domain's experiment file.
+        let source = if extra.contains(&"paper") {
+            "settings of paper"
+        } else {
+            "settings of gridworld"
+        };
+        assert!(stdout.contains(source), "{stdout}");
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("rewards.json")).unwrap())
+                .unwrap();
+        assert_eq!(r["method"], learner, "{a:?}");
+        assert!(out.join("segmentation.json").is_file());
+        check_curve(&out, 2000, 20);
+    }
+    for (args, needle) in [
+        (vec!["--method", "swirl", "--preset", "no-such"], "no-such"),
+        (
+            vec!["--method", "q", "--reward-learner", "maxent"],
+            "--reward-learner",
+        ),
+        (
+            vec!["--method", "swirl", "--reward-learner", "ipl"],
+            "maxent or quadratic",
+        ),
+    ] {
+        let mut a = vec![
+            "train",
+            "gridworld",
+            "--demos",
+            p(&demos),
+            "--steps",
+            "100",
+            "--out",
+            p(&dir),
+        ];
+        a.extend(args.iter().copied());
+        let (ok, _, stderr) = swirl(&a);
+        assert!(!ok, "{a:?}");
+        assert!(stderr.contains(needle), "{a:?}: {stderr}");
+    }
+}
