@@ -40,7 +40,7 @@ enum Command {
     Train(cmd_train::Args),
     /// The domains: list, roll out, generate demonstrations, render.
     Env(cmd_env::Args),
-    /// Run an experiment of the paper (an `envs/NAME.ron` file).
+    /// Run an experiment of the paper (built in, or any experiment file).
     Experiment(experiment::Args),
 }
 

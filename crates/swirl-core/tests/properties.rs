@@ -117,3 +117,72 @@ fn trajectory_reports_its_shape() {
     let t = Trajectory::from_rows(2, vec![0.0; 6], None).unwrap();
     assert_eq!((t.len(), t.dim()), (3, 2));
 }
+
+fn segmentation() -> impl Strategy<Value = swirl_core::Segmentation> {
+    (1usize..4, 0usize..4, 1usize..4).prop_flat_map(|(dim, k, n)| {
+        (
+            prop::collection::vec(
+                (
+                    prop::collection::vec(-1e3f64..1e3, dim),
+                    prop::collection::vec(1e-3f64..1e2, dim),
+                    0.0f64..50.0,
+                    0.0f64..50.0,
+                ),
+                k,
+            ),
+            prop::collection::vec(prop::collection::vec(0usize..500, k), n),
+            prop::collection::vec(1usize..600, n),
+        )
+            .prop_map(
+                move |(regions, transitions, lengths)| swirl_core::Segmentation {
+                    regions: regions
+                        .into_iter()
+                        .map(|(mean, var, t0, dt)| {
+                            let mut cov = vec![0.0; dim * dim];
+                            for i in 0..dim {
+                                cov[i * dim + i] = var[i];
+                            }
+                            EllipsoidRegion::new(mean, cov, [t0, t0 + dt], Some(0.9)).unwrap()
+                        })
+                        .collect(),
+                    transitions,
+                    columns: (0..dim).map(|i| format!("x{i}")).collect(),
+                    sources: (0..n).map(|i| format!("demo_{i}.csv")).collect(),
+                    lengths,
+                    diagnostics: serde_json::Value::Null,
+                },
+            )
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// A segmentation written to a JSON or RON file reads back equal.
+    #[test]
+    fn segmentation_files_round_trip(s in segmentation()) {
+        let dir = std::env::temp_dir().join(format!("swirl-core-seg-rt-{}", std::process::id()));
+        for ext in ["json", "ron"] {
+            let path = dir.join(format!("seg.{ext}"));
+            swirl_core::io::write_value(&path, &s, None).unwrap();
+            let back: swirl_core::Segmentation = swirl_core::io::read_value(&path).unwrap();
+            prop_assert_eq!(&back, &s, "{}", ext);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A demonstration written to a CSV, JSON or RON file reads back equal.
+    #[test]
+    fn demonstration_files_round_trip(t in trajectory()) {
+        let dir = std::env::temp_dir().join(format!("swirl-core-demo-rt-{}", std::process::id()));
+        for ext in ["csv", "json", "ron"] {
+            let path = dir.join(format!("d.{ext}"));
+            swirl_core::io::write_demo(&path, &t).unwrap();
+            let back = swirl_core::io::read_demo(&path).unwrap();
+            prop_assert_eq!(back.data(), t.data(), "{}", ext);
+            prop_assert_eq!(back.actions(), t.actions(), "{}", ext);
+            prop_assert_eq!(back.dim(), t.dim(), "{}", ext);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

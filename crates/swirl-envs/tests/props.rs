@@ -89,3 +89,50 @@ proptest! {
         prop_assert_eq!(fo.state(), po.state());
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// A map written as text (one character per cell) parses back to the
+    /// same cells, start and goals.
+    #[test]
+    fn map_text_round_trips(rows in 1usize..9, cols in 2usize..9,
+                            kinds in prop::collection::vec(0u8..3, 64),
+                            picks in prop::collection::vec(any::<prop::sample::Index>(), 2..5)) {
+        use swirl_envs::grid::{Cell, GridMap};
+        let n = rows * cols;
+        let mut cells: Vec<Cell> = (0..n)
+            .map(|i| [Cell::Empty, Cell::Wall, Cell::Pit][kinds[i % kinds.len()] as usize])
+            .collect();
+        // Start and goals on distinct cells.
+        let mut free: Vec<usize> = (0..n).collect();
+        let mut chosen = vec![];
+        for p in &picks {
+            if free.is_empty() { break; }
+            chosen.push(free.remove(p.index(free.len())));
+        }
+        prop_assume!(chosen.len() >= 2);
+        for &c in &chosen { cells[c] = Cell::Empty; }
+        let start = (chosen[0] / cols, chosen[0] % cols);
+        let goals: Vec<(usize, usize)> = chosen[1..].iter().map(|&c| (c / cols, c % cols)).collect();
+        let mut text = String::from("// a generated map\n");
+        for r in 0..rows {
+            for c in 0..cols {
+                let ch = if (r, c) == start {
+                    'S'
+                } else if let Some(g) = goals.iter().position(|&g| g == (r, c)) {
+                    char::from(b'0' + g as u8)
+                } else {
+                    match cells[r * cols + c] { Cell::Empty => '.', Cell::Wall => '#', Cell::Pit => 'X' }
+                };
+                text.push(ch);
+            }
+            text.push('\n');
+        }
+        let m = GridMap::parse(&text, "gen.txt").unwrap();
+        prop_assert_eq!((m.rows, m.cols), (rows, cols));
+        prop_assert_eq!(&m.cells, &cells);
+        prop_assert_eq!(m.start, start);
+        prop_assert_eq!(&m.goals, &goals);
+    }
+}

@@ -191,3 +191,33 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(8))]
+
+    /// A learned Q-model (the policy file of `swirl train`, tabular and RBF)
+    /// written as JSON or RON reads back equal.
+    #[test]
+    fn q_model_files_round_trip(seed in any::<u64>(), rbf in any::<bool>()) {
+        use swirl_core::io::{Format, from_str, to_string};
+        let domain = if rbf { "pp-po" } else { "gridworld" };
+        let mut env = swirl_envs::DomainConfig::from_name(domain).unwrap().build_env().unwrap();
+        let mut params = if rbf { swirl_policy::QParams::car() } else { swirl_policy::QParams::grid() };
+        if let swirl_policy::Representation::Rbf(r) = &mut params.representation {
+            r.n_centres = 20;
+        }
+        let task = swirl_core::PolicyTask {
+            demos: &[],
+            rewards: None,
+            budget: swirl_core::TrainBudget { steps: 300, eval_every: 300, eval_episodes: 1 },
+            seed,
+        };
+        let (policy, _) = swirl_policy::QLearner::new(params).learn_q(env.as_mut(), &task).unwrap();
+        let model = policy.model().clone();
+        for f in [Format::Json, Format::Ron] {
+            let text = to_string(&model, f).unwrap();
+            let back: swirl_policy::QModel = from_str(&text, f, "policy").unwrap();
+            prop_assert_eq!(&back, &model);
+        }
+    }
+}

@@ -144,3 +144,62 @@ proptest! {
         }
     }
 }
+
+fn learned_rewards() -> impl Strategy<Value = swirl_reward::LearnedRewards> {
+    (1usize..4, 1usize..4).prop_flat_map(|(dim, k)| {
+        prop::collection::vec(
+            (
+                prop::collection::vec(-1e3f64..1e3, dim),
+                prop::collection::vec(1e-3f64..1e2, dim),
+            ),
+            k,
+        )
+        .prop_map(move |segs| {
+            let segments = segs
+                .into_iter()
+                .map(|(mean, var)| {
+                    let mut cov = vec![0.0; dim * dim];
+                    let mut precision = vec![vec![0.0; dim]; dim];
+                    for i in 0..dim {
+                        cov[i * dim + i] = var[i];
+                        precision[i][i] = 1.0 / var[i];
+                    }
+                    swirl_reward::SegmentReward {
+                        region: swirl_core::EllipsoidRegion::new(
+                            mean.clone(),
+                            cov,
+                            [0.0, 10.0],
+                            Some(0.9),
+                        )
+                        .unwrap(),
+                        reward: LocalReward::Quadratic { mean, precision },
+                        fit: None,
+                    }
+                })
+                .collect();
+            swirl_reward::LearnedRewards::new(
+                "quadratic",
+                (0..dim).map(|i| format!("x{i}")).collect(),
+                segments,
+            )
+            .unwrap()
+        })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Learned rewards written to a JSON or RON file read back equal.
+    #[test]
+    fn reward_files_round_trip(r in learned_rewards()) {
+        let dir = std::env::temp_dir().join(format!("swirl-reward-rt-{}", std::process::id()));
+        for ext in ["json", "ron"] {
+            let path = dir.join(format!("rewards.{ext}"));
+            r.write(&path, None).unwrap();
+            let back = swirl_reward::LearnedRewards::read(&path).unwrap();
+            prop_assert_eq!(&back, &r, "{}", ext);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

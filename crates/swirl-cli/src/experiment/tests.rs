@@ -564,6 +564,40 @@ mod props {
             prop_assert!((i.mean - j.mean).abs() < 1e-12);
         }
 
+        /// Every built-in experiment file, with other seeds and budgets,
+        /// written as RON reads back equal; so does a unit file as JSON.
+        #[test]
+        fn experiment_and_unit_files_round_trip(
+            pick in 0usize..64, seeds in 1usize..50, steps in 1u64..1_000_000,
+            base_seed in any::<u64>(), returns in proptest::collection::vec(-10.0f64..10.0, 1..6),
+        ) {
+            let names = super::super::shipped::experiment_names();
+            let name = &names[pick % names.len()];
+            let mut e = super::super::spec::load_builtin(name, &Default::default()).unwrap().file;
+            e.seeds = seeds;
+            e.budget.steps = steps;
+            e.budget.eval_points = e.budget.eval_points.min(steps);
+            e.base_seed = base_seed;
+            let text = swirl_core::io::to_string(&e, swirl_core::io::Format::Ron).unwrap();
+            let back = super::super::spec::load_text(&text, "rt.ron", "rt".into(),
+                super::super::spec::Base::Dir(PathBuf::from(".")), &Default::default()).unwrap();
+            prop_assert_eq!(&back.file, &e, "{}", name);
+            let unit = UnitResult {
+                point: 1, method: "swirl-mb".into(), seed_index: 3, seed: base_seed,
+                fingerprint: "00ff".into(), segments: 2,
+                curve: swirl_core::LearningCurve {
+                    points: returns.iter().enumerate().map(|(i, r)| swirl_core::CurvePoint {
+                        step: i as u64 * 10, mean_return: *r, success_rate: r.abs() / 10.0,
+                    }).collect(),
+                    ..Default::default()
+                },
+                metrics: [("learning_episodes".to_string(), returns[0])].into_iter().collect(),
+            };
+            let json = serde_json::to_string_pretty(&unit).unwrap();
+            let back: UnitResult = serde_json::from_str(&json).unwrap();
+            prop_assert_eq!(back, unit);
+        }
+
         /// Projecting a region onto all its columns in order is the identity.
         #[test]
         fn projection_onto_every_column_is_identity(
