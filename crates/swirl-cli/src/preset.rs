@@ -52,6 +52,12 @@ impl Preset {
         if name == PAPER {
             return Ok(Preset::paper());
         }
+        if experiment::resolve(name).is_err() && !std::path::Path::new(name).exists() {
+            return Err(swirl_core::Error::Invalid(format!(
+                "unknown preset `{name}`: expected {PAPER}, one of {} or an experiment file",
+                experiment::known_names().join(", ")
+            )));
+        }
         let exp = experiment::load(name, &Overrides::default())?;
         let f = exp.file;
         Ok(Preset {

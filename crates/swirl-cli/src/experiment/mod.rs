@@ -123,7 +123,15 @@ pub fn resolve(name: &str) -> Result<Source, Error> {
     if shipped::experiment(name).is_some() {
         return Ok(Source::BuiltIn(name.to_string()));
     }
-    let mut known: Vec<String> = dirs
+    Err(Error::Invalid(format!(
+        "unknown experiment `{name}`: expected one of table1, {} or a path to an experiment file",
+        known_names().join(", ")
+    )))
+}
+
+/// The experiment names found on the search path or built in, sorted.
+pub fn known_names() -> Vec<String> {
+    let mut known: Vec<String> = search_dirs()
         .iter()
         .filter_map(|d| std::fs::read_dir(d).ok())
         .flatten()
@@ -138,10 +146,7 @@ pub fn resolve(name: &str) -> Result<Source, Error> {
         .collect();
     known.sort();
     known.dedup();
-    Err(Error::Invalid(format!(
-        "unknown experiment `{name}`: expected one of table1, {} or a path to an experiment file",
-        known.join(", ")
-    )))
+    known
 }
 
 /// Load the experiment the user named (see [`resolve`]).
