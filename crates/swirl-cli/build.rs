@@ -64,8 +64,12 @@ fn main() {
             }
         }
     }
-    let mut code = String::from(
-        "/// Built-in files: (virtual path, contents), sorted by path.\npub static FILES: &[(&str, &str)] = &[\n",
+    let mut code = format!(
+        "/// Whether the binary was built inside the repository (and so embeds its files).\n\
+         pub const IN_REPOSITORY: bool = {};\n\
+         /// Built-in files: (virtual path, contents), sorted by path.\n\
+         pub static FILES: &[(&str, &str)] = &[\n",
+        in_repo && envs.is_dir()
     );
     files.sort();
     for (v, p) in &files {

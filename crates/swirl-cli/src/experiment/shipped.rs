@@ -102,7 +102,11 @@ mod tests {
         // A binary built in the repository embeds every shipped experiment
         // file; each fixture directory it names is built in and parses.
         let names = experiment_names();
-        assert!(names.iter().any(|n| n == "gridworld"), "{names:?}");
+        // Built from the published package, the binary embeds nothing.
+        assert_eq!(names.is_empty(), !IN_REPOSITORY, "{names:?}");
+        if IN_REPOSITORY {
+            assert!(names.iter().any(|n| n == "gridworld"), "{names:?}");
+        }
         for n in &names {
             let text = experiment(n).unwrap();
             let file: crate::experiment::spec::ExperimentFile =
