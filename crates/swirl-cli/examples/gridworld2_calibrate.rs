@@ -297,7 +297,7 @@ fn main() {
         ("GridWorld", swirl_envs::grid::GRIDWORLD_MAP),
         (
             "GridWorld-2 strict",
-            include_str!("../../../envs/maps/gridworld2-strict.txt"),
+            include_str!("../../swirl-envs/maps/gridworld2-strict.txt"),
         ),
     ] {
         let q = q_learning(text, BASE_SEED);

@@ -204,12 +204,30 @@ impl DomainConfig {
     /// The grid map of a grid domain (its `map` file, else the built-in one).
     pub fn grid_map(&self) -> Result<Option<GridMap>> {
         let (p, builtin, name) = match self {
-            DomainConfig::GridWorld(p) => (p, GRIDWORLD_MAP, "envs/maps/gridworld.txt"),
-            DomainConfig::GridWorld2(p) => (p, GRIDWORLD2_MAP, "envs/maps/gridworld2.txt"),
-            DomainConfig::TwoBridges(p) => (p, TWO_BRIDGES_MAP, "envs/maps/two-bridges.txt"),
+            DomainConfig::GridWorld(p) => (p, GRIDWORLD_MAP, "swirl-envs/maps/gridworld.txt"),
+            DomainConfig::GridWorld2(p) => (p, GRIDWORLD2_MAP, "swirl-envs/maps/gridworld2.txt"),
+            DomainConfig::TwoBridges(p) => (p, TWO_BRIDGES_MAP, "swirl-envs/maps/two-bridges.txt"),
             _ => return Ok(None),
         };
         Ok(Some(match &p.map {
+            Some(m) if m.starts_with("builtin:") => {
+                let key = &m["builtin:".len()..];
+                let text = match key {
+                    "gridworld" => GRIDWORLD_MAP,
+                    "gridworld2" => GRIDWORLD2_MAP,
+                    "gridworld2-strict" => crate::grid::GRIDWORLD2_STRICT_MAP,
+                    "two-bridges" => TWO_BRIDGES_MAP,
+                    _ => {
+                        return Err(EnvError::param(
+                            "map",
+                            format!(
+                                "unknown built-in map `{m}`: expected builtin:gridworld, builtin:gridworld2, builtin:gridworld2-strict or builtin:two-bridges"
+                            ),
+                        ));
+                    }
+                };
+                GridMap::parse(text, &format!("swirl-envs/maps/{key}.txt"))?
+            }
             Some(path) => GridMap::from_file(std::path::Path::new(path))?,
             None => GridMap::parse(builtin, name)?,
         }))

@@ -35,7 +35,7 @@ fn grid_demos_reach_the_goals_in_order_and_regenerate() {
         let c = if domain == "gridworld2-strict" {
             let mut c = DomainConfig::from_name("gridworld2").unwrap();
             let map = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                .join("../../envs/maps/gridworld2-strict.txt");
+                .join("maps/gridworld2-strict.txt");
             c.set("map", map.to_str().unwrap()).unwrap();
             c
         } else {
