@@ -1,19 +1,26 @@
 //! Measure Phase I variants against ground truth on synthetic cases.
 //!
 //! ```text
-//! cargo run --release -p swirl-segment --example eval_synthetic -- [--suite N] [--fixtures] [--verbose] [VARIANT ...]
+//! cargo run --release -p swirl-segment --example eval_synthetic -- --suite [--dev | --held-out] [--brief] [VARIANT ...]
+//! cargo run --release -p swirl-segment --example eval_synthetic -- --fixtures [--verbose] [VARIANT ...]
+//! cargo run --release -p swirl-segment --example eval_synthetic -- --random N [--verbose] [VARIANT ...]
 //! ```
 //!
-//! `--suite N` uses `N` seeded random cases (default 40), `--fixtures` the
-//! committed fixture specs. Variants: `plain`, the cumulative steps `+merge`,
-//! `+diff`, `+velocity`, `+white`, `+own`, `+spherical`, `+end`, `+repr`,
-//! `+trunc20` (= `default`), and leave-one-out variants `-merge`, `-end`,
-//! `-white`, `-velocity`, `-diff`, `-repr`, `-own`, `dof2d1`, `trunc50`,
-//! `rho0.6`, `rho0.9`, `alpha0.1`, `alpha10`, `mass0.9`, `rbf`, `w3`,
-//! `centre`, `thr2`, `thr8`, `ctx5`.
+//! `--suite` is the development suite (`synthetic::development_suite`, 120
+//! cases): its development half (even indices, where defaults are chosen)
+//! and its held-out half (odd indices, reported only), each with its mean
+//! F1, right-k count and one line per case (`--brief`: summaries only;
+//! `--dev` / `--held-out`: one half). `--fixtures` uses the committed
+//! fixture specs, `--random N` the older random suite of `N` cases.
+//! Variants: `plain`, the cumulative steps `+merge`, `+diff`, `+velocity`,
+//! `+white`, `+own`, `+spherical`, `+end`, `+repr`, `+trunc20` (= `default`),
+//! and leave-one-out variants (see `variant`).
 use swirl_core::{Demonstration, as_dyn};
 use swirl_segment::dpgmm::CovarianceType;
-use swirl_segment::synthetic::{Dynamics, SyntheticSpec, fixture_specs, generate, random_suite};
+use swirl_segment::synthetic::{
+    DEVELOPMENT_SUITE_SEED, Dynamics, SyntheticSpec, development_suite, fixture_specs, generate,
+    random_suite,
+};
 use swirl_segment::{Dof, Kernel, Representation, SegmentParams, TimeSplit, TscSegmenter, score};
 
 fn variant(name: &str) -> Option<SegmentParams> {
@@ -273,17 +280,24 @@ fn variant(name: &str) -> Option<SegmentParams> {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut suite = 40;
+    let mut random = 40;
     let mut fixtures = false;
+    let mut split = false;
+    let mut halves = (true, true);
+    let mut brief = false;
     let mut verbose = false;
     let mut names = Vec::new();
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
-            "--suite" => {
+            "--random" => {
                 i += 1;
-                suite = args[i].parse().expect("--suite N");
+                random = args[i].parse().expect("--random N");
             }
+            "--suite" => split = true,
+            "--dev" => halves = (true, false),
+            "--held-out" => halves = (false, true),
+            "--brief" => brief = true,
             "--fixtures" => fixtures = true,
             "--verbose" => verbose = true,
             v => names.push(v.to_string()),
@@ -353,13 +367,17 @@ fn main() {
     if names.is_empty() {
         names.push("default".into());
     }
+    if split {
+        run_split(&names, halves, brief, verbose);
+        return;
+    }
     let cases: Vec<(String, SyntheticSpec)> = if fixtures {
         fixture_specs()
             .into_iter()
             .map(|c| (c.name.to_string(), c.spec))
             .collect()
     } else {
-        random_suite(suite, 20_240_601)
+        random_suite(random, 20_240_601)
             .into_iter()
             .enumerate()
             .map(|(i, s)| {
@@ -439,6 +457,86 @@ fn main() {
     }
 }
 
-/// Debug helper: print a case's transitions and truth (`EVAL_SPEEDS=0.4,1,2.5`).
-#[allow(dead_code)]
-fn debug_speeds() {}
+/// The development suite, both halves (or one), per variant.
+fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool) {
+    let suite = development_suite(SUITE_CASES, DEVELOPMENT_SUITE_SEED);
+    let generated: Vec<_> = suite
+        .iter()
+        .map(|c| generate(&c.spec).expect("spec"))
+        .collect();
+    println!(
+        "development suite: {} cases, seed {DEVELOPMENT_SUITE_SEED}; development half = even indices, held-out half = odd",
+        suite.len()
+    );
+    for name in names {
+        let params = variant(name).unwrap_or_else(|| panic!("unknown variant {name}"));
+        let seg = TscSegmenter::new(params).expect("params");
+        for (held, on) in [(false, halves.0), (true, halves.1)] {
+            if !on {
+                continue;
+            }
+            let half = if held { "held-out" } else { "development" };
+            let mut f1s = Vec::new();
+            let mut right = 0;
+            let mut secs = 0.0;
+            for (c, case) in suite
+                .iter()
+                .zip(&generated)
+                .filter(|(c, _)| c.held_out == held)
+            {
+                let demos = as_dyn(&case.demos);
+                let lens: Vec<usize> = case.demos.iter().map(|d| d.len()).collect();
+                let t0 = std::time::Instant::now();
+                let res = seg.run(&demos);
+                let dt = t0.elapsed().as_secs_f64();
+                secs += dt;
+                match res {
+                    Ok(s) => {
+                        let valid = s.check_against(&demos).is_ok();
+                        let sc = score::score(&s.transitions, &case.switches, &lens);
+                        f1s.push(if valid { sc.f1 } else { 0.0 });
+                        let ok = s.len() == c.spec.subgoals;
+                        right += ok as usize;
+                        if !brief {
+                            println!(
+                                "  {name} {half} {:44} k={} found={} F1={:.3} P={:.2} R={:.2}{} {dt:.3}s",
+                                c.tag(),
+                                c.spec.subgoals,
+                                s.len(),
+                                sc.f1,
+                                sc.precision,
+                                sc.recall,
+                                if valid { "" } else { " INVALID" },
+                            );
+                        }
+                        if verbose && (!ok || sc.f1 < 0.999) {
+                            println!(
+                                "    truth {:?}\n    found {:?}",
+                                case.switches, s.transitions
+                            );
+                            let mut d = s.diagnostics.clone();
+                            if let Some(o) = d.as_object_mut() {
+                                o.remove("params");
+                            }
+                            println!("    {d}");
+                        }
+                    }
+                    Err(e) => {
+                        f1s.push(0.0);
+                        println!("  {name} {half} {}: error {e}", c.tag());
+                    }
+                }
+            }
+            let mean = f1s.iter().sum::<f64>() / f1s.len().max(1) as f64;
+            let min = f1s.iter().cloned().fold(1.0, f64::min);
+            println!(
+                "| {name} | {half} | {mean:.3} | {right}/{} ({:.0}%) | {min:.3} | {secs:.2} |",
+                f1s.len(),
+                100.0 * right as f64 / f1s.len().max(1) as f64,
+            );
+        }
+    }
+}
+
+/// Cases of the development suite.
+const SUITE_CASES: usize = 120;

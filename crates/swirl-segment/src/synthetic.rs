@@ -72,6 +72,28 @@ pub struct SyntheticSpec {
     pub jitter: f64,
     /// Steps held at the last waypoint.
     pub hold: usize,
+    /// Extra steps held at the last waypoint, drawn per demonstration in `0..=hold_spread`.
+    pub hold_spread: usize,
+    /// Gain of the hold toward the reached waypoint (`x ← x + h (g − x) + σε`;
+    /// 1 is a still point with noise).
+    pub hold_gain: f64,
+    /// Steps held still at the start, drawn per demonstration in
+    /// `start_hold ..= start_hold + start_hold_spread`.
+    pub start_hold: usize,
+    /// See `start_hold`.
+    pub start_hold_spread: usize,
+    /// Probability that a demonstration pauses at an intermediate waypoint.
+    pub pause_probability: f64,
+    /// Longest such pause (steps, drawn in `1..=pause_max`).
+    pub pause_max: usize,
+    /// Speed change inside a segment: at a random point of every segment
+    /// (its own per demonstration) the speed is multiplied by a factor drawn
+    /// in `[1/(1+a), 1+a]` (0: none).
+    pub speed_change: f64,
+    /// Per-demonstration gain factor drawn in `[1 − a, 1 + a]` (on top of the time warp).
+    pub demo_gain_spread: f64,
+    /// Per-demonstration rotation offset drawn in `[−a, a]` (linear dynamics).
+    pub demo_rotation_spread: f64,
     /// Time step used for velocity columns.
     pub dt: f64,
     /// Seed.
@@ -95,6 +117,15 @@ impl Default for SyntheticSpec {
             radius: 0.06,
             jitter: 0.02,
             hold: 0,
+            hold_spread: 0,
+            hold_gain: 0.3,
+            start_hold: 0,
+            start_hold_spread: 0,
+            pause_probability: 0.0,
+            pause_max: 0,
+            speed_change: 0.0,
+            demo_gain_spread: 0.0,
+            demo_rotation_spread: 0.0,
             dt: 0.1,
             seed: 0,
         }
@@ -137,8 +168,37 @@ impl SyntheticSpec {
         if self.subgoals == 0 {
             return Err(SegmentError::param("subgoals", "must be at least 1"));
         }
-        if self.position_dims < 2 {
-            return Err(SegmentError::param("position_dims", "must be at least 2"));
+        if self.position_dims < 1 {
+            return Err(SegmentError::param("position_dims", "must be at least 1"));
+        }
+        if self.position_dims < 2 && self.dynamics == Dynamics::Arc {
+            return Err(SegmentError::param(
+                "position_dims",
+                "arcs need at least 2 position dimensions",
+            ));
+        }
+        if !(self.hold_gain > 0.0 && self.hold_gain <= 1.0) {
+            return Err(SegmentError::param("hold_gain", "must be in (0, 1]"));
+        }
+        if !(0.0..=1.0).contains(&self.pause_probability) {
+            return Err(SegmentError::param(
+                "pause_probability",
+                "must be in [0, 1]",
+            ));
+        }
+        for (name, v) in [
+            ("speed_change", self.speed_change),
+            ("demo_rotation_spread", self.demo_rotation_spread),
+        ] {
+            if !(v >= 0.0 && v <= 2.0) {
+                return Err(SegmentError::param(name, "must be in [0, 2]"));
+            }
+        }
+        if !(self.demo_gain_spread >= 0.0 && self.demo_gain_spread < 0.9) {
+            return Err(SegmentError::param(
+                "demo_gain_spread",
+                "must be in [0, 0.9)",
+            ));
         }
         for (name, v) in [
             ("noise", self.noise),
@@ -258,21 +318,64 @@ pub fn generate(spec: &SyntheticSpec) -> Result<SyntheticCase> {
                     .collect()
             })
             .collect();
+        // Per-demonstration gain and rotation (drawn only when asked for, so
+        // specs without them generate what they always did).
+        let demo_gain = if spec.demo_gain_spread > 0.0 {
+            1.0 + spec.demo_gain_spread * (2.0 * rng.random::<f64>() - 1.0)
+        } else {
+            1.0
+        };
+        let demo_rot = if spec.demo_rotation_spread > 0.0 {
+            spec.demo_rotation_spread * (2.0 * rng.random::<f64>() - 1.0)
+        } else {
+            0.0
+        };
         let mut states: Vec<Vec<f64>> = vec![x.clone()];
+        let hold_at = |x: &mut Vec<f64>,
+                       g: &[f64],
+                       n: usize,
+                       states: &mut Vec<Vec<f64>>,
+                       rng: &mut swirl_core::seed::Rng| {
+            for _ in 0..n {
+                let nx: Vec<f64> = (0..p)
+                    .map(|j| x[j] + spec.hold_gain * (g[j] - x[j]) + spec.noise * normal(rng))
+                    .collect();
+                *x = nx;
+                states.push(x.clone());
+            }
+        };
+        if spec.start_hold + spec.start_hold_spread > 0 {
+            let n = spec.start_hold + rng.random_range(0..=spec.start_hold_spread);
+            let s0 = x.clone();
+            hold_at(&mut x, &s0, n, &mut states, &mut rng);
+        }
         let mut sw = Vec::with_capacity(k);
         let cap = 4000;
         for i in 0..k {
             let g = &goals[i];
+            // Speed change inside the segment: factor and the point where it applies.
+            let (change, at) = if spec.speed_change > 0.0 {
+                let f = (1.0 + spec.speed_change).powf(2.0 * rng.random::<f64>() - 1.0);
+                (f, 0.3 + 0.4 * rng.random::<f64>())
+            } else {
+                (1.0, 0.0)
+            };
             match spec.dynamics {
                 Dynamics::Linear => {
-                    let kk = (gains[i] * speed).min(0.6);
-                    let c = rots[i];
+                    let kk0 = (gains[i] * speed * demo_gain).min(0.6);
+                    let c = rots[i] + demo_rot;
+                    let d0 = (0..p).map(|j| (g[j] - x[j]).powi(2)).sum::<f64>().sqrt();
                     loop {
                         let e: Vec<f64> = (0..p).map(|j| g[j] - x[j]).collect();
                         let dist = e.iter().map(|v| v * v).sum::<f64>().sqrt();
                         if dist < spec.radius || states.len() > cap {
                             break;
                         }
+                        let kk = if dist < at * d0 {
+                            (kk0 * change).min(0.6)
+                        } else {
+                            kk0
+                        };
                         let mut nx = x.clone();
                         for j in 0..p {
                             // Rotation couples dimensions pairwise (0,1), (2,3), ...
@@ -305,11 +408,28 @@ pub fn generate(spec: &SyntheticSpec) -> Result<SyntheticCase> {
                     // The short arc (the side away from the centre).
                     let sweep = (th_b - th_a).sin().atan2((th_b - th_a).cos());
                     let arc_len = sweep.abs() * r0;
-                    let step = spec.gain * 0.35 * speed * (0.8 + 0.4 * gains[i] / spec.gain);
-                    let nsteps = (arc_len / step).ceil().max(3.0) as usize;
-                    let omega = sweep / nsteps as f64;
+                    let step =
+                        spec.gain * 0.35 * speed * demo_gain * (0.8 + 0.4 * gains[i] / spec.gain);
+                    // Steps before and after the speed change (the angle swept
+                    // per step changes by `change` at the fraction `1 − at`).
+                    let (n1, n2) = if change != 1.0 {
+                        let f1 = 1.0 - at;
+                        let a1 = ((f1 * arc_len / step).ceil() as usize).max(2);
+                        let a2 = (((1.0 - f1) * arc_len / (step * change)).ceil() as usize).max(2);
+                        (a1, a2)
+                    } else {
+                        ((arc_len / step).ceil().max(3.0) as usize, 0)
+                    };
+                    let nsteps = n1 + n2;
+                    let (om1, om2) = if n2 > 0 {
+                        let f1 = 1.0 - at;
+                        (sweep * f1 / n1 as f64, sweep * (1.0 - f1) / n2 as f64)
+                    } else {
+                        (sweep / n1 as f64, 0.0)
+                    };
                     let others: Vec<f64> = (2..p).map(|j| (g[j] - x[j]) / nsteps as f64).collect();
-                    for _ in 0..nsteps {
+                    for s_i in 0..nsteps {
+                        let omega = if s_i < n1 { om1 } else { om2 };
                         let rx = x[0] - centre[0];
                         let ry = x[1] - centre[1];
                         let r = (rx * rx + ry * ry).sqrt().max(1e-9);
@@ -327,15 +447,21 @@ pub fn generate(spec: &SyntheticSpec) -> Result<SyntheticCase> {
                 }
             }
             sw.push(states.len() - 1);
+            if i + 1 < k
+                && spec.pause_probability > 0.0
+                && spec.pause_max > 0
+                && rng.random::<f64>() < spec.pause_probability
+            {
+                let n = rng.random_range(1..=spec.pause_max);
+                hold_at(&mut x, g, n, &mut states, &mut rng);
+            }
         }
-        for _ in 0..spec.hold {
-            let g = &goals[k - 1];
-            let nx: Vec<f64> = (0..p)
-                .map(|j| x[j] + 0.3 * (g[j] - x[j]) + spec.noise * normal(&mut rng))
-                .collect();
-            x = nx;
-            states.push(x.clone());
-        }
+        let hold = if spec.hold_spread > 0 {
+            spec.hold + rng.random_range(0..=spec.hold_spread)
+        } else {
+            spec.hold
+        };
+        hold_at(&mut x, &goals[k - 1], hold, &mut states, &mut rng);
         // Assemble columns.
         let mut columns: Vec<String> = (0..p).map(|j| format!("x{j}")).collect();
         columns.extend((0..spec.noise_columns).map(|j| format!("n{j}")));
@@ -591,6 +717,141 @@ pub fn random_suite(n: usize, seed: u64) -> Vec<SyntheticSpec> {
                 time_warp: if rng.random::<bool>() { 0.3 } else { 0.0 },
                 seed: swirl_core::seed::derive(seed, i as u64),
                 ..Default::default()
+            }
+        })
+        .collect()
+}
+
+/// Seed of the development suite ([`development_suite`]).
+pub const DEVELOPMENT_SUITE_SEED: u64 = 20_261_216;
+
+/// A case of the development suite.
+#[derive(Clone, Debug)]
+pub struct SuiteCase {
+    /// Index in the suite.
+    pub index: usize,
+    /// Held out: never used to choose a default (the odd indices).
+    pub held_out: bool,
+    /// The spec.
+    pub spec: SyntheticSpec,
+}
+
+impl SuiteCase {
+    /// A short tag: dynamics, demos × sub-goals, position dimensions, noise
+    /// and the options that are on.
+    pub fn tag(&self) -> String {
+        let s = &self.spec;
+        let mut t = format!(
+            "{}{:03}-{}{}x{}-{}d-s{:.3}",
+            if self.held_out { "h" } else { "d" },
+            self.index,
+            if s.dynamics == Dynamics::Arc {
+                "arc"
+            } else {
+                "lin"
+            },
+            s.demos,
+            s.subgoals,
+            s.position_dims,
+            s.noise
+        );
+        for (on, name) in [
+            (s.noise_columns > 0, "n"),
+            (s.constant_columns > 0, "c"),
+            (s.velocity_columns, "v"),
+            (s.time_warp > 0.0, "w"),
+            (s.start_hold_spread > 0, "ds"),
+            (s.hold + s.hold_spread > 0, "de"),
+            (s.pause_probability > 0.0, "p"),
+            (s.speed_change > 0.0, "sc"),
+            (s.demo_gain_spread > 0.0, "g"),
+            (s.demo_rotation_spread > 0.0, "r"),
+        ] {
+            if on {
+                t.push('-');
+                t.push_str(name);
+            }
+        }
+        t
+    }
+}
+
+/// The development suite: `n` seeded random cases (at least 100 are meant),
+/// split by index into a development half (even indices, on which defaults
+/// are chosen) and a held-out half (odd indices, only reported).
+///
+/// Each case draws independently: 3–20 demonstrations, 2–5 sub-goals, 1–4
+/// position dimensions, linear feedback or (from 2 dimensions, 30%) S-curve
+/// arcs, noise log-uniform in `[0.002, 0.025]` (at 0.025 the noise of a step
+/// is several times the last steps of an approach), pure-noise (0–2),
+/// constant and velocity columns alone or mixed, time warps, per-demonstration
+/// gains and rotations, speed changes inside segments, dwell of 0–20 steps at
+/// the start, 10–30 steps at the end (still or converging), pauses at
+/// intermediate sub-goals, waypoint jitter.
+pub fn development_suite(n: usize, seed: u64) -> Vec<SuiteCase> {
+    let mut rng = swirl_core::seed::rng(seed);
+    (0..n)
+        .map(|i| {
+            let u = rng.random::<f64>();
+            let position_dims = if u < 0.15 {
+                1
+            } else if u < 0.7 {
+                2
+            } else if u < 0.9 {
+                3
+            } else {
+                4
+            };
+            let arc = position_dims >= 2 && rng.random::<f64>() < 0.3;
+            let noise = 0.002 * (12.5f64).powf(rng.random::<f64>());
+            let noise_columns = if rng.random::<f64>() < 0.35 {
+                rng.random_range(1..=2)
+            } else {
+                0
+            };
+            let constant_columns = (rng.random::<f64>() < 0.3) as usize;
+            let velocity_columns = rng.random::<f64>() < 0.3;
+            let time_warp = if rng.random::<bool>() {
+                0.1 + 0.3 * rng.random::<f64>()
+            } else {
+                0.0
+            };
+            let demo_gain_spread = if rng.random::<bool>() { 0.2 } else { 0.0 };
+            let demo_rotation_spread = if rng.random::<bool>() { 0.3 } else { 0.0 };
+            let speed_change = if rng.random::<f64>() < 0.4 { 0.5 } else { 0.0 };
+            let start_hold_spread = if rng.random::<bool>() { 20 } else { 0 };
+            let end_dwell = rng.random::<f64>() < 0.7;
+            let hold_gain = if rng.random::<bool>() { 0.3 } else { 1.0 };
+            let pause = rng.random::<f64>() < 0.3;
+            let jitter = 0.01 + 0.04 * rng.random::<f64>();
+            let spec = SyntheticSpec {
+                demos: [3, 4, 5, 6, 8, 10, 12, 15, 20][rng.random_range(0..9)],
+                subgoals: rng.random_range(2..=5),
+                position_dims,
+                dynamics: if arc { Dynamics::Arc } else { Dynamics::Linear },
+                noise,
+                noise_columns,
+                constant_columns,
+                velocity_columns,
+                time_warp,
+                demo_gain_spread,
+                demo_rotation_spread,
+                speed_change,
+                start_hold: 0,
+                start_hold_spread,
+                hold: if end_dwell { 10 } else { 0 },
+                hold_spread: if end_dwell { 20 } else { 0 },
+                hold_gain,
+                pause_probability: if pause { 0.5 } else { 0.0 },
+                pause_max: if pause { 15 } else { 0 },
+                jitter,
+                seed: swirl_core::seed::derive(seed, i as u64),
+                ..Default::default()
+            };
+            SuiteCase {
+                index: i,
+                held_out: i % 2 == 1,
+                spec,
             }
         })
         .collect()
