@@ -274,6 +274,26 @@ fn variant(name: &str) -> Option<SegmentParams> {
             min_segment: 3,
             ..d
         },
+        "+pauses" => SegmentParams {
+            dwell_pauses: true,
+            ..d
+        },
+        "-dwell" => SegmentParams {
+            trim_dwell: false,
+            ..d
+        },
+        v if v.starts_with("dr") => SegmentParams {
+            dwell_radius: v[2..].parse().ok()?,
+            ..d
+        },
+        v if v.starts_with("dn") => SegmentParams {
+            dwell_min_steps: v[2..].parse().ok()?,
+            ..d
+        },
+        v if v.starts_with("dt") => SegmentParams {
+            dwell_max_trend: v[2..].parse().ok()?,
+            ..d
+        },
         _ => return None,
     })
 }

@@ -185,6 +185,25 @@ pub struct SegmentParams {
     pub region_ridge: f64,
     /// Membership probability of a region (its chi-square threshold).
     pub region_probability: f64,
+    /// Leave out the dwell at the start and at the end of every
+    /// demonstration (a run of at least `dwell_min_steps` states within
+    /// `dwell_radius` noise deviations of the held state) before clustering,
+    /// so that holding still neither adds a region nor moves a time; the
+    /// arrival at the last sub-goal is then the last step before the dwell.
+    /// Exact repeats of the first and last state are always left out.
+    pub trim_dwell: bool,
+    /// Radius of a dwell in units of the deviation `√Σσ_j²` of the held
+    /// states around their centre.
+    pub dwell_radius: f64,
+    /// Number of states at an end that must hold still for a dwell.
+    pub dwell_min_steps: usize,
+    /// Largest drift of those states, the distance between the means of
+    /// their first and last thirds in units of their deviation, for them to
+    /// count as holding still (a steady drift gives about 2.3).
+    pub dwell_max_trend: f64,
+    /// Also report the arrival, not the departure, at a sub-goal where a
+    /// demonstration pauses (a still run ending at its time).
+    pub dwell_pauses: bool,
     /// Seed of every random choice.
     pub seed: u64,
 }
@@ -231,6 +250,11 @@ impl Default for SegmentParams {
             own_transitions: true,
             region_ridge: 0.01,
             region_probability: 0.95,
+            trim_dwell: true,
+            dwell_radius: 3.0,
+            dwell_min_steps: 8,
+            dwell_max_trend: 1.5,
+            dwell_pauses: false,
             seed: 0,
         }
     }
@@ -258,6 +282,7 @@ impl SegmentParams {
             prune: Some(0.9),
             representative: false,
             own_transitions: false,
+            trim_dwell: false,
             ..Default::default()
         }
     }
@@ -341,6 +366,11 @@ impl SegmentParams {
                 "region_ridge",
                 "must be >= 0 and finite",
             ));
+        }
+        pos("dwell_radius", self.dwell_radius)?;
+        pos("dwell_max_trend", self.dwell_max_trend)?;
+        if self.dwell_min_steps < 3 {
+            return Err(SegmentError::param("dwell_min_steps", "must be at least 3"));
         }
         if !(self.region_probability > 0.0 && self.region_probability < 1.0) {
             return Err(SegmentError::param(

@@ -190,7 +190,7 @@ impl SyntheticSpec {
             ("speed_change", self.speed_change),
             ("demo_rotation_spread", self.demo_rotation_spread),
         ] {
-            if !(v >= 0.0 && v <= 2.0) {
+            if !(0.0..=2.0).contains(&v) {
                 return Err(SegmentError::param(name, "must be in [0, 2]"));
             }
         }

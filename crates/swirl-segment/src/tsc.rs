@@ -426,6 +426,18 @@ impl TscSegmenter {
     /// `transitions` and changes nothing else.
     pub fn run(&self, demos: &[&dyn Demonstration]) -> Result<Segmentation> {
         self.check_input(demos)?;
+        // Exact repeats of the first and the last state (holding perfectly
+        // still) are left out before anything else, so they change nothing.
+        let min_len = self.params.window.max(2);
+        let strips: Vec<(usize, usize)> = demos.iter().map(|d| exact_hold(*d, min_len)).collect();
+        let owned: Vec<swirl_core::Trajectory> = demos
+            .iter()
+            .zip(&strips)
+            .map(|(d, &(a, b))| swirl_core::Trajectory::from_demo(*d).slice(a..b + 1))
+            .collect();
+        let stripped: Vec<&dyn Demonstration> = swirl_core::as_dyn(&owned);
+        let demos_in = demos;
+        let demos = &stripped[..];
         // The key hashes each demonstration's values standardized by its own
         // mean and deviation: independent of the other demonstrations and of
         // their order, and unchanged when a column is rescaled (exactly, by a
@@ -463,42 +475,84 @@ impl TscSegmenter {
             .collect();
         let mut order: Vec<usize> = (0..demos.len()).collect();
         order.sort_by_key(|&i| (keys[i], i));
-        let sorted: Vec<&dyn Demonstration> = order.iter().map(|&i| demos[i]).collect();
-        let mut seg = self.run_ordered(&sorted)?;
+        let sorted: Vec<&dyn Demonstration> = order.iter().map(|&i| stripped[i]).collect();
+        let offsets: Vec<usize> = order.iter().map(|&i| strips[i].0).collect();
+        let mut seg = self.run_ordered(&sorted, &offsets)?;
         // Back to the caller's order.
         let mut transitions = vec![Vec::new(); demos.len()];
         let mut detected = vec![serde_json::Value::Null; demos.len()];
-        let det = seg
-            .diagnostics
-            .get("transitions_detected")
-            .and_then(|v| v.as_array())
-            .cloned()
-            .unwrap_or_default();
+        let mut kept = vec![serde_json::Value::Null; demos.len()];
+        let get = |key: &str| {
+            seg.diagnostics
+                .get(key)
+                .and_then(|v| v.as_array())
+                .cloned()
+                .unwrap_or_default()
+        };
+        let (det, kst) = (get("transitions_detected"), get("kept_steps"));
         for (k, &i) in order.iter().enumerate() {
             transitions[i] = std::mem::take(&mut seg.transitions[k]);
             if let Some(v) = det.get(k) {
                 detected[i] = v.clone();
             }
+            if let Some(v) = kst.get(k) {
+                kept[i] = v.clone();
+            }
         }
         seg.transitions = transitions;
-        seg.lengths = demos.iter().map(|d| d.len()).collect();
-        seg.sources = demos.iter().map(|d| d.source().to_string()).collect();
+        seg.lengths = demos_in.iter().map(|d| d.len()).collect();
+        seg.sources = demos_in.iter().map(|d| d.source().to_string()).collect();
         if let Some(o) = seg.diagnostics.as_object_mut() {
             o.insert(
                 "transitions_detected".into(),
                 serde_json::Value::Array(detected),
             );
+            o.insert("kept_steps".into(), serde_json::Value::Array(kept));
         }
         Ok(seg)
     }
 
-    fn run_ordered(&self, demos: &[&dyn Demonstration]) -> Result<Segmentation> {
+    fn run_ordered(&self, demos: &[&dyn Demonstration], offsets: &[usize]) -> Result<Segmentation> {
         let prm = &self.params;
         let n_demos = demos.len();
-        let lens: Vec<usize> = demos.iter().map(|d| d.len()).collect();
         let p_all = demos[0].dim();
-        let cols = self.screen_columns(demos);
+        let mut cols = self.screen_columns(demos);
         let q = cols.kept.len();
+        // Dwell at the start and the end, judged on the kept columns.
+        let min_len = prm.window.max(2) + 1;
+        let trims: Vec<(usize, usize)> = cols
+            .z
+            .iter()
+            .map(|z| {
+                let len = z.len() / q.max(1);
+                if prm.trim_dwell && q > 0 {
+                    dwell_bounds(
+                        z,
+                        q,
+                        min_len,
+                        prm.dwell_radius,
+                        prm.dwell_min_steps,
+                        prm.dwell_max_trend,
+                    )
+                } else {
+                    (0, len - 1)
+                }
+            })
+            .collect();
+        for (z, &(a, b)) in cols.z.iter_mut().zip(&trims) {
+            if q > 0 {
+                *z = z[a * q..(b + 1) * q].to_vec();
+            }
+        }
+        let owned: Vec<swirl_core::Trajectory> = demos
+            .iter()
+            .zip(&trims)
+            .map(|(d, &(a, b))| swirl_core::Trajectory::from_demo(*d).slice(a..b + 1))
+            .collect();
+        let demos: &[&dyn Demonstration] = &swirl_core::as_dyn(&owned);
+        let off: Vec<usize> = offsets.iter().zip(&trims).map(|(o, t)| o + t.0).collect();
+        let lens: Vec<usize> = demos.iter().map(|d| d.len()).collect();
+
         let (left, right) = self.offsets();
         let mut warnings: Vec<String> = cols
             .dropped
@@ -820,7 +874,10 @@ impl TscSegmenter {
                 cov[j * p_all + j] += prm.region_ridge * pooled_var[j]
                     + 1e-9 * (pooled_var[j] + pooled_mean[j].powi(2)).max(1e-12);
             }
-            let times: Vec<f64> = shapes.iter().map(|&m| trans[m].t as f64).collect();
+            let times: Vec<f64> = shapes
+                .iter()
+                .map(|&m| (trans[m].t + off[trans[m].demo]) as f64)
+                .collect();
             let lo = times.iter().cloned().fold(f64::INFINITY, f64::min);
             let hi = times.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
             let r = EllipsoidRegion::new(mean, cov, [lo, hi], Some(chi))
@@ -854,11 +911,38 @@ impl TscSegmenter {
                                 .unwrap_or(len - 1)
                         })
                 });
+                // A pause before this time: report the arrival, the first
+                // step of the still run that ends here.
+                let n0 = prm.dwell_min_steps;
+                let t = if prm.trim_dwell
+                    && prm.dwell_pauses
+                    && q > 0
+                    && t + 1 < len
+                    && t + 1 >= after + n0
+                {
+                    match still_sd(&cols.z[i], q, t + 1 - n0, t, prm.dwell_max_trend) {
+                        Some(sd) => {
+                            still_run(&cols.z[i], q, t, false, prm.dwell_radius * sd).max(after)
+                        }
+                        None => t,
+                    }
+                } else {
+                    t
+                };
                 out.push(t);
                 prev = Some(t);
             }
-            transitions.push(out);
+            transitions.push(out.iter().map(|t| t + off[i]).collect());
         }
+        diag.insert(
+            "kept_steps".into(),
+            json!(
+                off.iter()
+                    .zip(&lens)
+                    .map(|(&o, &l)| [o, o + l - 1])
+                    .collect::<Vec<_>>()
+            ),
+        );
         diag.insert("warnings".into(), json!(warnings));
         diag.insert("dropped_columns".into(), json!(cols.dropped));
         diag.insert(
@@ -1037,6 +1121,132 @@ impl TscSegmenter {
     }
 }
 
+/// The steps `[a, b]` left after removing exact repeats of the first and of
+/// the last state, keeping at least `min_len` steps.
+fn exact_hold(d: &dyn Demonstration, min_len: usize) -> (usize, usize) {
+    let len = d.len();
+    let mut b = len - 1;
+    while b > 0 && d.state(b - 1) == d.state(len - 1) {
+        b -= 1;
+    }
+    let mut a = 0;
+    while a < b && d.state(a + 1) == d.state(0) {
+        a += 1;
+    }
+    if b + 1 - a >= min_len {
+        (a, b)
+    } else if b + 1 >= min_len {
+        (0, b)
+    } else {
+        (0, len - 1)
+    }
+}
+
+/// The last index of the run of states that stays near `z[from]`, walking
+/// from `from` in direction `step` (±1): states within `r` of the run's
+/// centre (first `z[from]`, then the mean of the run, twice), a single state
+/// outside the ball tolerated.
+fn still_run(z: &[f64], q: usize, from: usize, forward: bool, r: f64) -> usize {
+    let t = z.len() / q;
+    let row = |u: usize| &z[u * q..(u + 1) * q];
+    let dist2 =
+        |u: usize, c: &[f64]| -> f64 { row(u).iter().zip(c).map(|(a, b)| (a - b).powi(2)).sum() };
+    let next = |u: usize| -> Option<usize> {
+        if forward {
+            (u + 1 < t).then_some(u + 1)
+        } else {
+            u.checked_sub(1)
+        }
+    };
+    let mut c = row(from).to_vec();
+    let mut end = from;
+    for _ in 0..3 {
+        end = from;
+        let mut u = from;
+        while let Some(v) = next(u) {
+            if dist2(v, &c) <= r * r {
+                end = v;
+                u = v;
+            } else if let Some(w) = next(v)
+                && dist2(w, &c) <= r * r
+            {
+                end = w;
+                u = w;
+            } else {
+                break;
+            }
+        }
+        let (lo, hi) = if forward { (from, end) } else { (end, from) };
+        let n = (hi - lo + 1) as f64;
+        c.iter_mut().for_each(|v| *v = 0.0);
+        for u in lo..=hi {
+            for (a, b) in c.iter_mut().zip(row(u)) {
+                *a += b / n;
+            }
+        }
+    }
+    end
+}
+
+/// Whether the states `lo..=hi` hold still: the distance between the mean
+/// of their first third and the mean of their last third is at most
+/// `max_drift` times their deviation `√Σσ_j²` around their mean (a steady
+/// drift over the run gives `(2/3)√12 ≈ 2.3`). Returns that deviation when
+/// they do.
+fn still_sd(z: &[f64], q: usize, lo: usize, hi: usize, max_drift: f64) -> Option<f64> {
+    let n = hi - lo + 1;
+    if n < 3 {
+        return None;
+    }
+    let m = (n / 3).max(1);
+    let mut var = 0.0;
+    let mut drift = 0.0;
+    for j in 0..q {
+        let col = |u: usize| z[u * q + j];
+        let mean = (lo..=hi).map(col).sum::<f64>() / n as f64;
+        var += (lo..=hi).map(|u| (col(u) - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        let a = (lo..lo + m).map(col).sum::<f64>() / m as f64;
+        let b = (hi + 1 - m..=hi).map(col).sum::<f64>() / m as f64;
+        drift += (b - a).powi(2);
+    }
+    let sd = var.sqrt();
+    (sd > 0.0 && drift.sqrt() <= max_drift * sd).then_some(sd)
+}
+
+/// The steps `[a, b]` of a demonstration between its dwell at the start and
+/// its dwell at the end, keeping at least `min_len` steps. A dwell is
+/// recognised when the `min_steps` states at that end hold still (no trend,
+/// [`still_sd`]); it then extends over every state within `radius` times
+/// their deviation of the run's centre.
+fn dwell_bounds(
+    z: &[f64],
+    q: usize,
+    min_len: usize,
+    radius: f64,
+    min_steps: usize,
+    max_t: f64,
+) -> (usize, usize) {
+    let t = z.len() / q;
+    if t < min_len + 2 * min_steps {
+        return (0, t - 1);
+    }
+    let b = match still_sd(z, q, t - min_steps, t - 1, max_t) {
+        Some(sd) => still_run(z, q, t - 1, false, radius * sd),
+        None => t - 1,
+    };
+    let a = match still_sd(z, q, 0, min_steps - 1, max_t) {
+        Some(sd) => still_run(z, q, 0, true, radius * sd),
+        None => 0,
+    };
+    if b + 1 >= a + min_len {
+        (a, b)
+    } else if b + 1 >= min_len {
+        (0, b)
+    } else {
+        (0, t - 1)
+    }
+}
+
 /// Smooth single-step flips `a, b, a → a, a, a` (one left-to-right pass).
 fn smooth(l: &mut [usize]) {
     for k in 1..l.len().saturating_sub(1) {
@@ -1128,5 +1338,63 @@ mod tests {
             (b[0] - 2.0).abs() < 1e-6 && (b[1] + 1.0).abs() < 1e-6 && (b[2] - 0.5).abs() < 1e-6
         );
         assert!(sse < 1e-10);
+    }
+
+    /// A 2-D approach toward (1, 1) at gain `k`, `approach` steps, then
+    /// `hold` steps at (1, 1) with seeded normal noise of deviation `eps`.
+    fn approach_then_hold(approach: usize, hold: usize, k: f64, eps: f64) -> Vec<f64> {
+        let mut z = Vec::new();
+        let mut x = [0.0f64, 0.0];
+        for _ in 0..approach {
+            z.extend_from_slice(&x);
+            x[0] += k * (1.0 - x[0]);
+            x[1] += k * (1.0 - x[1]);
+        }
+        let mut rng = swirl_core::seed::rng(7);
+        for _ in 0..hold {
+            let a: f64 = rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng);
+            let b: f64 = rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng);
+            z.extend_from_slice(&[1.0 + eps * a, 1.0 + eps * b]);
+        }
+        z
+    }
+
+    #[test]
+    fn a_still_run_holds_still_and_a_drift_does_not() {
+        let z = approach_then_hold(30, 20, 0.15, 0.01);
+        // The last 8 states hold still; 8 states of the approach drift.
+        assert!(still_sd(&z, 2, 42, 49, 1.5).is_some());
+        assert!(still_sd(&z, 2, 5, 12, 1.5).is_none());
+        // A steady drift (no noise): the thirds are (2/3)·√12 deviations apart.
+        let line: Vec<f64> = (0..9).map(|u| u as f64).collect();
+        assert!(still_sd(&line, 1, 0, 8, 2.0).is_none());
+        assert!(still_sd(&line, 1, 0, 8, 2.4).is_some());
+    }
+
+    #[test]
+    fn dwell_bounds_find_the_arrival_and_the_departure() {
+        // Start: 12 still states, then the approach; end: 25 still states.
+        let mut z = approach_then_hold(0, 12, 0.0, 0.01)
+            .chunks(2)
+            .flat_map(|r| [r[0] - 1.0, r[1] - 1.0])
+            .collect::<Vec<_>>();
+        // The approach ends 0.8¹² ≈ 0.07 from (1, 1) per coordinate, several
+        // noise deviations away, and the hold starts at step 24.
+        z.extend(approach_then_hold(12, 25, 0.2, 0.01));
+        let (a, b) = dwell_bounds(&z, 2, 3, 3.0, 8, 1.5);
+        assert!((10..=12).contains(&a), "departure {a}");
+        assert!((23..=24).contains(&b), "arrival {b}");
+        // Without dwell nothing is trimmed.
+        let z = approach_then_hold(40, 0, 0.12, 0.0);
+        assert_eq!(dwell_bounds(&z, 2, 3, 3.0, 8, 1.5), (0, 39));
+    }
+
+    #[test]
+    fn exact_repeats_are_stripped_at_both_ends() {
+        let rows = [0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 3.0, 3.0, 3.0];
+        let d = swirl_core::Trajectory::from_rows(1, rows.to_vec(), None).unwrap();
+        assert_eq!(exact_hold(&d, 2), (2, 5));
+        let flat = swirl_core::Trajectory::from_rows(1, vec![1.0; 5], None).unwrap();
+        assert_eq!(exact_hold(&flat, 2), (0, 4));
     }
 }

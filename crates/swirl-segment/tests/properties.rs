@@ -29,6 +29,24 @@ fn seg(seed: u64) -> TscSegmenter {
 
 const REGION_TOL: f64 = 1e-9;
 
+/// `d` with its first state repeated `before` times in front and its last
+/// state repeated `after` times at the end (holding still).
+fn with_dwell(d: &Trajectory, before: usize, after: usize) -> Trajectory {
+    let mut data = Vec::new();
+    for _ in 0..before {
+        data.extend_from_slice(d.state(0));
+    }
+    for t in 0..d.len() {
+        data.extend_from_slice(d.state(t));
+    }
+    for _ in 0..after {
+        data.extend_from_slice(d.state(d.len() - 1));
+    }
+    Trajectory::new(d.column_names().to_vec(), data, None)
+        .unwrap()
+        .with_source(d.source().to_string())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
@@ -166,4 +184,45 @@ fn window_longer_than_a_demo_is_an_error_naming_it() {
         msg.starts_with("short.csv: ") && msg.contains("window"),
         "{msg}"
     );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// The contract: a demonstration's time for a region is its arrival, so
+    /// holding still for 0–30 steps at the end of every demonstration
+    /// changes no time, and holding still at the start shifts every time of
+    /// that demonstration by exactly the added steps.
+    #[test]
+    fn dwell_at_the_ends_does_not_move_times(
+        seed in 0u64..1000,
+        n in 2usize..6,
+        k in 2usize..5,
+        arc in any::<bool>(),
+        extra in any::<bool>(),
+        dwell in proptest::collection::vec((0usize..=30, 0usize..=30), 6),
+    ) {
+        let demos = case(seed, n, k, arc, extra);
+        let base = seg(seed).run(&as_dyn(&demos)).unwrap();
+        let at_end: Vec<Trajectory> = demos
+            .iter()
+            .zip(&dwell)
+            .map(|(d, &(_, e))| with_dwell(d, 0, e))
+            .collect();
+        let s = seg(seed).run(&as_dyn(&at_end)).unwrap();
+        s.check_against(&as_dyn(&at_end)).unwrap();
+        prop_assert_eq!(&s.transitions, &base.transitions);
+        let both: Vec<Trajectory> = demos
+            .iter()
+            .zip(&dwell)
+            .map(|(d, &(b, e))| with_dwell(d, b, e))
+            .collect();
+        let s = seg(seed).run(&as_dyn(&both)).unwrap();
+        s.check_against(&as_dyn(&both)).unwrap();
+        prop_assert_eq!(s.len(), base.len());
+        for ((got, want), &(b, _)) in s.transitions.iter().zip(&base.transitions).zip(&dwell) {
+            let shifted: Vec<usize> = want.iter().map(|t| t + b).collect();
+            prop_assert_eq!(got, &shifted);
+        }
+    }
 }
