@@ -290,6 +290,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             dwell_min_steps: v[2..].parse().ok()?,
             ..d
         },
+        v if v.starts_with("de") => SegmentParams {
+            dwell_max_trend_each: v[2..].parse().ok()?,
+            ..d
+        },
         v if v.starts_with("dt") => SegmentParams {
             dwell_max_trend: v[2..].parse().ok()?,
             ..d

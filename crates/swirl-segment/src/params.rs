@@ -201,6 +201,9 @@ pub struct SegmentParams {
     /// their first and last thirds in units of their deviation, for them to
     /// count as holding still (a steady drift gives about 2.3).
     pub dwell_max_trend: f64,
+    /// The same bound for each demonstration once the median of all of
+    /// them is below `dwell_max_trend`.
+    pub dwell_max_trend_each: f64,
     /// Also report the arrival, not the departure, at a sub-goal where a
     /// demonstration pauses (a still run ending at its time).
     pub dwell_pauses: bool,
@@ -253,7 +256,8 @@ impl Default for SegmentParams {
             trim_dwell: true,
             dwell_radius: 3.0,
             dwell_min_steps: 8,
-            dwell_max_trend: 1.5,
+            dwell_max_trend: 1.8,
+            dwell_max_trend_each: 2.0,
             dwell_pauses: false,
             seed: 0,
         }
@@ -369,6 +373,7 @@ impl SegmentParams {
         }
         pos("dwell_radius", self.dwell_radius)?;
         pos("dwell_max_trend", self.dwell_max_trend)?;
+        pos("dwell_max_trend_each", self.dwell_max_trend_each)?;
         if self.dwell_min_steps < 3 {
             return Err(SegmentError::param("dwell_min_steps", "must be at least 3"));
         }

@@ -518,24 +518,47 @@ impl TscSegmenter {
         let p_all = demos[0].dim();
         let mut cols = self.screen_columns(demos);
         let q = cols.kept.len();
+        let lens0: Vec<usize> = demos.iter().map(|d| d.len()).collect();
         // Dwell at the start and the end, judged on the kept columns.
         let min_len = prm.window.max(2) + 1;
+        // Whether the demonstrations dwell at an end is decided on all of
+        // them (the median stillness of their end states); each one's dwell
+        // then extends by its own deviation.
+        let n0 = prm.dwell_min_steps;
+        let decide = |at_end: bool| -> Vec<Option<f64>> {
+            if !prm.trim_dwell || q == 0 {
+                return vec![None; n_demos];
+            }
+            let st: Vec<Option<(f64, f64)>> = cols
+                .z
+                .iter()
+                .map(|z| end_stats(z, q, n0, min_len, at_end))
+                .collect();
+            let mut r: Vec<f64> = st
+                .iter()
+                .map(|s| s.map_or(f64::INFINITY, |s| s.0))
+                .collect();
+            r.sort_by(|a, b| a.total_cmp(b));
+            let med = r[(r.len() - 1) / 2];
+            st.iter()
+                .map(|s| {
+                    s.filter(|&(ratio, _)| {
+                        med <= prm.dwell_max_trend && ratio <= prm.dwell_max_trend_each
+                    })
+                    .map(|s| s.1)
+                })
+                .collect()
+        };
+        let (starts, ends) = (decide(false), decide(true));
         let trims: Vec<(usize, usize)> = cols
             .z
             .iter()
-            .map(|z| {
-                let len = z.len() / q.max(1);
-                if prm.trim_dwell && q > 0 {
-                    dwell_bounds(
-                        z,
-                        q,
-                        min_len,
-                        prm.dwell_radius,
-                        prm.dwell_min_steps,
-                        prm.dwell_max_trend,
-                    )
+            .enumerate()
+            .map(|(i, z)| {
+                if q > 0 {
+                    dwell_bounds(z, q, min_len, prm.dwell_radius, starts[i], ends[i])
                 } else {
-                    (0, len - 1)
+                    (0, lens0[i] - 1)
                 }
             })
             .collect();
@@ -913,18 +936,17 @@ impl TscSegmenter {
                 });
                 // A pause before this time: report the arrival, the first
                 // step of the still run that ends here.
-                let n0 = prm.dwell_min_steps;
                 let t = if prm.trim_dwell
                     && prm.dwell_pauses
                     && q > 0
                     && t + 1 < len
                     && t + 1 >= after + n0
                 {
-                    match still_sd(&cols.z[i], q, t + 1 - n0, t, prm.dwell_max_trend) {
-                        Some(sd) => {
+                    match still_stats(&cols.z[i], q, t + 1 - n0, t) {
+                        Some((ratio, sd)) if ratio <= prm.dwell_max_trend => {
                             still_run(&cols.z[i], q, t, false, prm.dwell_radius * sd).max(after)
                         }
-                        None => t,
+                        _ => t,
                     }
                 } else {
                     t
@@ -1188,12 +1210,12 @@ fn still_run(z: &[f64], q: usize, from: usize, forward: bool, r: f64) -> usize {
     end
 }
 
-/// Whether the states `lo..=hi` hold still: the distance between the mean
-/// of their first third and the mean of their last third is at most
-/// `max_drift` times their deviation `√Σσ_j²` around their mean (a steady
-/// drift over the run gives `(2/3)√12 ≈ 2.3`). Returns that deviation when
-/// they do.
-fn still_sd(z: &[f64], q: usize, lo: usize, hi: usize, max_drift: f64) -> Option<f64> {
+/// How still the states `lo..=hi` hold: the distance between the mean of
+/// their first third and the mean of their last third in units of their
+/// deviation `√Σσ_j²` around their mean (a steady drift over the run gives
+/// `(2/3)√12 ≈ 2.3`, pure noise about 1), and that deviation. `None` when
+/// the states do not vary at all.
+fn still_stats(z: &[f64], q: usize, lo: usize, hi: usize) -> Option<(f64, f64)> {
     let n = hi - lo + 1;
     if n < 3 {
         return None;
@@ -1210,34 +1232,39 @@ fn still_sd(z: &[f64], q: usize, lo: usize, hi: usize, max_drift: f64) -> Option
         drift += (b - a).powi(2);
     }
     let sd = var.sqrt();
-    (sd > 0.0 && drift.sqrt() <= max_drift * sd).then_some(sd)
+    (sd > 0.0).then(|| (drift.sqrt() / sd, sd))
+}
+
+/// [`still_stats`] of the `n` states at the start (`at_end == false`) or
+/// the end of a row-major `T × q` series, when it has room for both.
+fn end_stats(z: &[f64], q: usize, n: usize, min_len: usize, at_end: bool) -> Option<(f64, f64)> {
+    let t = z.len() / q;
+    if t < min_len + 2 * n {
+        return None;
+    }
+    if at_end {
+        still_stats(z, q, t - n, t - 1)
+    } else {
+        still_stats(z, q, 0, n - 1)
+    }
 }
 
 /// The steps `[a, b]` of a demonstration between its dwell at the start and
-/// its dwell at the end, keeping at least `min_len` steps. A dwell is
-/// recognised when the `min_steps` states at that end hold still (no trend,
-/// [`still_sd`]); it then extends over every state within `radius` times
-/// their deviation of the run's centre.
+/// its dwell at the end, keeping at least `min_len` steps. `start` and `end`
+/// are the deviations of the held states when that end dwells; the dwell
+/// then extends over every state within `radius` deviations of the run's
+/// centre ([`still_run`]).
 fn dwell_bounds(
     z: &[f64],
     q: usize,
     min_len: usize,
     radius: f64,
-    min_steps: usize,
-    max_t: f64,
+    start: Option<f64>,
+    end: Option<f64>,
 ) -> (usize, usize) {
     let t = z.len() / q;
-    if t < min_len + 2 * min_steps {
-        return (0, t - 1);
-    }
-    let b = match still_sd(z, q, t - min_steps, t - 1, max_t) {
-        Some(sd) => still_run(z, q, t - 1, false, radius * sd),
-        None => t - 1,
-    };
-    let a = match still_sd(z, q, 0, min_steps - 1, max_t) {
-        Some(sd) => still_run(z, q, 0, true, radius * sd),
-        None => 0,
-    };
+    let b = end.map_or(t - 1, |sd| still_run(z, q, t - 1, false, radius * sd));
+    let a = start.map_or(0, |sd| still_run(z, q, 0, true, radius * sd));
     if b + 1 >= a + min_len {
         (a, b)
     } else if b + 1 >= min_len {
@@ -1363,12 +1390,15 @@ mod tests {
     fn a_still_run_holds_still_and_a_drift_does_not() {
         let z = approach_then_hold(30, 20, 0.15, 0.01);
         // The last 8 states hold still; 8 states of the approach drift.
-        assert!(still_sd(&z, 2, 42, 49, 1.5).is_some());
-        assert!(still_sd(&z, 2, 5, 12, 1.5).is_none());
-        // A steady drift (no noise): the thirds are (2/3)·√12 deviations apart.
+        assert!(still_stats(&z, 2, 42, 49).unwrap().0 < 1.5);
+        assert!(still_stats(&z, 2, 5, 12).unwrap().0 > 2.0);
+        // A steady drift (no noise): for 9 states the thirds' means are 1
+        // and 7, the deviation √7.5.
         let line: Vec<f64> = (0..9).map(|u| u as f64).collect();
-        assert!(still_sd(&line, 1, 0, 8, 2.0).is_none());
-        assert!(still_sd(&line, 1, 0, 8, 2.4).is_some());
+        let (r, sd) = still_stats(&line, 1, 0, 8).unwrap();
+        assert!((sd - 7.5f64.sqrt()).abs() < 1e-12);
+        assert!((r - 6.0 / 7.5f64.sqrt()).abs() < 1e-12);
+        assert!(still_stats(&[2.0; 10], 1, 0, 9).is_none());
     }
 
     #[test]
@@ -1381,12 +1411,16 @@ mod tests {
         // The approach ends 0.8¹² ≈ 0.07 from (1, 1) per coordinate, several
         // noise deviations away, and the hold starts at step 24.
         z.extend(approach_then_hold(12, 25, 0.2, 0.01));
-        let (a, b) = dwell_bounds(&z, 2, 3, 3.0, 8, 1.5);
+        let start = end_stats(&z, 2, 8, 3, false).unwrap();
+        let end = end_stats(&z, 2, 8, 3, true).unwrap();
+        assert!(start.0 < 1.5 && end.0 < 1.5, "{start:?} {end:?}");
+        let (a, b) = dwell_bounds(&z, 2, 3, 3.0, Some(start.1), Some(end.1));
         assert!((10..=12).contains(&a), "departure {a}");
         assert!((23..=24).contains(&b), "arrival {b}");
-        // Without dwell nothing is trimmed.
+        // Without dwell the end drifts, and nothing is trimmed.
         let z = approach_then_hold(40, 0, 0.12, 0.0);
-        assert_eq!(dwell_bounds(&z, 2, 3, 3.0, 8, 1.5), (0, 39));
+        assert!(end_stats(&z, 2, 8, 3, true).unwrap().0 > 2.0);
+        assert_eq!(dwell_bounds(&z, 2, 3, 3.0, None, None), (0, 39));
     }
 
     #[test]
