@@ -290,6 +290,19 @@ fn variant(name: &str) -> Option<SegmentParams> {
             dwell_min_steps: v[2..].parse().ok()?,
             ..d
         },
+        "-start-each" => SegmentParams {
+            dwell_start_each: false,
+            ..d
+        },
+        v if v.starts_with("ds") => SegmentParams {
+            dwell_start_steps: v[2..].parse().ok()?,
+            ..d
+        },
+        v if v.starts_with("pt") => SegmentParams {
+            dwell_pauses: true,
+            pause_max_trend: v[2..].parse().ok()?,
+            ..d
+        },
         v if v.starts_with("de") => SegmentParams {
             dwell_max_trend_each: v[2..].parse().ok()?,
             ..d

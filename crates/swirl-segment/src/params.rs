@@ -207,6 +207,14 @@ pub struct SegmentParams {
     /// Also report the arrival, not the departure, at a sub-goal where a
     /// demonstration pauses (a still run ending at its time).
     pub dwell_pauses: bool,
+    /// Decide the dwell at the start for each demonstration on its own
+    /// (leaving a still start has no arrival to misplace); otherwise as at the end.
+    pub dwell_start_each: bool,
+    /// Number of states at the start that must hold still for a dwell there.
+    pub dwell_start_steps: usize,
+    /// The drift bound of a pause (`dwell_max_trend` for one demonstration
+    /// and one sub-goal).
+    pub pause_max_trend: f64,
     /// Seed of every random choice.
     pub seed: u64,
 }
@@ -259,6 +267,9 @@ impl Default for SegmentParams {
             dwell_max_trend: 1.8,
             dwell_max_trend_each: 2.0,
             dwell_pauses: false,
+            dwell_start_each: true,
+            dwell_start_steps: 8,
+            pause_max_trend: 1.0,
             seed: 0,
         }
     }
@@ -374,8 +385,12 @@ impl SegmentParams {
         pos("dwell_radius", self.dwell_radius)?;
         pos("dwell_max_trend", self.dwell_max_trend)?;
         pos("dwell_max_trend_each", self.dwell_max_trend_each)?;
-        if self.dwell_min_steps < 3 {
-            return Err(SegmentError::param("dwell_min_steps", "must be at least 3"));
+        pos("pause_max_trend", self.pause_max_trend)?;
+        if self.dwell_min_steps < 3 || self.dwell_start_steps < 3 {
+            return Err(SegmentError::param(
+                "dwell_min_steps",
+                "must be at least 3 (also dwell_start_steps)",
+            ));
         }
         if !(self.region_probability > 0.0 && self.region_probability < 1.0) {
             return Err(SegmentError::param(

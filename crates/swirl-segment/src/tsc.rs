@@ -532,7 +532,15 @@ impl TscSegmenter {
             let st: Vec<Option<(f64, f64)>> = cols
                 .z
                 .iter()
-                .map(|z| end_stats(z, q, n0, min_len, at_end))
+                .map(|z| {
+                    end_stats(
+                        z,
+                        q,
+                        if at_end { n0 } else { prm.dwell_start_steps },
+                        min_len,
+                        at_end,
+                    )
+                })
                 .collect();
             let mut r: Vec<f64> = st
                 .iter()
@@ -543,7 +551,11 @@ impl TscSegmenter {
             st.iter()
                 .map(|s| {
                     s.filter(|&(ratio, _)| {
-                        med <= prm.dwell_max_trend && ratio <= prm.dwell_max_trend_each
+                        if at_end || !prm.dwell_start_each {
+                            med <= prm.dwell_max_trend && ratio <= prm.dwell_max_trend_each
+                        } else {
+                            ratio <= prm.dwell_max_trend_each
+                        }
                     })
                     .map(|s| s.1)
                 })
@@ -943,7 +955,7 @@ impl TscSegmenter {
                     && t + 1 >= after + n0
                 {
                     match still_stats(&cols.z[i], q, t + 1 - n0, t) {
-                        Some((ratio, sd)) if ratio <= prm.dwell_max_trend => {
+                        Some((ratio, sd)) if ratio <= prm.pause_max_trend => {
                             still_run(&cols.z[i], q, t, false, prm.dwell_radius * sd).max(after)
                         }
                         _ => t,
