@@ -242,8 +242,29 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_union: Some(0.5),
             ..d
         },
+        "before" => SegmentParams {
+            merge_union: Some(0.5),
+            trim_dwell: false,
+            ..d
+        },
         "u1" => SegmentParams {
             merge_union: Some(1.0),
+            ..d
+        },
+        "u1.5" => SegmentParams {
+            merge_union: Some(1.5),
+            ..d
+        },
+        "u2" => SegmentParams {
+            merge_union: Some(2.0),
+            ..d
+        },
+        "u0.75" => SegmentParams {
+            merge_union: Some(0.75),
+            ..d
+        },
+        "-union" => SegmentParams {
+            merge_union: None,
             ..d
         },
         "u0.25-ctx5" => SegmentParams {

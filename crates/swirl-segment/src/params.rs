@@ -247,7 +247,7 @@ impl Default for SegmentParams {
             merge: true,
             merge_threshold: 4.0,
             merge_leverage: true,
-            merge_union: Some(0.5),
+            merge_union: Some(0.75),
             merge_context: 3,
             min_segment: 0,
             end_transitions: true,
