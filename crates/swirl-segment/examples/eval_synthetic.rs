@@ -243,7 +243,6 @@ fn variant(name: &str) -> Option<SegmentParams> {
             ..d
         },
         "before" => SegmentParams {
-            merge_union: Some(0.5),
             trim_dwell: false,
             ..d
         },
@@ -253,6 +252,11 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         "u1.5" => SegmentParams {
             merge_union: Some(1.5),
+            ..d
+        },
+        "u0.75-sp1000" => SegmentParams {
+            merge_union: Some(0.75),
+            dwell_max_spread: 1000.0,
             ..d
         },
         "u2" => SegmentParams {
@@ -309,6 +313,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         v if v.starts_with("dn") => SegmentParams {
             dwell_min_steps: v[2..].parse().ok()?,
+            ..d
+        },
+        "-start" => SegmentParams {
+            dwell_start: false,
+            ..d
+        },
+        v if v.starts_with("sp") => SegmentParams {
+            dwell_max_spread: v[2..].parse().ok()?,
             ..d
         },
         "-start-each" => SegmentParams {

@@ -207,6 +207,12 @@ pub struct SegmentParams {
     /// Also report the arrival, not the departure, at a sub-goal where a
     /// demonstration pauses (a still run ending at its time).
     pub dwell_pauses: bool,
+    /// Leave out the dwell at the start too (with `trim_dwell`).
+    pub dwell_start: bool,
+    /// Largest radius of a dwell (`dwell_radius` × the held states'
+    /// deviation), as a share of the spread `√q` of the `q` standardized kept
+    /// columns: slow motion over a larger area is not a dwell.
+    pub dwell_max_spread: f64,
     /// Decide the dwell at the start for each demonstration on its own
     /// (leaving a still start has no arrival to misplace); otherwise as at the end.
     pub dwell_start_each: bool,
@@ -247,7 +253,7 @@ impl Default for SegmentParams {
             merge: true,
             merge_threshold: 4.0,
             merge_leverage: true,
-            merge_union: Some(0.75),
+            merge_union: Some(0.5),
             merge_context: 3,
             min_segment: 0,
             end_transitions: true,
@@ -267,6 +273,8 @@ impl Default for SegmentParams {
             dwell_max_trend: 1.8,
             dwell_max_trend_each: 2.0,
             dwell_pauses: false,
+            dwell_start: true,
+            dwell_max_spread: 0.2,
             dwell_start_each: true,
             dwell_start_steps: 8,
             pause_max_trend: 1.0,
@@ -386,6 +394,7 @@ impl SegmentParams {
         pos("dwell_max_trend", self.dwell_max_trend)?;
         pos("dwell_max_trend_each", self.dwell_max_trend_each)?;
         pos("pause_max_trend", self.pause_max_trend)?;
+        pos("dwell_max_spread", self.dwell_max_spread)?;
         if self.dwell_min_steps < 3 || self.dwell_start_steps < 3 {
             return Err(SegmentError::param(
                 "dwell_min_steps",

@@ -557,11 +557,21 @@ impl TscSegmenter {
                             ratio <= prm.dwell_max_trend_each
                         }
                     })
+                    // A dwell stays within a small part of the data's spread
+                    // (the kept columns are standardized: √q in all).
+                    .filter(|&(_, sd)| {
+                        prm.dwell_radius * sd <= prm.dwell_max_spread * (q as f64).sqrt()
+                    })
                     .map(|s| s.1)
                 })
                 .collect()
         };
-        let (starts, ends) = (decide(false), decide(true));
+        let starts = if prm.dwell_start {
+            decide(false)
+        } else {
+            vec![None; n_demos]
+        };
+        let ends = decide(true);
         let trims: Vec<(usize, usize)> = cols
             .z
             .iter()
