@@ -185,6 +185,42 @@ pub struct SegmentParams {
     pub region_ridge: f64,
     /// Membership probability of a region (its chi-square threshold).
     pub region_probability: f64,
+    /// Leave out the dwell at the start and at the end of every
+    /// demonstration (a run of at least `dwell_min_steps` states within
+    /// `dwell_radius` noise deviations of the held state) before clustering,
+    /// so that holding still neither adds a region nor moves a time; the
+    /// arrival at the last sub-goal is then the last step before the dwell.
+    /// Exact repeats of the first and last state are always left out.
+    pub trim_dwell: bool,
+    /// Radius of a dwell in units of the deviation `√Σσ_j²` of the held
+    /// states around their centre.
+    pub dwell_radius: f64,
+    /// Number of states at an end that must hold still for a dwell.
+    pub dwell_min_steps: usize,
+    /// Largest drift of those states, the distance between the means of
+    /// their first and last thirds in units of their deviation, for them to
+    /// count as holding still (a steady drift gives about 2.3).
+    pub dwell_max_trend: f64,
+    /// The same bound for each demonstration once the median of all of
+    /// them is below `dwell_max_trend`.
+    pub dwell_max_trend_each: f64,
+    /// Also report the arrival, not the departure, at a sub-goal where a
+    /// demonstration pauses (a still run ending at its time).
+    pub dwell_pauses: bool,
+    /// Leave out the dwell at the start too (with `trim_dwell`).
+    pub dwell_start: bool,
+    /// Largest radius of a dwell (`dwell_radius` × the held states'
+    /// deviation), as a share of the spread `√q` of the `q` standardized kept
+    /// columns: slow motion over a larger area is not a dwell.
+    pub dwell_max_spread: f64,
+    /// Decide the dwell at the start for each demonstration on its own
+    /// (leaving a still start has no arrival to misplace); otherwise as at the end.
+    pub dwell_start_each: bool,
+    /// Number of states at the start that must hold still for a dwell there.
+    pub dwell_start_steps: usize,
+    /// The drift bound of a pause (`dwell_max_trend` for one demonstration
+    /// and one sub-goal).
+    pub pause_max_trend: f64,
     /// Seed of every random choice.
     pub seed: u64,
 }
@@ -231,6 +267,17 @@ impl Default for SegmentParams {
             own_transitions: true,
             region_ridge: 0.01,
             region_probability: 0.95,
+            trim_dwell: true,
+            dwell_radius: 3.0,
+            dwell_min_steps: 8,
+            dwell_max_trend: 1.8,
+            dwell_max_trend_each: 2.0,
+            dwell_pauses: false,
+            dwell_start: true,
+            dwell_max_spread: 0.2,
+            dwell_start_each: true,
+            dwell_start_steps: 8,
+            pause_max_trend: 1.0,
             seed: 0,
         }
     }
@@ -258,6 +305,7 @@ impl SegmentParams {
             prune: Some(0.9),
             representative: false,
             own_transitions: false,
+            trim_dwell: false,
             ..Default::default()
         }
     }
@@ -340,6 +388,17 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "region_ridge",
                 "must be >= 0 and finite",
+            ));
+        }
+        pos("dwell_radius", self.dwell_radius)?;
+        pos("dwell_max_trend", self.dwell_max_trend)?;
+        pos("dwell_max_trend_each", self.dwell_max_trend_each)?;
+        pos("pause_max_trend", self.pause_max_trend)?;
+        pos("dwell_max_spread", self.dwell_max_spread)?;
+        if self.dwell_min_steps < 3 || self.dwell_start_steps < 3 {
+            return Err(SegmentError::param(
+                "dwell_min_steps",
+                "must be at least 3 (also dwell_start_steps)",
             ));
         }
         if !(self.region_probability > 0.0 && self.region_probability < 1.0) {
