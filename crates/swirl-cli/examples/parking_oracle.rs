@@ -35,18 +35,14 @@
 //!
 //! docs/RESULTS.md quotes the output.
 use rayon::prelude::*;
-use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap};
 use std::sync::Arc;
 use swirl_core::{
     Demonstration, EllipsoidRegion, Env, Policy, PolicyTask, Result, RewardLearner, RewardSeq,
     Segmentation, Stage, TrainBudget, Trajectory, as_dyn, seed,
 };
 use swirl_envs::demos::replay_parking_plan;
-use swirl_envs::parking::{
-    ACCELERATION, CAR_LENGTH, CAR_WIDTH, DT, MAX_SPEED, Parking, ParkingDynamics, ParkingParams,
-    ParkingVariant, SLOT, wrap_angle,
-};
+use swirl_envs::parking::{Parking, ParkingDynamics, ParkingParams, ParkingVariant};
+use swirl_envs::search::{Motion, SearchOutcome};
 use swirl_policy::{QLearner, QParams, RewardMode};
 use swirl_reward::{QuadraticLearner, QuadraticParams};
 
@@ -228,112 +224,13 @@ fn learn_with_sub_goals(label: &str, demos: &[Trajectory], k: usize) -> Result<(
     Ok(())
 }
 
-/// A node of the search tree.
-#[derive(Clone)]
-struct Node {
-    s: [f64; 4],
-    parent: u32,
-    action: u8,
-    g: u16,
-    backward: bool,
-}
-
-/// Lower bound on the steps from `s` to parked: the distance from the car's
-/// centre to the centres of a car lying straight in the slot (a tilted car
-/// needs more room, so this box contains every parked centre), at the
-/// largest distance a step covers, and the braking steps.
-fn steps_bound(s: &[f64; 4]) -> f64 {
-    let (hl, hw) = (0.5 * CAR_LENGTH, 0.5 * CAR_WIDTH);
-    let dx = (SLOT[0] + hl - s[0]).max(s[0] - (SLOT[1] - hl)).max(0.0);
-    let dy = (SLOT[2] + hw - s[1]).max(s[1] - (SLOT[3] - hw)).max(0.0);
-    let per_step = MAX_SPEED * DT;
-    let dv = ACCELERATION * DT;
-    ((dx * dx + dy * dy).sqrt() / per_step).max((s[3] / dv).abs().round())
-}
-
-/// Weighted A* over the noise-free dynamics; `None` past `max_expansions`.
+/// Weighted A* (`swirl_envs::search`, weight 1.5, 190 steps) for a plan
+/// ending by reversing; `None` past `max_expansions`.
 fn search(d: &ParkingDynamics, start: [f64; 4], max_expansions: usize) -> Option<Vec<usize>> {
-    const WEIGHT: f64 = 1.5;
-    let cell = |s: &[f64; 4], backward: bool| {
-        (
-            (s[0] / 0.02).round() as i32,
-            (s[1] / 0.02).round() as i32,
-            (wrap_angle(s[2]) / 3f64.to_radians()).round() as i32,
-            (s[3] / (ACCELERATION * DT)).round() as i32,
-            backward,
-        )
-    };
-    let mut nodes = vec![Node {
-        s: start,
-        parent: u32::MAX,
-        action: 0,
-        g: 0,
-        backward: false,
-    }];
-    let mut best: HashMap<(i32, i32, i32, i32, bool), u16> = HashMap::new();
-    let mut open = BinaryHeap::new();
-    open.push(Reverse((
-        (steps_bound(&start) * WEIGHT * 1e3) as u64,
-        0u64,
-        0u32,
-    )));
-    let (mut pushed, mut expanded) = (0u64, 0usize);
-    while let Some(Reverse((_, _, id))) = open.pop() {
-        expanded += 1;
-        if expanded > max_expansions {
-            return None;
-        }
-        let n = nodes[id as usize].clone();
-        if n.g >= 190 {
-            continue;
-        }
-        for a in 0..9usize {
-            let (s, hit) = d.advance_branch(&n.s, a, 0);
-            if hit {
-                continue;
-            }
-            let backward = if s[3] != 0.0 {
-                s[3] < 0.0
-            } else {
-                n.backward || n.s[3] < 0.0
-            };
-            let g = n.g + 1;
-            let nid = nodes.len() as u32;
-            nodes.push(Node {
-                s,
-                parent: id,
-                action: a as u8,
-                g,
-                backward,
-            });
-            if d.geometry.is_parked(&s) && !backward {
-                // The episode ends here, parked forward: a dead end for a
-                // plan that must end by reversing.
-                nodes.pop();
-                continue;
-            }
-            if d.geometry.is_parked(&s) {
-                let mut plan = Vec::with_capacity(g as usize);
-                let mut c = nid;
-                while nodes[c as usize].parent != u32::MAX {
-                    plan.push(nodes[c as usize].action as usize);
-                    c = nodes[c as usize].parent;
-                }
-                plan.reverse();
-                return Some(plan);
-            }
-            let key = cell(&s, backward);
-            if best.get(&key).is_some_and(|&b| b <= g) {
-                nodes.pop();
-                continue;
-            }
-            best.insert(key, g);
-            pushed += 1;
-            let f = g as f64 + WEIGHT * steps_bound(&s);
-            open.push(Reverse(((f * 1e3) as u64, pushed, nid)));
-        }
+    match swirl_envs::search::search(d, start, Motion::EndsBackward, 1.5, 190, max_expansions) {
+        SearchOutcome::Found(plan) => Some(plan),
+        _ => None,
     }
-    None
 }
 
 /// Five time-optimal demonstrations from the PP-FO start distribution.
