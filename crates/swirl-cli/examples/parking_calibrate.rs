@@ -180,10 +180,7 @@ fn main() {
         .windows(2)
         .find(|w| w[0] == "--round")
         .map_or(1, |w| w[1].parse::<u32>().expect("--round 1, 2 or 3"));
-    let out = args
-        .iter()
-        .rfind(|a| a.ends_with(".csv"))
-        .cloned();
+    let out = args.iter().rfind(|a| a.ends_with(".csv")).cloned();
     let mut grid = Vec::new();
     if round == 1 {
         for axle in [0.0, 0.1] {
@@ -192,7 +189,16 @@ fn main() {
                     for zero in [ZeroSpeed::Exact, ZeroSpeed::OneIncrement] {
                         for walls in [Walls::End, Walls::Stop] {
                             for start in [Start::Beside, Start::Ahead, Start::Centre] {
-                                grid.push(Point { axle, slot, tol, zero, walls, start, rolling: false, vmax: 0.0 });
+                                grid.push(Point {
+                                    axle,
+                                    slot,
+                                    tol,
+                                    zero,
+                                    walls,
+                                    start,
+                                    rolling: false,
+                                    vmax: 0.0,
+                                });
                             }
                         }
                     }
@@ -225,7 +231,16 @@ fn main() {
                     for zero in [ZeroSpeed::Exact, ZeroSpeed::OneIncrement] {
                         for start in [Start::Ahead, Start::Lane] {
                             for rolling in [false, true] {
-                                grid.push(Point { axle, slot, tol, zero, walls: Walls::Stop, start, rolling, vmax: 0.15 });
+                                grid.push(Point {
+                                    axle,
+                                    slot,
+                                    tol,
+                                    zero,
+                                    walls: Walls::Stop,
+                                    start,
+                                    rolling,
+                                    vmax: 0.15,
+                                });
                             }
                         }
                     }

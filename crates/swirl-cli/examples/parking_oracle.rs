@@ -50,7 +50,10 @@ use swirl_reward::{QuadraticLearner, QuadraticParams};
 const SD_FLOOR: [f64; 4] = [0.05, 0.05, 0.15, 0.03];
 
 fn committed_demos() -> Vec<Trajectory> {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/demos/pp-fo-strict");
+    let dir = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/demos/pp-fo-strict"
+    );
     swirl_core::io::read_demos(&[std::path::PathBuf::from(dir)])
         .expect("the committed PP-FO demonstrations")
 }

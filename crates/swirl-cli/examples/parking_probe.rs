@@ -41,8 +41,8 @@ use swirl_core::{
 };
 use swirl_core::{RewardLearner, RewardSeq, Segmenter, Trajectory, as_dyn};
 use swirl_envs::parking::{
-    ParkingDynamics, ParkingParams, ParkingVariant, ROOM_X, ROOM_Y, START_HEADING, START_X,
-    ParkingGeometry, START_Y, corners, wrap_angle,
+    ParkingDynamics, ParkingGeometry, ParkingParams, ParkingVariant, ROOM_X, ROOM_Y, START_HEADING,
+    START_X, START_Y, corners, wrap_angle,
 };
 use swirl_policy::{QLearner, QParams, RewardMode};
 use swirl_reward::{QuadraticLearner, QuadraticParams};
@@ -51,7 +51,10 @@ use swirl_segment::{SegmentParams, TscSegmenter};
 /// SWIRL's model-free rewards from the committed PP-FO demonstrations, on
 /// PP-FO's observations or (`po`) PP-PO's.
 fn swirl_mf_rewards(po: bool) -> Arc<dyn RewardSeq> {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/demos/pp-fo-strict");
+    let dir = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/demos/pp-fo-strict"
+    );
     let demos = swirl_core::io::read_demos(&[std::path::PathBuf::from(dir)])
         .expect("committed demonstrations");
     let seg0 = TscSegmenter::new(SegmentParams::default())
@@ -128,7 +131,8 @@ impl Probe {
                 && (-0.3..=0.3).contains(&s[0])
                 && (-0.95..=-0.75).contains(&s[1])
         } else {
-            wrap_angle(s[2]).abs() <= 15f64.to_radians() && ParkingGeometry::strict().in_slot(s[0], s[1], s[2])
+            wrap_angle(s[2]).abs() <= 15f64.to_radians()
+                && ParkingGeometry::strict().in_slot(s[0], s[1], s[2])
         };
         speed_ok && pose_ok
     }

@@ -30,8 +30,8 @@
 use rayon::prelude::*;
 use std::sync::Arc;
 use swirl_core::{
-    Demonstration, EllipsoidRegion, RewardSeq, Segmenter, TrainBudget, Trajectory,
-    TransitionRegion, PolicyLearner, PolicyTask, as_dyn, seed,
+    Demonstration, EllipsoidRegion, PolicyLearner, PolicyTask, RewardSeq, Segmenter, TrainBudget,
+    Trajectory, TransitionRegion, as_dyn, seed,
 };
 use swirl_envs::parking::{Parking, ParkingParams, ParkingVariant};
 use swirl_policy::{QLearner, QParams, RewardMode};
@@ -157,7 +157,9 @@ fn main() {
     });
     let demos = swirl_core::io::read_demos(&[std::path::PathBuf::from(&dir)])
         .expect("parking demonstrations with the speed column");
-    println!("| stage indicator | observation | Max, mean [min, max] over 10 seeds | final success |");
+    println!(
+        "| stage indicator | observation | Max, mean [min, max] over 10 seeds | final success |"
+    );
     println!("|---|---|---|---|");
     for (variant, obs, cols) in [
         (ParkingVariant::PartialObs, "PP-PO", vec![0usize, 1, 2]),
@@ -165,7 +167,11 @@ fn main() {
     ] {
         show("none (plain Q-learning)", obs, &run(variant, None));
         let a: Arc<dyn RewardSeq> = Arc::new(StagesOnly(hand_placed(&demos, &cols)));
-        show("(a) hand-placed at the manoeuvre's phases", obs, &run(variant, Some(a)));
+        show(
+            "(a) hand-placed at the manoeuvre's phases",
+            obs,
+            &run(variant, Some(a)),
+        );
         let b: Arc<dyn RewardSeq> = Arc::new(StagesOnly(phase_one(&demos, &cols)));
         show(
             &format!("(b) Phase I's {} regions", b.len()),

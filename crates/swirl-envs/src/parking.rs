@@ -163,9 +163,16 @@ impl ParkingGeometry {
             return Err(EnvError::param("slot_depth", "must be in [0.15, 0.6] m"));
         }
         if !finite_in(self.obstacle_length, 0.05, 1.2) {
-            return Err(EnvError::param("obstacle_length", "must be in [0.05, 1.2] m"));
+            return Err(EnvError::param(
+                "obstacle_length",
+                "must be in [0.05, 1.2] m",
+            ));
         }
-        if !finite_in(self.slot_length, CAR_LENGTH, 2.0 * ROOM_X - 2.0 * self.obstacle_length) {
+        if !finite_in(
+            self.slot_length,
+            CAR_LENGTH,
+            2.0 * ROOM_X - 2.0 * self.obstacle_length,
+        ) {
             return Err(EnvError::param(
                 "slot_length",
                 "must be at least the car's length (0.3 m) and leave room for both parked cars",
@@ -177,13 +184,22 @@ impl ParkingGeometry {
         let (x0, x1) = self.start_x;
         let (y0, y1) = self.start_y;
         if !(finite_in(x0, -ROOM_X, ROOM_X) && finite_in(x1, x0, ROOM_X)) {
-            return Err(EnvError::param("start_x", "must be an increasing range inside the room"));
+            return Err(EnvError::param(
+                "start_x",
+                "must be an increasing range inside the room",
+            ));
         }
         if !(finite_in(y0, -ROOM_Y, ROOM_Y) && finite_in(y1, y0, ROOM_Y)) {
-            return Err(EnvError::param("start_y", "must be an increasing range inside the room"));
+            return Err(EnvError::param(
+                "start_y",
+                "must be an increasing range inside the room",
+            ));
         }
         if !finite_in(self.start_heading, 0.0, 180.0) {
-            return Err(EnvError::param("start_heading", "must be in [0, 180] degrees"));
+            return Err(EnvError::param(
+                "start_heading",
+                "must be in [0, 180] degrees",
+            ));
         }
         let (v0, v1) = self.start_speed;
         if !(finite_in(v0, -MAX_SPEED, MAX_SPEED) && finite_in(v1, v0, MAX_SPEED)) {
@@ -296,11 +312,19 @@ impl ParkingGeometry {
     pub fn sample_start(&self, rng: &mut seed::Rng) -> [f64; 4] {
         let hd = self.start_heading.to_radians();
         let draw = |rng: &mut seed::Rng, (lo, hi): (f64, f64)| {
-            if hi > lo { rng.random_range(lo..hi) } else { lo }
+            if hi > lo {
+                rng.random_range(lo..hi)
+            } else {
+                lo
+            }
         };
         let x = draw(rng, self.start_x);
         let y = draw(rng, self.start_y);
-        let h = if hd > 0.0 { rng.random_range(-hd..hd) } else { 0.0 };
+        let h = if hd > 0.0 {
+            rng.random_range(-hd..hd)
+        } else {
+            0.0
+        };
         // Multiples of the acceleration increment, so that braking reaches
         // exactly 0.
         let (k0, k1) = (

@@ -68,7 +68,9 @@ impl RrtParams {
                 "must be a probability in [0, 1]",
             ));
         }
-        if !(self.smooth_ratio == 0.0 || (self.smooth_ratio >= 1.0 && self.smooth_ratio.is_finite())) {
+        if !(self.smooth_ratio == 0.0
+            || (self.smooth_ratio >= 1.0 && self.smooth_ratio.is_finite()))
+        {
             return Err(EnvError::param(
                 "smooth_ratio",
                 "must be 0 (no smoothing) or at least 1",

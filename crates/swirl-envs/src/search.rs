@@ -223,7 +223,14 @@ mod tests {
             ..ParkingGeometry::strict()
         };
         let d = dynamics(Layout::Custom(g));
-        let out = search(&d, [-0.3, -0.45, 0.0, 0.0], Motion::ForwardOnly, 1.0, 20, 20_000_000);
+        let out = search(
+            &d,
+            [-0.3, -0.45, 0.0, 0.0],
+            Motion::ForwardOnly,
+            1.0,
+            20,
+            20_000_000,
+        );
         assert_eq!(out, SearchOutcome::Exhausted);
     }
 }

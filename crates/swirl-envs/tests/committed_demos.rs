@@ -34,8 +34,7 @@ fn grid_demos_reach_the_goals_in_order_and_regenerate() {
     ] {
         let c = if domain == "gridworld2-strict" {
             let mut c = DomainConfig::from_name("gridworld2").unwrap();
-            let map = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                .join("maps/gridworld2-strict.txt");
+            let map = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps/gridworld2-strict.txt");
             c.set("map", map.to_str().unwrap()).unwrap();
             c
         } else {
@@ -61,7 +60,12 @@ fn parking_demos_park_without_collision() {
         ("pp-fo", ParkingVariant::FullObs, 4, Layout::Calibrated),
         ("pp-po", ParkingVariant::PartialObs, 3, Layout::Calibrated),
         ("pp-fo-strict", ParkingVariant::FullObs, 4, Layout::Strict),
-        ("pp-po-strict", ParkingVariant::PartialObs, 3, Layout::Strict),
+        (
+            "pp-po-strict",
+            ParkingVariant::PartialObs,
+            3,
+            Layout::Strict,
+        ),
     ] {
         let quiet = ParkingParams {
             noise: 0.0,

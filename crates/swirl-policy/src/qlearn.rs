@@ -699,12 +699,8 @@ impl QLearner {
                     )));
                 }
                 let mut pol = make_policy(&w, &seen, &table)?;
-                let e = evaluate_episodes(
-                    eval_env.as_mut(),
-                    &mut pol,
-                    budget.eval_episodes,
-                    eval_seed,
-                );
+                let e =
+                    evaluate_episodes(eval_env.as_mut(), &mut pol, budget.eval_episodes, eval_seed);
                 curve.points.push(CurvePoint {
                     step: done,
                     mean_return: e.mean_return,

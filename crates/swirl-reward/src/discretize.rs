@@ -115,7 +115,8 @@ impl GridParams {
             ));
         }
         if let Some(b) = &self.bounds
-            && b.iter().any(|&(lo, hi)| !(lo.is_finite() && hi.is_finite() && lo < hi))
+            && b.iter()
+                .any(|&(lo, hi)| !(lo.is_finite() && hi.is_finite() && lo < hi))
         {
             return Err(RewardError::param(
                 "grid.bounds",
@@ -229,7 +230,10 @@ pub fn discretize(model: &dyn Model, params: &GridParams) -> Result<Discretized>
             "the model has no state dimension or no action".into(),
         ));
     }
-    let bounds = params.bounds.clone().unwrap_or_else(|| model.state_bounds());
+    let bounds = params
+        .bounds
+        .clone()
+        .unwrap_or_else(|| model.state_bounds());
     if bounds.len() != d {
         return Err(RewardError::Invalid(format!(
             "{} state bounds (grid.bounds or the model's) for {d} state dimensions",
