@@ -277,7 +277,7 @@ fn main() {
             };
             let (m, f) = q_max(filtered[i].1, v, s);
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            if n % 100 == 0 {
+            if n.is_multiple_of(100) {
                 eprintln!("{n} of {} learning runs", jobs.len());
             }
             (i, po, m, f)
