@@ -359,9 +359,10 @@ fn maxent_on_the_gridworld_model_per_segment_and_whole() {
 
 #[test]
 fn maxent_on_a_discretized_continuous_domain_with_hidden_speed() {
-    // Pinned to the strict layout. On the calibrated layout MaxEnt-IRL's
-    // reward is not yet higher where the demonstrations end than where they
-    // start (docs/REWARDS.md, "Parking"): an open Phase II defect.
+    // Pinned to the strict layout: on the calibrated layout's short
+    // manoeuvre this small case (3 demonstrations, a coarse grid) does not
+    // end higher than it starts (docs/REWARDS.md, "Parking on the
+    // calibrated layout").
     let dir = tmp("pp");
     let mut config = DomainConfig::from_name("pp-po").unwrap();
     config.set("layout", "Strict").unwrap();
