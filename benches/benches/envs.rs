@@ -49,6 +49,11 @@ fn envs(c: &mut Criterion) {
     );
     bench_domain(
         c,
+        "pp-fo-strict",
+        Parking::new(ParkingVariant::FullObs, &ParkingParams::strict()).unwrap(),
+    );
+    bench_domain(
+        c,
         "acrobot",
         Acrobot::new(&AcrobotParams::default()).unwrap(),
     );
@@ -64,5 +69,37 @@ fn envs(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, envs);
+/// The A* reference planner (`swirl_envs::search`) from a calibrated start,
+/// and the shortcut smoothing of an RRT plan against it.
+fn planner(c: &mut Criterion) {
+    use swirl_envs::parking::{ParkingDynamics, ParkingParams, ParkingVariant};
+    use swirl_envs::rrt::{self, RrtParams};
+    use swirl_envs::search::{Motion, SearchOutcome, search};
+    let quiet = ParkingParams {
+        noise: 0.0,
+        ..ParkingParams::default()
+    };
+    let d = ParkingDynamics::new(ParkingVariant::FullObs, &quiet).unwrap();
+    let start = [0.55, -0.62, 0.0, 0.12];
+    let mut g = c.benchmark_group("parking_planner");
+    g.sample_size(20);
+    g.bench_function("astar_reverse_park", |b| {
+        b.iter(|| {
+            let out = search(&d, black_box(start), Motion::EndsBackward, 1.5, 190, 2_000_000);
+            assert!(matches!(out, SearchOutcome::Found(_)));
+            out
+        })
+    });
+    let raw = RrtParams {
+        smooth_ratio: 0.0,
+        ..RrtParams::default()
+    };
+    let plan = rrt::plan(&d, start, &raw, &mut swirl_core::seed::rng(3)).unwrap();
+    g.bench_function("rrt_then_smooth", |b| {
+        b.iter(|| rrt::smooth(&d, black_box(start), &plan, 1.25, true))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, envs, planner);
 criterion_main!(benches);
