@@ -85,7 +85,14 @@ fn planner(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("astar_reverse_park", |b| {
         b.iter(|| {
-            let out = search(&d, black_box(start), Motion::EndsBackward, 1.5, 190, 2_000_000);
+            let out = search(
+                &d,
+                black_box(start),
+                Motion::EndsBackward,
+                1.5,
+                190,
+                2_000_000,
+            );
             assert!(matches!(out, SearchOutcome::Found(_)));
             out
         })

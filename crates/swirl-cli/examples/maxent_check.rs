@@ -22,8 +22,12 @@ type Res<T> = std::result::Result<T, Box<dyn std::error::Error>>;
 
 fn main() -> Res<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let domain = args.first().ok_or("usage: maxent_check DOMAIN DEMO_DIR [PARAMS.ron]")?;
-    let dir = args.get(1).ok_or("usage: maxent_check DOMAIN DEMO_DIR [PARAMS.ron]")?;
+    let domain = args
+        .first()
+        .ok_or("usage: maxent_check DOMAIN DEMO_DIR [PARAMS.ron]")?;
+    let dir = args
+        .get(1)
+        .ok_or("usage: maxent_check DOMAIN DEMO_DIR [PARAMS.ron]")?;
     let params: MaxEntParams = match args.get(2) {
         Some(p) => ron::from_str(&std::fs::read_to_string(p)?)?,
         None => MaxEntParams::default(),
@@ -45,11 +49,17 @@ fn main() -> Res<()> {
         .ok_or("no rewards")?;
     let mut higher = 0;
     for d in &demos {
-        let (a, b) = (r.reward(0, d.state(0), 0), r.reward(0, d.state(d.len() - 1), 0));
+        let (a, b) = (
+            r.reward(0, d.state(0), 0),
+            r.reward(0, d.state(d.len() - 1), 0),
+        );
         higher += (b > a) as usize;
         println!("  one segment: start {a:.3}, end {b:.3}");
     }
-    println!("one segment: {higher} of {} demonstrations end higher", demos.len());
+    println!(
+        "one segment: {higher} of {} demonstrations end higher",
+        demos.len()
+    );
     let seg = TscSegmenter::new(SegmentParams::default())?
         .segment(&as_dyn(&full))?
         .marginal(&keep)?;

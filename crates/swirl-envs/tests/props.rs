@@ -136,3 +136,73 @@ proptest! {
         prop_assert_eq!(&m.goals, &goals);
     }
 }
+
+/// A parking layout around the calibrated one: every open parameter drawn
+/// within its range.
+fn layout() -> impl Strategy<Value = swirl_envs::parking::ParkingGeometry> {
+    use swirl_envs::parking::{ParkingGeometry, Walls, ZeroSpeed};
+    (
+        0.0f64..0.15,
+        0.35f64..1.0,
+        0.15f64..0.3,
+        0.0f64..0.3,
+        any::<bool>(),
+        any::<bool>(),
+        0.0f64..0.3,
+    )
+        .prop_map(
+            |(axle, slot, depth, tol, exact, stop, vmax)| ParkingGeometry {
+                axle_offset: axle,
+                slot_length: slot,
+                slot_depth: depth,
+                tolerance: tol,
+                zero_speed: if exact {
+                    ZeroSpeed::Exact
+                } else {
+                    ZeroSpeed::OneIncrement
+                },
+                walls: if stop { Walls::Stop } else { Walls::End },
+                start_speed: (0.0, vmax),
+                ..ParkingGeometry::calibrated()
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// On any layout: starts lie in the start box at a speed that is a
+    /// multiple of the acceleration increment; a step never leaves the room
+    /// without a collision being reported; a parked state never overlaps a
+    /// parked car; and while an episode goes on the car overlaps nothing.
+    #[test]
+    fn parking_layout_invariants(g in layout(), seed in any::<u64>(), actions in prop::collection::vec(0usize..9, 1..200)) {
+        use swirl_envs::parking::{
+            Layout, Parking, ParkingParams, ParkingVariant, ROOM_X, ROOM_Y, SPEED_STEP,
+        };
+        let params = ParkingParams { layout: Layout::Custom(g), ..ParkingParams::default() };
+        let mut env = Parking::new(ParkingVariant::FullObs, &params).unwrap();
+        let s0 = env.reset(Some(seed)).to_vec();
+        prop_assert!(s0[0] >= g.start_x.0 && s0[0] <= g.start_x.1);
+        prop_assert!(s0[1] >= g.start_y.0 && s0[1] <= g.start_y.1);
+        let k = s0[3] / SPEED_STEP;
+        prop_assert!((k - k.round()).abs() < 1e-9 && s0[3] >= 0.0 && s0[3] <= g.start_speed.1 + 1e-12);
+        for &a in &actions {
+            let o = env.step(a);
+            let s = env.state().to_vec();
+            prop_assert!(s[0].abs() <= ROOM_X && s[1].abs() <= ROOM_Y);
+            if env.success() {
+                prop_assert!(g.is_parked(&s));
+                prop_assert!(!g.hits_obstacle(s[0], s[1], s[2]));
+            }
+            if !o.terminated {
+                // Still going: the body overlaps no parked car and lies in the
+                // room (a wall either ended the episode or stopped the car).
+                prop_assert!(!g.pose_collides(s[0], s[1], s[2]), "{:?}", s);
+            }
+            if o.terminated || o.truncated {
+                break;
+            }
+        }
+    }
+}
