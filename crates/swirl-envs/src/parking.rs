@@ -208,6 +208,24 @@ impl ParkingGeometry {
                 "must be an increasing range within the speed limit (|v| <= 0.3)",
             ));
         }
+        // Every corner of the start box, straight and at the heading
+        // bounds, must be a free pose.
+        let hd = self.start_heading.to_radians();
+        for x in [x0, x1] {
+            for y in [y0, y1] {
+                for h in [-hd, 0.0, hd] {
+                    if self.pose_collides(x, y, h) {
+                        return Err(EnvError::param(
+                            "start_x/start_y",
+                            format!(
+                                "the start pose ({x}, {y}, {:.1}°) overlaps a parked car or a wall",
+                                h.to_degrees()
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
         Ok(())
     }
 
@@ -1137,6 +1155,19 @@ mod tests {
         assert_eq!(o.len(), 3);
         assert_eq!(&p.state()[..3], &o[..]);
         assert_eq!(p.obs_names(), vec!["x", "y", "heading"]);
+    }
+
+    #[test]
+    fn a_start_box_overlapping_a_parked_car_is_rejected() {
+        let g = ParkingGeometry {
+            slot_depth: 0.3,
+            slot_length: 0.35,
+            ..ParkingGeometry::calibrated()
+        };
+        let e = g.validate().unwrap_err().to_string();
+        assert!(e.contains("overlaps a parked car"), "{e}");
+        assert!(ParkingGeometry::calibrated().validate().is_ok());
+        assert!(ParkingGeometry::strict().validate().is_ok());
     }
 
     #[test]
