@@ -166,6 +166,7 @@ fn layout() -> impl Strategy<Value = swirl_envs::parking::ParkingGeometry> {
                 ..ParkingGeometry::calibrated()
             },
         )
+        .prop_filter("a layout whose start is free", |g| g.validate().is_ok())
 }
 
 proptest! {
