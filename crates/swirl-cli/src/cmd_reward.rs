@@ -82,7 +82,7 @@ pub fn run(args: Args) -> CliResult {
             }
             let params: QuadraticParams = match (&args.params, &args.preset) {
                 (Some(p), _) => read_value(p)?,
-                (None, Some(name)) => crate::preset::Preset::load(name)?.quadratic,
+                (None, Some(name)) => swirl_lab::preset::Preset::load(name)?.quadratic,
                 (None, None) => QuadraticParams::default(),
             };
             QuadraticLearner::new(params)?.learn_rewards(&dyn_demos, &segmentation)?
@@ -100,7 +100,7 @@ pub fn run(args: Args) -> CliResult {
                 .ok_or_else(|| format!("domain `{name}` has no dynamics model for MaxEnt-IRL"))?;
             let mut params: MaxEntParams = match (&args.params, &args.preset) {
                 (Some(p), _) => read_value(p)?,
-                (None, Some(name)) => crate::preset::Preset::load(name)?.maxent,
+                (None, Some(name)) => swirl_lab::preset::Preset::load(name)?.maxent,
                 (None, None) => MaxEntParams::default(),
             };
             if let Some(s) = args.seed {

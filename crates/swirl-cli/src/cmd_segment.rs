@@ -98,7 +98,7 @@ fn params(a: &Args) -> Result<SegmentParams, Box<dyn std::error::Error>> {
         Some(path) => io::read_value::<SegmentParams>(path)?,
         None if a.plain => SegmentParams::plain(),
         None => match &a.preset {
-            Some(name) => crate::preset::Preset::load(name)?.segment,
+            Some(name) => swirl_lab::preset::Preset::load(name)?.segment,
             None => SegmentParams::default(),
         },
     };

@@ -5,7 +5,7 @@
 //! `--demos`), `q` (plain Q-learning on the true reward) and `svm` (the
 //! supervised baseline fitted to the `--demos` pairs). Every phase takes
 //! the settings of `--preset` (default: the domain's experiment file, see
-//! [`crate::preset`]). Writes `DIR/policy.json` (or `.ron`), `DIR/curve.csv`
+//! [`swirl_lab::preset`]). Writes `DIR/policy.json` (or `.ron`), `DIR/curve.csv`
 //! (`step,mean_return,success_rate`) and `DIR/summary.json`, each
 //! atomically, and, when Phases I and II ran, `DIR/segmentation.json` and
 //! `DIR/rewards.json`.
@@ -23,7 +23,7 @@ use swirl_reward::{LearnedRewards, MaxEntLearner, QuadraticLearner};
 use swirl_segment::TscSegmenter;
 
 use crate::CliResult;
-use crate::preset::Preset;
+use swirl_lab::preset::Preset;
 
 /// Arguments of `swirl train`.
 #[derive(clap::Args)]
@@ -252,7 +252,7 @@ fn phases_one_two(
     obs: &[String],
 ) -> Result<(Vec<Trajectory>, LearnedRewards), Box<dyn std::error::Error>> {
     let seg = TscSegmenter::new(preset.segment.clone())?.segment(&as_dyn(demos))?;
-    let (demos, seg) = match crate::experiment::engine::projection(demos[0].column_names(), obs)? {
+    let (demos, seg) = match swirl_lab::engine::projection(demos[0].column_names(), obs)? {
         None => (demos.to_vec(), seg),
         Some(idx) => (
             demos

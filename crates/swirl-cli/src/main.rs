@@ -12,7 +12,6 @@ mod cmd_reward;
 mod cmd_segment;
 mod cmd_train;
 mod experiment;
-mod preset;
 
 /// Result of a subcommand.
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;

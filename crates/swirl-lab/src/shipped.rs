@@ -109,11 +109,8 @@ mod tests {
         }
         for n in &names {
             let text = experiment(n).unwrap();
-            let file: crate::experiment::spec::ExperimentFile =
-                io::from_str(text, Format::Ron, n).unwrap();
-            if let crate::experiment::spec::Demonstrations::Fixture { dir, .. } =
-                &file.demonstrations
-            {
+            let file: crate::spec::ExperimentFile = io::from_str(text, Format::Ron, n).unwrap();
+            if let crate::spec::Demonstrations::Fixture { dir, .. } = &file.demonstrations {
                 let v = join("envs", dir).unwrap();
                 let d = demos(&v).unwrap_or_else(|| panic!("{n}: {v} not built in"));
                 assert!(!d.unwrap().is_empty(), "{n}");

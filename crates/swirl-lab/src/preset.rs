@@ -12,7 +12,7 @@ use swirl_policy::{QParams, SvmParams};
 use swirl_reward::{MaxEntParams, QuadraticParams};
 use swirl_segment::SegmentParams;
 
-use crate::experiment::{self, spec::Overrides};
+use crate::spec::Overrides;
 
 /// The name of the paper's own settings.
 pub const PAPER: &str = "paper";
@@ -52,13 +52,13 @@ impl Preset {
         if name == PAPER {
             return Ok(Preset::paper());
         }
-        if experiment::resolve(name).is_err() && !std::path::Path::new(name).exists() {
+        if crate::resolve(name).is_err() && !std::path::Path::new(name).exists() {
             return Err(swirl_core::Error::Invalid(format!(
                 "unknown preset `{name}`: expected {PAPER}, one of {} or an experiment file",
-                experiment::known_names().join(", ")
+                crate::known_names().join(", ")
             )));
         }
-        let exp = experiment::load(name, &Overrides::default())?;
+        let exp = crate::load(name, &Overrides::default())?;
         let f = exp.file;
         Ok(Preset {
             source: exp.path.display().to_string(),
@@ -73,7 +73,7 @@ impl Preset {
     /// The default preset of `domain`: the experiment of the same name when
     /// one is found, else the paper's settings.
     pub fn for_domain(domain: &str) -> Result<Preset> {
-        match experiment::resolve(domain) {
+        match crate::resolve(domain) {
             Ok(_) => Preset::load(domain),
             Err(_) => Ok(Preset::paper()),
         }

@@ -1,9 +1,10 @@
 //! Embeds the shipped experiment files (`envs/*.ron` of the repository)
-//! and the demonstration fixtures they name into the `swirl` binary, so an
-//! installed binary runs `swirl experiment NAME` without the source tree.
+//! and the demonstration fixtures they name into the `swirl-lab` library,
+//! and so into the `swirl` binary: an installed binary runs `swirl
+//! experiment NAME` without the source tree.
 //!
 //! The files are taken from the repository this crate sits in
-//! (`crates/swirl-cli/../../envs`). A build outside the repository (for
+//! (`crates/swirl-lab/../../envs`). A build outside the repository (for
 //! example from the published crate) embeds none; `swirl experiment` then
 //! finds experiment files on its search path only (docs/EXPERIMENTS.md).
 use std::fmt::Write as _;
@@ -14,7 +15,7 @@ fn main() {
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("set by cargo")).join("shipped.rs");
     let root = manifest.join("../..");
     let in_repo = root
-        .join("crates/swirl-cli")
+        .join("crates/swirl-lab")
         .canonicalize()
         .ok()
         .zip(manifest.canonicalize().ok())
