@@ -21,21 +21,29 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use swirl_core::{
     Env, Error, LearningCurve, Model, Policy, PolicyLearner, PolicyTask, Result, RewardLearner,
-    RewardSeq, Segmentation, Segmenter, TrainBudget, Trajectory, as_dyn, io, seed,
+    RewardSeq, Segmentation, Segmenter, Swirl, TrainBudget, Trajectory, as_dyn, io, seed,
 };
 
-/// The three phases of one method, as trait objects.
-pub struct Pipeline {
+/// The three phases of a method as trait objects: a [`Swirl`] composition.
+pub type DynSwirl = Swirl<Box<dyn Segmenter>, Box<dyn RewardLearner>, Box<dyn PolicyLearner>>;
+
+/// One method as the engine runs it: its [`Swirl`] composition, and what
+/// the engine needs to share work between units.
+///
+/// The engine does not call [`Swirl::run`] per unit: it runs Phase I once
+/// per (demonstration set, `segmenter_key`) and Phase II once per
+/// (demonstration set, method), then Phase III per unit (point, seed),
+/// projecting the demonstrations and the segmentation onto the columns the
+/// environment observes in between (Phase I sees every recorded column).
+/// Sharing is an engine detail: a method is defined by its composition
+/// alone.
+pub struct Composition {
     /// Methods with the same `segmenter_key` share one Phase I result per
     /// demonstration set (SWIRL model-based and model-free both use the
     /// transition-state clustering).
     pub segmenter_key: String,
-    /// Phase I.
-    pub segmenter: Box<dyn Segmenter>,
-    /// Phase II.
-    pub reward_learner: Box<dyn RewardLearner>,
-    /// Phase III.
-    pub policy_learner: Box<dyn PolicyLearner>,
+    /// The three phases.
+    pub swirl: DynSwirl,
     /// Whether Phase II is given the dynamics model.
     pub needs_model: bool,
 }
@@ -43,7 +51,7 @@ pub struct Pipeline {
 /// What an experiment is run on: the domain side of the engine.
 pub trait Lab: Sync {
     /// The phases of `method`.
-    fn pipeline(&self, method: &str) -> Result<Pipeline>;
+    fn composition(&self, method: &str) -> Result<Composition>;
     /// The demonstrations of demonstration set `set` (see [`Point::demo_set`]).
     fn demos(&self, set: usize) -> Result<Vec<Trajectory>>;
     /// A fresh environment of sweep point `point` (where policies learn and are measured).
@@ -369,10 +377,10 @@ struct Prepared {
 }
 
 fn compute(lab: &dyn Lab, plan: &Plan, out: &Path, pending: &[UnitKey]) -> Result<Vec<PhaseOne>> {
-    let pipelines: Vec<Pipeline> = plan
+    let pipelines: Vec<Composition> = plan
         .methods
         .iter()
-        .map(|m| lab.pipeline(m))
+        .map(|m| lab.composition(m))
         .collect::<Result<_>>()?;
     // Which (demo set, method) pairs are needed, and which (demo set, segmenter).
     let needed: BTreeSet<(usize, usize)> = pending
@@ -411,7 +419,7 @@ fn compute(lab: &dyn Lab, plan: &Plan, out: &Path, pending: &[UnitKey]) -> Resul
         .map(|((s, key), m)| {
             let d = as_dyn(&demos[s]);
             let what = || format!("{}: Phase I ({key}, demonstration set {s})", plan.name);
-            guarded(&what, || pipelines[*m].segmenter.segment(&d))
+            guarded(&what, || pipelines[*m].swirl.segmenter.segment(&d))
         })
         .collect::<Result<_>>()?;
     let seg_of: HashMap<(usize, String), &Segmentation> = seg_jobs
@@ -449,7 +457,7 @@ fn compute(lab: &dyn Lab, plan: &Plan, out: &Path, pending: &[UnitKey]) -> Resul
                 )
             };
             let rewards =
-                guarded(&what, || p.reward_learner.learn(&dd, &pseg, model))?.map(Arc::from);
+                guarded(&what, || p.swirl.reward_learner.learn(&dd, &pseg, model))?.map(Arc::from);
             let segments = rewards.as_ref().map_or(0, |r: &Arc<dyn RewardSeq>| r.len());
             Ok(Prepared {
                 demos: pd,
@@ -505,7 +513,7 @@ fn run_unit(
     lab: &dyn Lab,
     plan: &Plan,
     out: &Path,
-    pipelines: &[Pipeline],
+    pipelines: &[Composition],
     prep_of: &HashMap<(usize, usize), &Prepared>,
     k: &UnitKey,
 ) -> Result<()> {
@@ -521,6 +529,7 @@ fn run_unit(
         seed,
     };
     let mut trained = pipelines[k.method]
+        .swirl
         .policy_learner
         .learn(env.as_mut(), &task)?;
     let mut metrics = lab.unit_metrics(

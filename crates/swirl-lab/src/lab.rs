@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use swirl_core::{
-    Env, Error, Model, NoSegments, Policy, Result, SingleSegment, TaskReward, Trajectory, io,
+    Env, Error, Model, NoSegments, Policy, Result, SingleSegment, Swirl, TaskReward, Trajectory, io,
 };
 use swirl_envs::DomainConfig;
 use swirl_envs::cutting::cutting_errors;
@@ -13,7 +13,7 @@ use swirl_policy::{Kernel, QLearner, SvmLearner, SvmParams};
 use swirl_reward::{MaxEntLearner, QuadraticLearner};
 use swirl_segment::TscSegmenter;
 
-use super::engine::{Lab, Pipeline, Point};
+use super::engine::{Composition, Lab, Point};
 use super::spec::{Base, Demonstrations, Experiment, ExperimentFile, Method};
 
 /// Name of the sweep parameter that varies the number of demonstrations.
@@ -305,7 +305,7 @@ impl PaperLab {
 }
 
 impl Lab for PaperLab {
-    fn pipeline(&self, method: &str) -> Result<Pipeline> {
+    fn composition(&self, method: &str) -> Result<Composition> {
         let m = Method::from_name(method)
             .ok_or_else(|| Error::Invalid(format!("unknown method `{method}`")))?;
         let f = &self.file;
@@ -313,53 +313,65 @@ impl Lab for PaperLab {
             Ok(Box::new(TscSegmenter::new(f.segment.clone())?))
         };
         Ok(match m {
-            Method::SwirlMb => Pipeline {
+            Method::SwirlMb => Composition {
                 segmenter_key: "tsc".into(),
-                segmenter: tsc()?,
-                reward_learner: Box::new(MaxEntLearner::new(f.maxent.clone())?),
-                policy_learner: Box::new(self.q()),
+                swirl: Swirl::new(
+                    tsc()?,
+                    Box::new(MaxEntLearner::new(f.maxent.clone())?),
+                    Box::new(self.q()),
+                ),
                 needs_model: true,
             },
-            Method::SwirlMf => Pipeline {
+            Method::SwirlMf => Composition {
                 segmenter_key: "tsc".into(),
-                segmenter: tsc()?,
-                reward_learner: Box::new(QuadraticLearner::new(f.quadratic)?),
-                policy_learner: Box::new(self.q()),
+                swirl: Swirl::new(
+                    tsc()?,
+                    Box::new(QuadraticLearner::new(f.quadratic)?),
+                    Box::new(self.q()),
+                ),
                 needs_model: false,
             },
-            Method::QLearning => Pipeline {
+            Method::QLearning => Composition {
                 segmenter_key: "none".into(),
-                segmenter: Box::new(NoSegments),
-                reward_learner: Box::new(TaskReward),
-                policy_learner: Box::new(self.q()),
+                swirl: Swirl::new(
+                    Box::new(NoSegments),
+                    Box::new(TaskReward),
+                    Box::new(self.q()),
+                ),
                 needs_model: false,
             },
-            Method::MaxentIrl => Pipeline {
+            Method::MaxentIrl => Composition {
                 segmenter_key: "single".into(),
-                segmenter: Box::new(SingleSegment::default()),
-                reward_learner: Box::new(MaxEntLearner::new(f.maxent.clone())?),
-                policy_learner: Box::new(self.q()),
+                swirl: Swirl::new(
+                    Box::new(SingleSegment::default()),
+                    Box::new(MaxEntLearner::new(f.maxent.clone())?),
+                    Box::new(self.q()),
+                ),
                 needs_model: true,
             },
-            Method::Svm => Pipeline {
+            Method::Svm => Composition {
                 segmenter_key: "none".into(),
-                segmenter: Box::new(NoSegments),
-                reward_learner: Box::new(TaskReward),
-                policy_learner: Box::new(SvmLearner {
-                    params: f.svm.clone(),
-                }),
+                swirl: Swirl::new(
+                    Box::new(NoSegments),
+                    Box::new(TaskReward),
+                    Box::new(SvmLearner {
+                        params: f.svm.clone(),
+                    }),
+                ),
                 needs_model: false,
             },
-            Method::SvmRbf => Pipeline {
+            Method::SvmRbf => Composition {
                 segmenter_key: "none".into(),
-                segmenter: Box::new(NoSegments),
-                reward_learner: Box::new(TaskReward),
-                policy_learner: Box::new(SvmLearner {
-                    params: f.svm_rbf.clone().unwrap_or_else(|| SvmParams {
-                        kernel: Kernel::Rbf { gamma: None },
-                        ..f.svm.clone()
+                swirl: Swirl::new(
+                    Box::new(NoSegments),
+                    Box::new(TaskReward),
+                    Box::new(SvmLearner {
+                        params: f.svm_rbf.clone().unwrap_or_else(|| SvmParams {
+                            kernel: Kernel::Rbf { gamma: None },
+                            ..f.svm.clone()
+                        }),
                     }),
-                }),
+                ),
                 needs_model: false,
             },
         })

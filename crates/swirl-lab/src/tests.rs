@@ -9,10 +9,10 @@ use rand::RngExt;
 use swirl_core::{
     CurvePoint, Demonstration, EllipsoidRegion, Env, LearningCurve, Model, Policy, PolicyLearner,
     PolicyTask, Result, RewardLearner, RewardSeq, Segmentation, Segmenter, SingleSegment,
-    StepOutcome, TrainBudget, Trained, Trajectory, TransitionRegion, evaluate, seed,
+    StepOutcome, Swirl, TrainBudget, Trained, Trajectory, TransitionRegion, evaluate, seed,
 };
 
-use super::engine::{self, Lab, Pipeline, Plan, Point, UnitResult};
+use super::engine::{self, Composition, Lab, Plan, Point, UnitResult};
 use super::report;
 
 /// A noisy chain 0..=5: action 1 moves right, 0 left; 20% of actions flip.
@@ -263,22 +263,26 @@ impl PolicyLearner for SharedLearner {
 }
 
 impl Lab for ToyLab {
-    fn pipeline(&self, method: &str) -> Result<Pipeline> {
+    fn composition(&self, method: &str) -> Result<Composition> {
         let (seg, rew) = (self.segments.clone(), self.rewards.clone());
         let learner = Box::new(SharedLearner(self.learner_dims.clone()));
         match method {
-            "seg" | "seg2" => Ok(Pipeline {
+            "seg" | "seg2" => Ok(Composition {
                 segmenter_key: "single".into(),
-                segmenter: Box::new(CountingSegmenter(seg)),
-                reward_learner: Box::new(CountingRewards(rew, true)),
-                policy_learner: learner,
+                swirl: Swirl::new(
+                    Box::new(CountingSegmenter(seg)),
+                    Box::new(CountingRewards(rew, true)),
+                    learner,
+                ),
                 needs_model: true,
             }),
-            "plain" => Ok(Pipeline {
+            "plain" => Ok(Composition {
                 segmenter_key: "none".into(),
-                segmenter: Box::new(swirl_core::NoSegments),
-                reward_learner: Box::new(swirl_core::TaskReward),
-                policy_learner: learner,
+                swirl: Swirl::new(
+                    Box::new(swirl_core::NoSegments),
+                    Box::new(swirl_core::TaskReward),
+                    learner,
+                ),
                 needs_model: false,
             }),
             other => Err(swirl_core::Error::Invalid(format!(
