@@ -33,7 +33,7 @@ const BASE_SEED: u64 = 2017;
 const HELD_OUT_SEED: u64 = 1;
 const RANDOM_EPISODES: u64 = 100;
 
-/// The seed `swirl experiment` gives a unit (engine.rs `unit_seed`).
+/// The seed `swirl experiment` gives a unit (`swirl_lab::engine::unit_seed`).
 fn unit_seed(base: u64, method: &str, seed_index: usize, point: usize) -> u64 {
     seed::derive(
         seed::derive(seed::derive_str(base, method), seed_index as u64),
