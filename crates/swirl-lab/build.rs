@@ -20,6 +20,10 @@ fn main() {
         .ok()
         .zip(manifest.canonicalize().ok())
         .is_some_and(|(a, b)| a == b);
+    println!(
+        "cargo::rustc-env=SWIRL_SOURCE_HASH={}",
+        source_hash(&root, &manifest, in_repo)
+    );
     let envs = root.join("envs");
     let mut files: Vec<(String, PathBuf)> = vec![];
     if in_repo && envs.is_dir() {
@@ -125,4 +129,63 @@ fn write_if_changed(path: &Path, text: &str) {
         return;
     }
     std::fs::write(path, text).expect("OUT_DIR is writable");
+}
+
+/// FNV-1a 64 over the sources that determine an experiment's results: in
+/// the repository, every `.rs` file under the `src/` of swirl-core,
+/// swirl-segment, swirl-reward, swirl-policy, swirl-envs and swirl-lab
+/// (paths and contents, in name order); outside it, this crate's own
+/// sources and version. A results directory computed by another build is
+/// then recomputed instead of reused (docs/EXPERIMENTS.md).
+fn source_hash(root: &Path, manifest: &Path, in_repo: bool) -> String {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        let Ok(rd) = std::fs::read_dir(dir) else {
+            return;
+        };
+        let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        entries.sort();
+        for p in entries {
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let dirs: Vec<PathBuf> = if in_repo {
+        [
+            "swirl-core",
+            "swirl-segment",
+            "swirl-reward",
+            "swirl-policy",
+            "swirl-envs",
+            "swirl-lab",
+        ]
+        .iter()
+        .map(|c| root.join("crates").join(c).join("src"))
+        .collect()
+    } else {
+        vec![manifest.join("src")]
+    };
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    eat(std::env::var("CARGO_PKG_VERSION")
+        .unwrap_or_default()
+        .as_bytes());
+    for d in &dirs {
+        println!("cargo::rerun-if-changed={}", d.display());
+        let mut files = Vec::new();
+        walk(d, &mut files);
+        for f in files {
+            let rel = f.strip_prefix(root).unwrap_or(&f);
+            eat(rel.to_string_lossy().as_bytes());
+            eat(&std::fs::read(&f).unwrap_or_default());
+        }
+    }
+    format!("{h:016x}")
 }

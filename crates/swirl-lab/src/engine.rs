@@ -175,9 +175,14 @@ pub fn unit_seed(base: u64, method: &str, seed_index: usize, point: usize) -> u6
     )
 }
 
-/// FNV-1a 64 of a string, as 16 hex digits (fingerprints).
+/// A hash of the toolkit sources this library was built from (see its
+/// `build.rs`): part of every fingerprint, so results computed by another
+/// build of the toolkit are recomputed, not reused.
+pub const SOURCE_HASH: &str = env!("SWIRL_SOURCE_HASH");
+
+/// FNV-1a 64 of a string and [`SOURCE_HASH`], as 16 hex digits (fingerprints).
 pub fn fingerprint(text: &str) -> String {
-    format!("{:016x}", seed::fnv1a(text))
+    format!("{:016x}", seed::fnv1a(&format!("{SOURCE_HASH}\n{text}")))
 }
 
 /// Where a unit's result lives.
