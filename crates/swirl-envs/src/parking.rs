@@ -294,10 +294,10 @@ impl ParkingGeometry {
     pub fn pose_collides(&self, x: f64, y: f64, h: f64) -> bool {
         let (bx, by) = self.body_centre(x, y, h);
         let r = CAR_RADIUS + 1e-9;
-        if bx.abs() + r < ROOM_X && by.abs() + r < ROOM_Y && !self.hits_obstacle(x, y, h) {
-            return false;
-        }
-        self.outside_room(x, y, h) || self.hits_obstacle(x, y, h)
+        // Far from every wall (bounding circle inside the room) the body
+        // cannot leave it.
+        let near_wall = !(bx.abs() + r < ROOM_X && by.abs() + r < ROOM_Y);
+        (near_wall && self.outside_room(x, y, h)) || self.hits_obstacle(x, y, h)
     }
 
     /// Whether the whole body lies in [`slot`](Self::slot) at this pose.
