@@ -267,7 +267,14 @@ impl ParkingGeometry {
     /// Whether the body leaves the room at this pose.
     #[inline]
     pub fn outside_room(&self, x: f64, y: f64, h: f64) -> bool {
-        self.corners(x, y, h)
+        // Far from every wall (bounding circle inside the room) the body
+        // cannot leave it: skip the corners.
+        let (bx, by) = self.body_centre(x, y, h);
+        let r = CAR_RADIUS + 1e-9;
+        if bx.abs() + r < ROOM_X && by.abs() + r < ROOM_Y {
+            return false;
+        }
+        corners(bx, by, h)
             .iter()
             .any(|p| p[0].abs() > ROOM_X || p[1].abs() > ROOM_Y)
     }
@@ -292,12 +299,7 @@ impl ParkingGeometry {
     /// Whether the car at this pose overlaps a parked car or leaves the room.
     #[inline]
     pub fn pose_collides(&self, x: f64, y: f64, h: f64) -> bool {
-        let (bx, by) = self.body_centre(x, y, h);
-        let r = CAR_RADIUS + 1e-9;
-        // Far from every wall (bounding circle inside the room) the body
-        // cannot leave it.
-        let near_wall = !(bx.abs() + r < ROOM_X && by.abs() + r < ROOM_Y);
-        (near_wall && self.outside_room(x, y, h)) || self.hits_obstacle(x, y, h)
+        self.outside_room(x, y, h) || self.hits_obstacle(x, y, h)
     }
 
     /// Whether the whole body lies in [`slot`](Self::slot) at this pose.
