@@ -91,6 +91,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
             representative: false,
             ..d
         },
+        "-entrykept" => SegmentParams {
+            entry_kept_columns: false,
+            ..d
+        },
+        "-ordered" => SegmentParams {
+            ordered_representatives: false,
+            ..d
+        },
         "-own" => SegmentParams {
             own_transitions: false,
             ..d

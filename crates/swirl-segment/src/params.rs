@@ -181,6 +181,15 @@ pub struct SegmentParams {
     /// Report a demonstration's own detected transition for a region, else its
     /// first entry into the region; otherwise always the first entry.
     pub own_transitions: bool,
+    /// Test a demonstration's entry into a region (and its closest approach)
+    /// on the columns the clustering kept, not on every column: a dropped
+    /// column (constant, pure noise, velocity) says nothing about where a
+    /// sub-goal is.
+    pub entry_kept_columns: bool,
+    /// Choose each demonstration's representatives in task order: one
+    /// transition per region with increasing times, closest to the regions'
+    /// centres in total, instead of the closest one per region on its own.
+    pub ordered_representatives: bool,
     /// Ridge added to region covariances, relative to each column's pooled variance.
     pub region_ridge: f64,
     /// Membership probability of a region (its chi-square threshold).
@@ -265,6 +274,8 @@ impl Default for SegmentParams {
             prune: None,
             representative: true,
             own_transitions: true,
+            entry_kept_columns: false,
+            ordered_representatives: true,
             region_ridge: 0.01,
             region_probability: 0.95,
             trim_dwell: true,
@@ -305,6 +316,8 @@ impl SegmentParams {
             prune: Some(0.9),
             representative: false,
             own_transitions: false,
+            entry_kept_columns: false,
+            ordered_representatives: false,
             trim_dwell: false,
             ..Default::default()
         }

@@ -900,6 +900,96 @@ impl TscSegmenter {
         }
         drafts.sort_by(|a, b| a.order_key.total_cmp(&b.order_key));
 
+        // Representatives in task order: for every demonstration, one
+        // transition per region with increasing times, the set closest to
+        // the regions' centres in total (a region may be skipped, at the cost
+        // of a transition three prior deviations from its centre).
+        if prm.ordered_representatives && !drafts.is_empty() {
+            let centres: Vec<Vec<f64>> = drafts
+                .iter()
+                .map(|dr| {
+                    let mut c = vec![0.0; qs];
+                    for &m in &dr.members {
+                        for (a, v) in c.iter_mut().zip(tstate(&trans[m])) {
+                            *a += v / dr.members.len() as f64;
+                        }
+                    }
+                    c
+                })
+                .collect();
+            let miss = 9.0 * qs.max(1) as f64 * prm.transition_prior_sd.powi(2);
+            for i in 0..n_demos {
+                // Candidates per region: this demonstration's members, by time.
+                let cands: Vec<Vec<(usize, usize, f64)>> = drafts
+                    .iter()
+                    .zip(&centres)
+                    .map(|(dr, c)| {
+                        let mut v: Vec<(usize, usize, f64)> = dr
+                            .members
+                            .iter()
+                            .filter(|&&m| trans[m].demo == i)
+                            .map(|&m| {
+                                let d2 = tstate(&trans[m])
+                                    .iter()
+                                    .zip(c)
+                                    .map(|(a, b)| (a - b).powi(2))
+                                    .sum::<f64>();
+                                (m, trans[m].t, d2)
+                            })
+                            .collect();
+                        v.sort_by_key(|x| x.1);
+                        v
+                    })
+                    .collect();
+                // States: the last chosen transition (its time), or none yet.
+                // `layers[j]` maps a state after region j to (cost, previous
+                // state, choice at j).
+                type State = Option<(usize, usize)>; // (time, member)
+                let mut cur: Vec<(State, f64)> = vec![(None, 0.0)];
+                let mut back: Vec<Vec<(State, State, Option<usize>)>> = Vec::new();
+                for cand in &cands {
+                    let mut next: Vec<(State, f64, State, Option<usize>)> = Vec::new();
+                    let mut relax = |st: State, cost: f64, prev: State, pick: Option<usize>| {
+                        if let Some(e) = next.iter_mut().find(|e| e.0 == st) {
+                            if cost < e.1 {
+                                *e = (st, cost, prev, pick);
+                            }
+                        } else {
+                            next.push((st, cost, prev, pick));
+                        }
+                    };
+                    for &(st, cost) in &cur {
+                        relax(st, cost + miss, st, None);
+                        let after = st.map(|(t, _)| t);
+                        for &(m, t, d2) in cand {
+                            if after.is_none_or(|a| t > a) {
+                                relax(Some((t, m)), cost + d2, st, Some(m));
+                            }
+                        }
+                    }
+                    next.sort_by(|a, b| a.0.cmp(&b.0));
+                    cur = next.iter().map(|e| (e.0, e.1)).collect();
+                    back.push(next.iter().map(|e| (e.0, e.2, e.3)).collect());
+                }
+                let mut st = cur
+                    .iter()
+                    .fold(None::<(State, f64)>, |best, &(s, c)| match best {
+                        Some((_, bc)) if bc <= c => best,
+                        _ => Some((s, c)),
+                    })
+                    .map(|b| b.0)
+                    .unwrap_or(None);
+                for j in (0..drafts.len()).rev() {
+                    let (_, prev, pick) = *back[j]
+                        .iter()
+                        .find(|e| e.0 == st)
+                        .expect("a state of the layer");
+                    drafts[j].reps[i] = pick;
+                    st = prev;
+                }
+            }
+        }
+
         // Regions in the original feature space.
         let chi = swirl_core::stats::chi2_quantile(prm.region_probability, p_all);
         let mut regions = Vec::with_capacity(drafts.len());
@@ -932,11 +1022,32 @@ impl TscSegmenter {
 
         // Per-demo transition times, in region order, non-decreasing.
         let mut transitions = Vec::with_capacity(n_demos);
+        // The regions an entry is tested against: the marginals on the kept
+        // columns, or the regions themselves.
+        let use_kept = prm.entry_kept_columns && !cols.kept.is_empty() && cols.kept.len() < p_all;
+        let entry_cols: Vec<usize> = if use_kept {
+            cols.kept.clone()
+        } else {
+            (0..p_all).collect()
+        };
+        let entry_regions: Vec<EllipsoidRegion> = if use_kept {
+            regions
+                .iter()
+                .map(|r| r.marginal(&entry_cols))
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|e| SegmentError::Numeric(e.to_string()))?
+        } else {
+            regions.clone()
+        };
         for (i, d) in demos.iter().enumerate() {
             let len = d.len();
             let mut out = Vec::with_capacity(regions.len());
             let mut prev: Option<usize> = None;
-            for (dr, reg) in drafts.iter().zip(&regions) {
+            let sub = |t: usize| -> Vec<f64> {
+                let s = d.state(t);
+                entry_cols.iter().map(|&j| s[j]).collect()
+            };
+            for (dr, reg) in drafts.iter().zip(&entry_regions) {
                 let after = prev.map_or(0, |p| p + 1).min(len - 1);
                 let own = if prm.own_transitions {
                     dr.reps[i].map(|m| trans[m].t).filter(|&t| t >= after)
@@ -945,13 +1056,12 @@ impl TscSegmenter {
                 };
                 let t = own.unwrap_or_else(|| {
                     (after..len)
-                        .find(|&t| reg.contains(d.state(t)))
+                        .find(|&t| reg.contains(&sub(t)))
                         .unwrap_or_else(|| {
                             // Closest approach after the previous transition.
                             (after..len)
                                 .min_by(|&a, &b| {
-                                    reg.distance(d.state(a))
-                                        .total_cmp(&reg.distance(d.state(b)))
+                                    reg.distance(&sub(a)).total_cmp(&reg.distance(&sub(b)))
                                 })
                                 .unwrap_or(len - 1)
                         })
