@@ -967,7 +967,7 @@ impl TscSegmenter {
                             }
                         }
                     }
-                    next.sort_by(|a, b| a.0.cmp(&b.0));
+                    next.sort_by_key(|a| a.0);
                     cur = next.iter().map(|e| (e.0, e.1)).collect();
                     back.push(next.iter().map(|e| (e.0, e.2, e.3)).collect());
                 }

@@ -1,0 +1,74 @@
+//! GridWorld's Phase I settings, chosen on Phase I's own output: the
+//! protocol of `docs/SEGMENTATION.md` ("GridWorld's Phase I settings").
+//! A measurement, not a feature.
+//!
+//! ```text
+//! cargo run --release -p swirl-cli --example gridworld_phase1
+//! ```
+//!
+//! For every candidate (`merge_threshold` × `window`), segments five
+//! demonstrations of `swirl env demos gridworld -n 5 --seed S` for the
+//! development seeds 101..110 and the held-out seeds 1..20, and the three
+//! committed demonstrations; prints, per candidate, on how many seeds both
+//! goals were found (a region within 1 cell of goal "0" at (7, 5) and a
+//! later one within 1 cell of goal "1" at (1, 2)) and the mean number of
+//! regions. Only the development columns choose.
+use swirl_core::{Trajectory, TransitionRegion, as_dyn};
+use swirl_envs::DomainConfig;
+use swirl_segment::{SegmentParams, TscSegmenter};
+
+const GOALS: [[f64; 2]; 2] = [[7.0, 5.0], [1.0, 2.0]];
+
+fn both_goals(demos: &[Trajectory], params: &SegmentParams) -> (bool, usize) {
+    let seg = TscSegmenter::new(params.clone()).expect("valid parameters");
+    let s = seg.run(&as_dyn(demos)).expect("segmentation");
+    let near = |r: &swirl_core::EllipsoidRegion, g: [f64; 2]| {
+        let m = r.center();
+        ((m[0] - g[0]).powi(2) + (m[1] - g[1]).powi(2)).sqrt() <= 1.0
+    };
+    let first = s.regions.iter().position(|r| near(r, GOALS[0]));
+    let found = first.is_some_and(|i| s.regions[i + 1..].iter().any(|r| near(r, GOALS[1])));
+    (found, s.regions.len())
+}
+
+fn main() {
+    let config = DomainConfig::from_name("gridworld").expect("gridworld");
+    let sets = |seeds: std::ops::RangeInclusive<u64>| -> Vec<Vec<Trajectory>> {
+        seeds
+            .map(|s| config.demonstrate(5, s).expect("demonstrations"))
+            .collect()
+    };
+    let dev = sets(101..=110);
+    let held = sets(1..=20);
+    let committed = swirl_core::io::read_demos(&[std::path::PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/demos/gridworld"
+    ))])
+    .expect("committed demonstrations");
+    println!(
+        "| merge_threshold | window | development: both goals (of 10) | development: mean regions | held-out: both goals (of 20) | held-out: mean regions | committed 3: both goals, regions |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for thr in [1.0, 1.5, 2.0, 3.0, 4.0] {
+        for w in [2usize, 3, 4] {
+            let p = SegmentParams {
+                merge_threshold: thr,
+                window: w,
+                ..SegmentParams::default()
+            };
+            let score = |sets: &[Vec<Trajectory>]| {
+                let r: Vec<(bool, usize)> = sets.iter().map(|d| both_goals(d, &p)).collect();
+                let hits = r.iter().filter(|x| x.0).count();
+                let mean = r.iter().map(|x| x.1 as f64).sum::<f64>() / r.len() as f64;
+                (hits, mean)
+            };
+            let (dh, dm) = score(&dev);
+            let (hh, hm) = score(&held);
+            let (ch, cn) = both_goals(&committed, &p);
+            println!(
+                "| {thr} | {w} | {dh} | {dm:.1} | {hh} | {hm:.1} | {}, {cn} |",
+                if ch { "yes" } else { "no" }
+            );
+        }
+    }
+}
