@@ -91,8 +91,8 @@ fn variant(name: &str) -> Option<SegmentParams> {
             representative: false,
             ..d
         },
-        "-entrykept" => SegmentParams {
-            entry_kept_columns: false,
+        "+entrykept" => SegmentParams {
+            entry_kept_columns: true,
             ..d
         },
         "-ordered" => SegmentParams {

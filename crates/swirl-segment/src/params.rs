@@ -211,7 +211,8 @@ pub struct SegmentParams {
     /// count as holding still (a steady drift gives about 2.3).
     pub dwell_max_trend: f64,
     /// The same bound for each demonstration once the median of all of
-    /// them is below `dwell_max_trend`.
+    /// them is below `dwell_max_trend` (default 100: no bound in effect,
+    /// the median test alone decides; measured in `docs/SEGMENTATION.md`).
     pub dwell_max_trend_each: f64,
     /// Also report the arrival, not the departure, at a sub-goal where a
     /// demonstration pauses (a still run ending at its time).
@@ -282,7 +283,7 @@ impl Default for SegmentParams {
             dwell_radius: 3.0,
             dwell_min_steps: 8,
             dwell_max_trend: 1.8,
-            dwell_max_trend_each: 2.0,
+            dwell_max_trend_each: 100.0,
             dwell_pauses: false,
             dwell_start: true,
             dwell_max_spread: 0.2,
