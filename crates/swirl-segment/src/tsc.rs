@@ -905,6 +905,8 @@ impl TscSegmenter {
         // the regions' centres in total (a region may be skipped, at the cost
         // of a transition three prior deviations from its centre).
         if prm.ordered_representatives && !drafts.is_empty() {
+            let greedy_reps: Vec<Vec<Option<usize>>> =
+                drafts.iter().map(|d| d.reps.clone()).collect();
             let centres: Vec<Vec<f64>> = drafts
                 .iter()
                 .map(|dr| {
@@ -941,51 +943,16 @@ impl TscSegmenter {
                         v
                     })
                     .collect();
-                // States: the last chosen transition (its time), or none yet.
-                // `layers[j]` maps a state after region j to (cost, previous
-                // state, choice at j).
-                type State = Option<(usize, usize)>; // (time, member)
-                let mut cur: Vec<(State, f64)> = vec![(None, 0.0)];
-                let mut back: Vec<Vec<(State, State, Option<usize>)>> = Vec::new();
-                for cand in &cands {
-                    let mut next: Vec<(State, f64, State, Option<usize>)> = Vec::new();
-                    let mut relax = |st: State, cost: f64, prev: State, pick: Option<usize>| {
-                        if let Some(e) = next.iter_mut().find(|e| e.0 == st) {
-                            if cost < e.1 {
-                                *e = (st, cost, prev, pick);
-                            }
-                        } else {
-                            next.push((st, cost, prev, pick));
-                        }
-                    };
-                    for &(st, cost) in &cur {
-                        relax(st, cost + miss, st, None);
-                        let after = st.map(|(t, _)| t);
-                        for &(m, t, d2) in cand {
-                            if after.is_none_or(|a| t > a) {
-                                relax(Some((t, m)), cost + d2, st, Some(m));
-                            }
-                        }
-                    }
-                    next.sort_by_key(|a| a.0);
-                    cur = next.iter().map(|e| (e.0, e.1)).collect();
-                    back.push(next.iter().map(|e| (e.0, e.2, e.3)).collect());
+                let picks = ordered_picks(&cands, miss);
+                for (dr, pick) in drafts.iter_mut().zip(picks) {
+                    dr.reps[i] = pick;
                 }
-                let mut st = cur
-                    .iter()
-                    .fold(None::<(State, f64)>, |best, &(s, c)| match best {
-                        Some((_, bc)) if bc <= c => best,
-                        _ => Some((s, c)),
-                    })
-                    .map(|b| b.0)
-                    .unwrap_or(None);
-                for j in (0..drafts.len()).rev() {
-                    let (_, prev, pick) = *back[j]
-                        .iter()
-                        .find(|e| e.0 == st)
-                        .expect("a state of the layer");
-                    drafts[j].reps[i] = pick;
-                    st = prev;
+            }
+            // A region no demonstration could take in order keeps its
+            // nearest transitions (its times then come from the entry test).
+            for (dr, greedy) in drafts.iter_mut().zip(greedy_reps) {
+                if dr.reps.iter().all(|r| r.is_none()) {
+                    dr.reps = greedy;
                 }
             }
         }
@@ -1407,6 +1374,56 @@ fn dwell_bounds(
 }
 
 /// Smooth single-step flips `a, b, a → a, a, a` (one left-to-right pass).
+/// One pick per region, in region order, with strictly increasing times:
+/// `cands[j]` holds region `j`'s candidates `(id, time, cost)`; a region may
+/// be skipped at cost `miss`. Returns the picks of least total cost (ties:
+/// the first found in a fixed order), by dynamic programming over the last
+/// picked candidate.
+fn ordered_picks(cands: &[Vec<(usize, usize, f64)>], miss: f64) -> Vec<Option<usize>> {
+    type State = Option<(usize, usize)>; // (time, id) of the last pick
+    let mut cur: Vec<(State, f64)> = vec![(None, 0.0)];
+    let mut back: Vec<Vec<(State, State, Option<usize>)>> = Vec::with_capacity(cands.len());
+    for cand in cands {
+        let mut next: Vec<(State, f64, State, Option<usize>)> = Vec::new();
+        let mut relax = |st: State, cost: f64, prev: State, pick: Option<usize>| {
+            if let Some(e) = next.iter_mut().find(|e| e.0 == st) {
+                if cost < e.1 {
+                    *e = (st, cost, prev, pick);
+                }
+            } else {
+                next.push((st, cost, prev, pick));
+            }
+        };
+        for &(st, cost) in &cur {
+            relax(st, cost + miss, st, None);
+            let after = st.map(|(t, _)| t);
+            for &(m, t, c) in cand {
+                if after.is_none_or(|a| t > a) {
+                    relax(Some((t, m)), cost + c, st, Some(m));
+                }
+            }
+        }
+        next.sort_by_key(|a| a.0);
+        cur = next.iter().map(|e| (e.0, e.1)).collect();
+        back.push(next.iter().map(|e| (e.0, e.2, e.3)).collect());
+    }
+    let mut st = cur
+        .iter()
+        .fold(None::<(State, f64)>, |best, &(s, c)| match best {
+            Some((_, bc)) if bc <= c => best,
+            _ => Some((s, c)),
+        })
+        .and_then(|b| b.0);
+    let mut picks = vec![None; cands.len()];
+    for j in (0..cands.len()).rev() {
+        if let Some(&(_, prev, pick)) = back[j].iter().find(|e| e.0 == st) {
+            picks[j] = pick;
+            st = prev;
+        }
+    }
+    picks
+}
+
 fn smooth(l: &mut [usize]) {
     for k in 1..l.len().saturating_sub(1) {
         if l[k - 1] == l[k + 1] && l[k] != l[k - 1] {
@@ -1469,6 +1486,83 @@ impl Segmenter for TscSegmenter {
 
 #[cfg(test)]
 mod tests {
+    use proptest::prelude::*;
+
+    /// Cost of a set of picks, or `None` when their times do not increase.
+    fn picks_cost(
+        cands: &[Vec<(usize, usize, f64)>],
+        picks: &[Option<usize>],
+        miss: f64,
+    ) -> Option<f64> {
+        let mut last: Option<usize> = None;
+        let mut cost = 0.0;
+        for (cand, p) in cands.iter().zip(picks) {
+            match p {
+                None => cost += miss,
+                Some(id) => {
+                    let &(_, t, c) = cand.iter().find(|x| x.0 == *id)?;
+                    if last.is_some_and(|l| t <= l) {
+                        return None;
+                    }
+                    last = Some(t);
+                    cost += c;
+                }
+            }
+        }
+        Some(cost)
+    }
+
+    /// Least cost over every assignment, by enumeration.
+    fn brute_force(cands: &[Vec<(usize, usize, f64)>], miss: f64) -> f64 {
+        fn go(cands: &[Vec<(usize, usize, f64)>], j: usize, last: Option<usize>, miss: f64) -> f64 {
+            if j == cands.len() {
+                return 0.0;
+            }
+            let mut best = miss + go(cands, j + 1, last, miss);
+            for &(_, t, c) in &cands[j] {
+                if last.is_none_or(|l| t > l) {
+                    best = best.min(c + go(cands, j + 1, Some(t), miss));
+                }
+            }
+            best
+        }
+        go(cands, 0, None, miss)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+        /// The ordered picks have increasing times and the least total cost
+        /// (against enumeration; tolerance 1e-9 absolute on sums of at most
+        /// 20 terms below 10).
+        #[test]
+        fn ordered_picks_are_increasing_and_optimal(
+            raw in prop::collection::vec(prop::collection::vec((0usize..30, 0.0f64..5.0), 0..4), 1..6),
+            miss in 0.1f64..6.0,
+        ) {
+            let mut id = 0;
+            let cands: Vec<Vec<(usize, usize, f64)>> = raw
+                .iter()
+                .map(|v| {
+                    let mut c: Vec<(usize, usize, f64)> = v
+                        .iter()
+                        .map(|&(t, c)| {
+                            id += 1;
+                            (id, t, c)
+                        })
+                        .collect();
+                    c.sort_by_key(|x| x.1);
+                    c
+                })
+                .collect();
+            let picks = ordered_picks(&cands, miss);
+            prop_assert_eq!(picks.len(), cands.len());
+            let cost = picks_cost(&cands, &picks, miss);
+            prop_assert!(cost.is_some(), "picks out of order: {:?}", picks);
+            let best = brute_force(&cands, miss);
+            prop_assert!((cost.unwrap() - best).abs() < 1e-9, "{} against {}", cost.unwrap(), best);
+        }
+    }
+
     use super::*;
 
     #[test]
