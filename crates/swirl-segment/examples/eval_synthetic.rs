@@ -95,8 +95,8 @@ fn variant(name: &str) -> Option<SegmentParams> {
             entry_kept_columns: true,
             ..d
         },
-        "-ordered" => SegmentParams {
-            ordered_representatives: false,
+        "+ordered" => SegmentParams {
+            ordered_representatives: true,
             ..d
         },
         "-own" => SegmentParams {

@@ -276,7 +276,7 @@ impl Default for SegmentParams {
             representative: true,
             own_transitions: true,
             entry_kept_columns: false,
-            ordered_representatives: true,
+            ordered_representatives: false,
             region_ridge: 0.01,
             region_probability: 0.95,
             trim_dwell: true,
