@@ -32,6 +32,7 @@ fn both_goals(demos: &[Trajectory], params: &SegmentParams) -> (bool, usize) {
 }
 
 fn main() {
+    let variances = std::env::args().any(|a| a == "--merge-variance");
     let config = DomainConfig::from_name("gridworld").expect("gridworld");
     let sets = |seeds: std::ops::RangeInclusive<u64>| -> Vec<Vec<Trajectory>> {
         seeds
@@ -49,11 +50,24 @@ fn main() {
         "| merge_threshold | window | development: both goals (of 10) | development: mean regions | held-out: both goals (of 20) | held-out: mean regions | committed 3: both goals, regions |"
     );
     println!("|---|---|---|---|---|---|---|");
-    for thr in [1.0, 1.5, 2.0, 3.0, 4.0] {
-        for w in [2usize, 3, 4] {
+    let grid: Vec<(f64, usize, swirl_segment::MergeVariance)> = if variances {
+        use swirl_segment::MergeVariance::*;
+        [Pair, Initial, Smaller]
+            .into_iter()
+            .map(|v| (3.0, 2, v))
+            .collect()
+    } else {
+        [1.0, 1.5, 2.0, 3.0, 4.0]
+            .into_iter()
+            .flat_map(|t| [2usize, 3, 4].map(|w| (t, w, swirl_segment::MergeVariance::Pair)))
+            .collect()
+    };
+    for (thr, w, mv) in grid {
+        {
             let p = SegmentParams {
                 merge_threshold: thr,
                 window: w,
+                merge_variance: mv,
                 ..SegmentParams::default()
             };
             let score = |sets: &[Vec<Trajectory>]| {
@@ -65,8 +79,13 @@ fn main() {
             let (dh, dm) = score(&dev);
             let (hh, hm) = score(&held);
             let (ch, cn) = both_goals(&committed, &p);
+            let label = if variances {
+                format!("{thr}, {mv:?}")
+            } else {
+                format!("{thr}")
+            };
             println!(
-                "| {thr} | {w} | {dh} | {dm:.1} | {hh} | {hm:.1} | {}, {cn} |",
+                "| {label} | {w} | {dh} | {dm:.1} | {hh} | {hm:.1} | {}, {cn} |",
                 if ch { "yes" } else { "no" }
             );
         }

@@ -95,6 +95,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
             entry_kept_columns: true,
             ..d
         },
+        "mv-initial" => SegmentParams {
+            merge_variance: swirl_segment::MergeVariance::Initial,
+            ..d
+        },
+        "mv-smaller" => SegmentParams {
+            merge_variance: swirl_segment::MergeVariance::Smaller,
+            ..d
+        },
         "+ordered" => SegmentParams {
             ordered_representatives: true,
             ..d

@@ -50,7 +50,9 @@ pub mod synthetic;
 mod tsc;
 
 pub use error::SegmentError;
-pub use params::{Dof, Kernel, Representation, SegmentParams, TimeSplit, WindowAnchor};
+pub use params::{
+    Dof, Kernel, MergeVariance, Representation, SegmentParams, TimeSplit, WindowAnchor,
+};
 pub use tsc::{DroppedColumn, TscSegmenter};
 
 /// The README's examples, compiled and run as doctests.

@@ -58,6 +58,20 @@ pub enum TimeSplit {
     Always,
 }
 
+/// The noise scale the merge test divides a disagreement by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MergeVariance {
+    /// The two clusters' pooled residual variance.
+    #[default]
+    Pair,
+    /// The pooled residual variance of every window cluster before any
+    /// merge, fixed while merging.
+    Initial,
+    /// The smaller of the two clusters' own residual variances.
+    Smaller,
+}
+
 /// The prior degrees of freedom `ν₀` of the window DP-GMM.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -150,6 +164,8 @@ pub struct SegmentParams {
     /// the union's residual sum of squares exceeds the two separate fits'
     /// by at most this fraction (`None`: no such test).
     pub merge_union: Option<f64>,
+    /// The noise scale of the merge test (`docs/SEGMENTATION.md`).
+    pub merge_variance: MergeVariance,
     /// Steps on each side of a boundary on which the two laws are compared.
     pub merge_context: usize,
     /// Runs shorter than this are absorbed into the preceding run (0: off).
@@ -264,6 +280,7 @@ impl Default for SegmentParams {
             merge_threshold: 4.0,
             merge_leverage: true,
             merge_union: Some(0.5),
+            merge_variance: MergeVariance::Pair,
             merge_context: 3,
             min_segment: 0,
             end_transitions: true,

@@ -6,7 +6,9 @@ use swirl_core::{Demonstration, EllipsoidRegion, Segmentation, Segmenter, Transi
 use crate::dpgmm::{CovarianceType, DpGmm, DpGmmParams};
 use crate::error::{Result, SegmentError};
 use crate::kpca;
-use crate::params::{Kernel, Representation, SegmentParams, TimeSplit, WindowAnchor};
+use crate::params::{
+    Kernel, MergeVariance, Representation, SegmentParams, TimeSplit, WindowAnchor,
+};
 
 /// Phase I: windows → (kernel PCA) → DP-GMM → transitions → state-then-time
 /// clustering → pruning → ordered regions. See the crate docs.
@@ -1112,6 +1114,7 @@ impl TscSegmenter {
         // A cluster's law depends only on its own steps, so it is fitted once
         // and refitted only when a merge changes the cluster.
         let mut laws = std::collections::BTreeMap::new();
+        let mut initial_sigma2: Option<f64> = None;
         loop {
             let mut ids: Vec<usize> = labels.iter().flatten().cloned().collect();
             ids.sort_unstable();
@@ -1147,6 +1150,14 @@ impl TscSegmenter {
                 let (beta, sse, ch) = affine_fit(&x, &y, q, q, 1e-6);
                 laws.insert(c, (beta, sse, n, ch));
             }
+            // The noise scale of the clusters before any merge.
+            if initial_sigma2.is_none() {
+                let (sse, n) = laws.values().fold(
+                    (0.0, 0usize),
+                    |(s, n), l: &(Vec<f64>, f64, usize, Cholesky)| (s + l.1, n + l.2),
+                );
+                initial_sigma2 = Some((sse / ((n * q) as f64).max(1.0)).max(1e-300));
+            }
             // Disagreement on the meeting states of every adjacent pair.
             let mut pairs: std::collections::BTreeMap<(usize, usize), (f64, usize)> =
                 Default::default();
@@ -1162,8 +1173,16 @@ impl TscSegmenter {
                     let lo = (k + 1).saturating_sub(m);
                     let hi = (k + m).min(l.len() - 1);
                     let (la, lb) = (&laws[&a], &laws[&b]);
-                    let sigma2 =
-                        ((la.1 + lb.1) / (((la.2 + lb.2) * q) as f64).max(1.0)).max(1e-300);
+                    let own = |l: &(Vec<f64>, f64, usize, Cholesky)| {
+                        (l.1 / ((l.2 * q) as f64).max(1.0)).max(1e-300)
+                    };
+                    let sigma2 = match prm.merge_variance {
+                        MergeVariance::Pair => {
+                            ((la.1 + lb.1) / (((la.2 + lb.2) * q) as f64).max(1.0)).max(1e-300)
+                        }
+                        MergeVariance::Initial => initial_sigma2.unwrap_or(1.0),
+                        MergeVariance::Smaller => own(la).min(own(lb)),
+                    };
                     let entry = pairs.entry((a, b)).or_insert((0.0, 0));
                     for kk in lo..=hi {
                         if let Some(e) = pair(kk) {
