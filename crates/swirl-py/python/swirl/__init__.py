@@ -1,0 +1,299 @@
+"""SWIRL: Sequential Windowed Inverse Reinforcement Learning, at native speed.
+
+The three phases of SWIRL over numpy arrays, with the parameter names of
+the Rust crates (see ``docs/PYTHON.md``):
+
+* :func:`segment` -- Phase I, demonstrations -> ordered sub-goal regions;
+* :func:`learn_rewards` -- Phase II, one local reward per segment;
+* :func:`train` -- Phase III, a policy on a built-in domain (stepped in
+  Rust) or on any Gymnasium environment with a Box observation space and a
+  Discrete action space (stepped through Python).
+
+``swirl.envs.make(name)`` gives every built-in domain as a Gymnasium
+environment and ``swirl.wrappers.Swirl`` turns learned rewards into a
+Gymnasium wrapper, so that any RL library can serve as Phase III.
+
+Bad input raises a one-line :class:`ValueError` carrying the Rust message.
+"""
+from __future__ import annotations
+
+import json as _json
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as _np
+
+from . import _swirl
+from ._swirl import Curve, Policy, Region, Rewards, Segmentation, __version__
+
+__all__ = [
+    "segment",
+    "learn_rewards",
+    "train",
+    "demonstrate",
+    "domains",
+    "segment_params",
+    "Segmentation",
+    "Region",
+    "Rewards",
+    "Policy",
+    "Curve",
+    "__version__",
+]
+
+
+def _json_default(x: Any) -> Any:
+    if isinstance(x, _np.generic):
+        return x.item()
+    if isinstance(x, _np.ndarray):
+        return x.tolist()
+    raise TypeError(f"parameter value {x!r} is not a number, string, bool, list or dict")
+
+
+def _params_json(params: Optional[Mapping[str, Any]]) -> Optional[str]:
+    if not params:
+        return None
+    try:
+        return _json.dumps(dict(params), default=_json_default)
+    except TypeError as e:
+        raise ValueError(str(e)) from None
+
+
+def _as_demos(demos: Any, what: str = "demos") -> List[_np.ndarray]:
+    """Demonstrations as a list of float64 arrays (rank is checked in Rust)."""
+    if isinstance(demos, _np.ndarray):
+        raise ValueError(
+            f"{what} must be a list of arrays (one steps x features array per demonstration), "
+            f"got a single {demos.ndim}-D array"
+        )
+    try:
+        items = list(demos)
+    except TypeError:
+        raise ValueError(f"{what} must be a list of arrays, got {type(demos).__name__}") from None
+    out = []
+    for i, d in enumerate(items):
+        try:
+            a = _np.asarray(d, dtype=_np.float64)
+        except (ValueError, TypeError) as e:
+            msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+            raise ValueError(
+                f"{what}[{i}]: not a numeric steps x features array (ragged rows or "
+                f"non-numbers): {msg}"
+            ) from None
+        out.append(_np.ascontiguousarray(a))
+    return out
+
+
+def _as_actions(actions: Any, n: int) -> Optional[List[Optional[List[int]]]]:
+    if actions is None:
+        return None
+    items = list(actions)
+    if len(items) != n:
+        raise ValueError(f"{len(items)} action arrays for {n} demonstrations")
+    out: List[Optional[List[int]]] = []
+    for i, a in enumerate(items):
+        if a is None:
+            out.append(None)
+            continue
+        arr = _np.asarray(a)
+        if arr.ndim != 1:
+            raise ValueError(f"actions[{i}]: expected a 1-D array of action indices")
+        if arr.size and (not _np.issubdtype(arr.dtype, _np.integer) or arr.min() < 0):
+            if not _np.issubdtype(arr.dtype, _np.integer) and _np.all(arr == _np.round(arr)) and arr.min() >= 0:
+                arr = arr.astype(_np.int64)
+            else:
+                raise ValueError(f"actions[{i}]: actions must be non-negative integers")
+        out.append([int(x) for x in arr])
+    return out
+
+
+def _set_pairs(set: Optional[Mapping[str, Any]]) -> Optional[List[Tuple[str, str]]]:
+    if not set:
+        return None
+    out = []
+    for k, v in set.items():
+        if isinstance(v, bool):
+            v = "true" if v else "false"
+        out.append((str(k), str(v)))
+    return out
+
+
+def segment(
+    demos: Sequence[Any],
+    *,
+    columns: Optional[Sequence[str]] = None,
+    sources: Optional[Sequence[str]] = None,
+    plain: bool = False,
+    preset: Optional[str] = None,
+    **params: Any,
+) -> Segmentation:
+    """Phase I: the ordered sub-goal regions of demonstrations.
+
+    ``demos`` is a list of ``(steps, features)`` arrays. Keyword parameters
+    are the fields of the Rust ``SegmentParams`` (``window``, ``anchor``,
+    ``representation``, ``kernel``, ``gamma``, ``prune``, ``truncation``,
+    ``concentration``, ``merge``, ``region_probability``, ``seed``, ...),
+    starting from the default pipeline, the paper's plain one
+    (``plain=True``) or an experiment's settings (``preset="gridworld"``).
+    ``columns`` names the features (default ``x0, x1, ..``) and ``sources``
+    the demonstrations (default ``demos[i]``); both are recorded in the
+    segmentation, as ``swirl segment`` records the CSV header and file names.
+    """
+    if plain and preset is not None:
+        raise ValueError("plain and preset exclude each other")
+    base = "plain" if plain else preset
+    return _swirl.segment(
+        _as_demos(demos),
+        columns=list(columns) if columns is not None else None,
+        sources=list(sources) if sources is not None else None,
+        params_json=_params_json(params),
+        base=base,
+    )
+
+
+def segment_params(*, plain: bool = False, preset: Optional[str] = None, **params: Any) -> Dict[str, Any]:
+    """The Phase I parameters ``segment`` would use, as a dict (validated)."""
+    base = "plain" if plain else preset
+    return _json.loads(_swirl.segment_params_json(_params_json(params), base))
+
+
+def learn_rewards(
+    demos: Sequence[Any],
+    segmentation: Segmentation,
+    model: Optional[str] = None,
+    *,
+    set: Optional[Mapping[str, Any]] = None,
+    preset: Optional[str] = None,
+    seed: Optional[int] = None,
+    columns: Optional[Sequence[str]] = None,
+    sources: Optional[Sequence[str]] = None,
+    **params: Any,
+) -> Rewards:
+    """Phase II: one local reward per segment.
+
+    Without ``model`` the model-free quadratic reward is learned (keyword
+    parameters: the fields of ``QuadraticParams``); with ``model=`` a
+    built-in domain name (``"gridworld"``, ``"pp-fo"``, ...) MaxEnt-IRL runs
+    per segment on that domain's dynamics (keyword parameters: the fields
+    of ``MaxEntParams``; ``set`` overrides domain parameters, ``seed`` seeds
+    the discretization's sample points). The demonstrations must be the ones
+    the segmentation was computed on, in the same order.
+    """
+    return _swirl.learn_rewards(
+        _as_demos(demos),
+        segmentation,
+        model=model,
+        set=_set_pairs(set),
+        params_json=_params_json(params),
+        preset=preset,
+        seed=seed,
+        columns=list(columns) if columns is not None else None,
+        sources=list(sources) if sources is not None else None,
+    )
+
+
+def train(
+    env: Any,
+    rewards: Optional[Rewards] = None,
+    method: str = "swirl",
+    *,
+    steps: int,
+    seed: int = 0,
+    eval_every: Optional[int] = None,
+    eval_episodes: int = 10,
+    demos: Optional[Sequence[Any]] = None,
+    actions: Optional[Sequence[Any]] = None,
+    columns: Optional[Sequence[str]] = None,
+    set: Optional[Mapping[str, Any]] = None,
+    preset: Optional[str] = None,
+    reward_learner: Optional[str] = None,
+    obs_bounds: Optional[Sequence[Tuple[float, float]]] = None,
+    max_steps: Optional[int] = None,
+    **params: Any,
+) -> Tuple[Policy, Curve]:
+    """Phase III: learn a policy and its learning curve on the true reward.
+
+    ``env`` is a built-in domain name (``"gridworld"``, ``"pp-po"``,
+    ``"acrobot"``, ...; stepped in Rust, ``set`` overrides its parameters)
+    or a Gymnasium environment with a 1-D Box observation space and a
+    Discrete action space (stepped through Python; its bounds shape the RBF
+    features, override them with ``obs_bounds``; its step limit is
+    ``env.spec.max_episode_steps`` unless ``max_steps`` is given; an
+    evaluation copy is made with ``copy.deepcopy``).
+
+    ``method``: ``"swirl"`` (Q-learning on the augmented state with the
+    learned ``rewards``, or, without them, Phases I and II first on
+    ``demos``), ``"q"`` (plain Q-learning on the true reward) or ``"svm"``
+    (the supervised baseline fitted to ``demos`` and their ``actions``).
+    Keyword parameters are the fields of ``QParams`` (or ``SvmParams``),
+    starting from ``preset`` (default: the experiment named like the
+    domain, else the paper's settings). Same seed, same bytes as
+    ``swirl train``.
+    """
+    if isinstance(env, str):
+        env_arg: Any = env
+    else:
+        env_arg = env
+        _check_gym_env(env)
+    d = None
+    acts = None
+    if demos is not None:
+        d = _as_demos(demos)
+        acts = _as_actions(actions, len(d))
+    elif actions is not None:
+        raise ValueError("actions given without demos")
+    if not isinstance(steps, (int, _np.integer)) or isinstance(steps, bool) or steps <= 0:
+        raise ValueError(f"steps must be a positive integer, got {steps!r}")
+    if not isinstance(seed, (int, _np.integer)) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    return _swirl.train(
+        env_arg,
+        method,
+        int(steps),
+        int(seed),
+        eval_every=eval_every,
+        eval_episodes=eval_episodes,
+        set=_set_pairs(set),
+        params_json=_params_json(params),
+        preset=preset,
+        reward_learner=reward_learner,
+        rewards=rewards,
+        demos=d,
+        actions=acts,
+        columns=list(columns) if columns is not None else None,
+        obs_bounds=[(float(a), float(b)) for a, b in obs_bounds] if obs_bounds is not None else None,
+        max_steps=max_steps,
+    )
+
+
+def _check_gym_env(env: Any) -> None:
+    import copy
+
+    if not (hasattr(env, "reset") and hasattr(env, "step") and hasattr(env, "observation_space")):
+        raise ValueError(
+            f"env must be a built-in domain name or a Gymnasium environment, got {type(env).__name__}"
+        )
+    try:
+        copy.deepcopy(env)
+    except Exception as e:  # noqa: BLE001 - any failure means no evaluation copy
+        raise ValueError(
+            f"the environment cannot be copied for evaluation (copy.deepcopy failed: {e})"
+        ) from None
+
+
+def demonstrate(domain: str, n: int, seed: int = 0, *, set: Optional[Mapping[str, Any]] = None):
+    """``n`` demonstrations of a built-in domain by its own demonstrator.
+
+    Returns ``(states, actions, columns)``: lists of ``(steps, features)``
+    arrays and of action arrays (``None`` where the domain records none),
+    and the column names (the file form is ``swirl env demos``).
+    """
+    pairs, cols = _swirl.demonstrate(domain, int(n), int(seed), set=_set_pairs(set))
+    return [p[0] for p in pairs], [p[1] for p in pairs], cols
+
+
+def domains() -> List[str]:
+    """Every built-in domain name."""
+    return list(_swirl.NativeEnv.names())
+
+
+from . import envs, wrappers  # noqa: E402  (they import the names above)

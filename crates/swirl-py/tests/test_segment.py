@@ -1,0 +1,92 @@
+"""Phase I through Python gives the same bytes as `swirl segment`."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import swirl
+from conftest import FIXTURES, read_demo_dir, run_cli
+
+SYNTHETIC = sorted(p for p in (FIXTURES / "synthetic").iterdir() if p.is_dir())
+
+
+@pytest.mark.parametrize("fixture", SYNTHETIC, ids=lambda p: p.name)
+def test_segment_matches_cli_on_synthetic_fixtures(fixture, swirl_bin, tmp_path):
+    out = tmp_path / "seg.json"
+    run_cli(swirl_bin, "segment", str(fixture), "--out", str(out))
+    states, _, cols, sources = read_demo_dir(fixture)
+    seg = swirl.segment(states, columns=cols, sources=sources)
+    assert seg.to_json() == out.read_text()
+    assert len(seg) == len(json.loads(out.read_text())["regions"]) > 0
+
+
+@pytest.mark.parametrize(
+    "flags,kwargs",
+    [
+        (["--window", "3", "--seed", "7"], dict(window=3, seed=7)),
+        (["--plain"], dict(plain=True)),
+        (["--kernel", "rbf", "--gamma", "0.5", "--prune", "0.6"], dict(kernel="rbf", gamma=0.5, prune=0.6)),
+        (["--no-merge", "--region-probability", "0.9"], dict(merge=False, region_probability=0.9)),
+    ],
+    ids=["window-seed", "plain", "rbf", "no-merge"],
+)
+def test_segment_parameters_match_cli_flags(flags, kwargs, swirl_bin, tmp_path):
+    fixture = SYNTHETIC[0]
+    out = tmp_path / "seg.json"
+    run_cli(swirl_bin, "segment", str(fixture), "--out", str(out), *flags)
+    states, _, cols, sources = read_demo_dir(fixture)
+    seg = swirl.segment(states, columns=cols, sources=sources, **kwargs)
+    assert seg.to_json() == out.read_text()
+
+
+def test_segmentation_accessors_and_round_trip(tmp_path):
+    states, _, cols, _ = read_demo_dir(SYNTHETIC[-1])
+    seg = swirl.segment(states)
+    p = states[0].shape[1]
+    assert seg.columns == [f"x{j}" for j in range(p)]
+    assert seg.sources == [f"demos[{i}]" for i in range(len(states))]
+    assert seg.lengths == [len(s) for s in states]
+    assert len(seg.transitions) == len(states)
+    for row in seg.transitions:
+        assert len(row) == len(seg)
+        assert row == sorted(row)
+    for r in seg.regions:
+        assert r.mean.shape == (p,) and r.covariance.shape == (p, p)
+        assert np.allclose(r.covariance, r.covariance.T)
+        assert np.all(np.linalg.eigvalsh(r.covariance) > 0)
+        lo, hi = r.time
+        assert lo <= hi
+        assert r.contains(r.mean)
+    back = swirl.Segmentation.from_json(seg.to_json())
+    assert back == seg and back.to_json() == seg.to_json()
+    p = tmp_path / "s.json"
+    seg.save(str(p))
+    assert p.read_text() == seg.to_json()
+    assert swirl.Segmentation.load(str(p)) == seg
+
+
+def test_same_seed_same_bytes_and_input_not_modified():
+    states, _, _, _ = read_demo_dir(SYNTHETIC[0])
+    copies = [s.copy() for s in states]
+    a = swirl.segment(states, seed=11).to_json()
+    b = swirl.segment(states, seed=11).to_json()
+    assert a == b
+    for s, c in zip(states, copies):
+        assert np.array_equal(s, c)
+
+
+def test_float32_and_fortran_order_inputs_are_accepted():
+    states, _, _, _ = read_demo_dir(SYNTHETIC[0])
+    ref = swirl.segment(states).to_json()
+    assert swirl.segment([np.asfortranarray(s) for s in states]).to_json() == ref
+    assert swirl.segment([s.tolist() for s in states]).to_json() == ref
+    assert len(swirl.segment([s.astype(np.float32) for s in states])) > 0
+
+
+def test_segment_params_reports_the_effective_parameters():
+    p = swirl.segment_params(window=4)
+    assert p["window"] == 4 and p["seed"] == swirl.segment_params()["seed"]
+    assert swirl.segment_params(kernel="rbf", gamma=0.25)["kernel"] == {"rbf": {"gamma": 0.25}}
+    assert swirl.segment_params(plain=True) != swirl.segment_params()
