@@ -203,6 +203,7 @@ def train(
     demos: Optional[Sequence[Any]] = None,
     actions: Optional[Sequence[Any]] = None,
     columns: Optional[Sequence[str]] = None,
+    sources: Optional[Sequence[str]] = None,
     set: Optional[Mapping[str, Any]] = None,
     preset: Optional[str] = None,
     reward_learner: Optional[str] = None,
@@ -260,6 +261,7 @@ def train(
         demos=d,
         actions=acts,
         columns=list(columns) if columns is not None else None,
+        sources=list(sources) if sources is not None else None,
         obs_bounds=[(float(a), float(b)) for a, b in obs_bounds] if obs_bounds is not None else None,
         max_steps=max_steps,
     )
