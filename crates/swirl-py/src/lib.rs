@@ -13,7 +13,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::{Arc, Mutex};
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArrayDyn};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use serde::de::DeserializeOwned;
@@ -808,10 +808,11 @@ impl PyEnv {
 
     fn read_obs(&mut self, obs: &Bound<'_, PyAny>) -> PyResult<()> {
         self.obs.clear();
-        if let Ok(a) = obs.extract::<PyReadonlyArray1<'_, f64>>() {
-            self.obs.extend(a.as_array().iter().copied());
-        } else if let Ok(a) = obs.extract::<PyReadonlyArray1<'_, f32>>() {
-            self.obs.extend(a.as_array().iter().map(|&v| v as f64));
+        // Casts, not extractions: a failed cast raises no Python exception.
+        if let Ok(a) = obs.cast::<PyArray1<f64>>() {
+            self.obs.extend(a.readonly().as_array().iter().copied());
+        } else if let Ok(a) = obs.cast::<PyArray1<f32>>() {
+            self.obs.extend(a.readonly().as_array().iter().map(|&v| v as f64));
         } else {
             let v: Vec<f64> = obs.extract()?;
             self.obs.extend(v);
@@ -860,9 +861,13 @@ impl PyEnv {
                     "the environment returned a non-finite reward ({reward})"
                 )));
             }
-            self.success = match info.get_item("is_success") {
-                Ok(v) => v.is_truthy()?,
-                Err(_) => terminated,
+            let flag = match info.cast::<pyo3::types::PyDict>() {
+                Ok(d) => d.get_item("is_success")?,
+                Err(_) => None,
+            };
+            self.success = match flag {
+                Some(v) => v.is_truthy()?,
+                None => terminated,
             };
             Ok(StepOutcome {
                 reward,
@@ -1603,6 +1608,51 @@ fn demonstrate<'py>(
     Ok((out, cols))
 }
 
+/// Steps a Gymnasium environment `n` times from Rust through the bridge
+/// `train` uses, with seeded uniformly random actions, resetting at episode
+/// ends; returns the number of episodes finished. For measuring the
+/// bridge's per-step cost against a Python loop and the native domains.
+#[pyfunction]
+#[pyo3(signature = (env, n, seed, max_steps=None))]
+fn bridge_random_steps(
+    py: Python<'_>,
+    env: Bound<'_, PyAny>,
+    n: u64,
+    seed: u64,
+    max_steps: Option<usize>,
+) -> PyResult<u64> {
+    let (obs_dim, n_actions, bounds, max_steps) = gym_spaces(&env, None, max_steps)?;
+    let err: ErrSlot = Arc::new(Mutex::new(None));
+    let mut e = PyEnv {
+        env: env.clone().unbind(),
+        obs_dim,
+        n_actions,
+        bounds,
+        max_steps,
+        obs: vec![0.0; obs_dim],
+        success: false,
+        err: err.clone(),
+    };
+    let na = n_actions as u64;
+    run_detached(py, Some(&err), move || {
+        let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut episodes = 0;
+        e.reset(Some(seed));
+        for _ in 0..n {
+            s ^= s >> 12;
+            s ^= s << 25;
+            s ^= s >> 27;
+            let a = (s.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 33) % na;
+            let out = e.step(a as usize);
+            if out.terminated || out.truncated {
+                episodes += 1;
+                e.reset(None);
+            }
+        }
+        Ok(episodes)
+    })
+}
+
 /// The native module.
 #[pymodule]
 fn _swirl(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -1611,6 +1661,7 @@ fn _swirl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learn_rewards, m)?)?;
     m.add_function(wrap_pyfunction!(train, m)?)?;
     m.add_function(wrap_pyfunction!(demonstrate, m)?)?;
+    m.add_function(wrap_pyfunction!(bridge_random_steps, m)?)?;
     m.add_class::<PyRegion>()?;
     m.add_class::<PySegmentation>()?;
     m.add_class::<PyRewards>()?;
