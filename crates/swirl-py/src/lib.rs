@@ -13,7 +13,9 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::{Arc, Mutex};
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use serde::de::DeserializeOwned;
@@ -29,7 +31,9 @@ use swirl_lab::preset::Preset;
 use swirl_policy::{
     QLearner, QModel, QParams, QPolicy, RewardMode, SvmLearner, SvmParams, SvmPolicy, potential,
 };
-use swirl_reward::{LearnedRewards, MaxEntLearner, MaxEntParams, QuadraticLearner, QuadraticParams};
+use swirl_reward::{
+    LearnedRewards, MaxEntLearner, MaxEntParams, QuadraticLearner, QuadraticParams,
+};
 use swirl_segment::{SegmentParams, TscSegmenter};
 
 type BoxError = Box<dyn std::error::Error + Send + Sync>;
@@ -165,7 +169,12 @@ fn demos_from(
     if let Some(a) = &actions
         && a.len() != arrays.len()
     {
-        return Err(format!("{} action arrays for {} demonstrations", a.len(), arrays.len()).into());
+        return Err(format!(
+            "{} action arrays for {} demonstrations",
+            a.len(),
+            arrays.len()
+        )
+        .into());
     }
     let mut out = Vec::with_capacity(arrays.len());
     for (i, arr) in arrays.iter().enumerate() {
@@ -530,9 +539,9 @@ fn learn_rewards(
             }
             Some(name) => {
                 let config = domain_config(&name, &set)?;
-                let m = config
-                    .build_model()?
-                    .ok_or_else(|| format!("domain `{name}` has no dynamics model for MaxEnt-IRL"))?;
+                let m = config.build_model()?.ok_or_else(|| {
+                    format!("domain `{name}` has no dynamics model for MaxEnt-IRL")
+                })?;
                 let base = match &preset {
                     Some(p) => Preset::load(p)?.maxent,
                     None => MaxEntParams::default(),
@@ -650,6 +659,7 @@ enum PolicyFile {
     Svm(SvmPolicy),
 }
 
+#[allow(clippy::large_enum_variant)]
 enum PolicyState {
     Q(QPolicy),
     Svm(SvmPolicy),
@@ -812,7 +822,8 @@ impl PyEnv {
         if let Ok(a) = obs.cast::<PyArray1<f64>>() {
             self.obs.extend(a.readonly().as_array().iter().copied());
         } else if let Ok(a) = obs.cast::<PyArray1<f32>>() {
-            self.obs.extend(a.readonly().as_array().iter().map(|&v| v as f64));
+            self.obs
+                .extend(a.readonly().as_array().iter().map(|&v| v as f64));
         } else {
             let v: Vec<f64> = obs.extract()?;
             self.obs.extend(v);
@@ -1127,7 +1138,9 @@ fn phases_one_two(
     };
     let rewards = if learner == "maxent" {
         let model = model.ok_or_else(|| {
-            format!("`{domain}` has no dynamics model for MaxEnt-IRL; use reward_learner=\"quadratic\"")
+            format!(
+                "`{domain}` has no dynamics model for MaxEnt-IRL; use reward_learner=\"quadratic\""
+            )
         })?;
         MaxEntLearner::new(preset.maxent.clone())?.learn_rewards(&dd, &seg, Some(&*model))?
     } else {
@@ -1189,8 +1202,7 @@ fn train(
         if set.is_some() {
             return Err(value_error("set applies to built-in domains only"));
         }
-        let (obs_dim, n_actions, bounds, max_steps) =
-            gym_spaces(&env, obs_bounds, max_steps)?;
+        let (obs_dim, n_actions, bounds, max_steps) = gym_spaces(&env, obs_bounds, max_steps)?;
         let err: ErrSlot = Arc::new(Mutex::new(None));
         let mut e = PyEnv {
             env: env.clone().unbind(),
@@ -1215,12 +1227,15 @@ fn train(
     Ok((policy, PyCurve { inner: out.curve }))
 }
 
+/// Observation dimension, number of actions, observation bounds and step limit.
+type GymSpaces = (usize, usize, Vec<(f64, f64)>, usize);
+
 /// Observation dimension, actions, bounds and step limit of a Gymnasium env.
 fn gym_spaces(
     env: &Bound<'_, PyAny>,
     obs_bounds: Option<Vec<(f64, f64)>>,
     max_steps: Option<usize>,
-) -> PyResult<(usize, usize, Vec<(f64, f64)>, usize)> {
+) -> PyResult<GymSpaces> {
     let py = env.py();
     let np = py.import("numpy")?;
     let obs_space = env.getattr("observation_space")?;
@@ -1248,9 +1263,7 @@ fn gym_spaces(
         Some(b) => b,
         None => {
             let f64t = np.getattr("float64")?;
-            let lo = obs_space
-                .getattr("low")?
-                .call_method1("astype", (&f64t,))?;
+            let lo = obs_space.getattr("low")?.call_method1("astype", (&f64t,))?;
             let hi = obs_space
                 .getattr("high")?
                 .call_method1("astype", (&f64t,))?;
@@ -1363,6 +1376,7 @@ impl NativeEnv {
         e.reset(seed).to_vec().into_pyarray(py)
     }
     /// One step: `(obs, reward, terminated, truncated, success)`.
+    #[allow(clippy::type_complexity)]
     fn step<'py>(
         &self,
         py: Python<'py>,
@@ -1583,7 +1597,10 @@ fn demonstrate<'py>(
     seed: u64,
     set: Option<Vec<(String, String)>>,
 ) -> PyResult<(
-    Vec<(Bound<'py, PyArray2<f64>>, Option<Bound<'py, PyArray1<usize>>>)>,
+    Vec<(
+        Bound<'py, PyArray2<f64>>,
+        Option<Bound<'py, PyArray1<usize>>>,
+    )>,
     Vec<String>,
 )> {
     let set = set.unwrap_or_default();
