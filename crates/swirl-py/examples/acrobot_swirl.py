@@ -45,7 +45,7 @@ def rollout(env, policy, seed):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--expert-steps", type=int, default=50_000)
+    ap.add_argument("--expert-steps", type=int, default=20_000)
     ap.add_argument("--demos", type=int, default=10)
     ap.add_argument("--steps", type=int, default=50_000)
     ap.add_argument("--seeds", type=int, default=3)

@@ -43,6 +43,7 @@ def main():
     ap.add_argument("--steps", type=int, default=50_000)
     ap.add_argument("--native-steps", type=int, default=2_000_000)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--learn-steps", type=int, default=20_000)
     a = ap.parse_args()
     n, r = a.steps, a.repeats
     rows = []
@@ -65,6 +66,14 @@ def main():
         m = a.native_steps
         t = best(lambda: native.random_steps(m, 0), r)
         rows.append((f"native `{name}`, stepped in Rust", m / t))
+
+    # Q-learning (1000 RBFs, the paper's car settings) end to end: learning
+    # steps per second with a single one-episode evaluation at the end.
+    ls = a.learn_steps
+    t = best(lambda: swirl.train(acro, method="q", steps=ls, seed=0, eval_every=ls, eval_episodes=1), r)
+    rows.append((f"Q-learning on Gymnasium Acrobot-v1 through the bridge ({ls} steps)", ls / t))
+    t = best(lambda: swirl.train("acrobot", method="q", preset="paper", steps=ls, seed=0, eval_every=ls, eval_episodes=1), r)
+    rows.append((f"Q-learning on native `acrobot` ({ls} steps)", ls / t))
 
     print(f"python {platform.python_version()}, gymnasium {gym.__version__}, numpy {np.__version__}")
     print("| environment, stepping | steps/s | µs/step |")

@@ -214,6 +214,18 @@ fn demos_from(
     Ok(out)
 }
 
+/// A 1-D vector of floats from a float64 or float32 array or a sequence.
+fn vector(x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    if let Ok(a) = x.cast::<PyArray1<f64>>() {
+        return Ok(a.readonly().as_array().to_vec());
+    }
+    if let Ok(a) = x.cast::<PyArray1<f32>>() {
+        return Ok(a.readonly().as_array().iter().map(|&v| v as f64).collect());
+    }
+    x.extract::<Vec<f64>>()
+        .map_err(|_| value_error("expected a 1-D array or sequence of numbers"))
+}
+
 // ---------------------------------------------------------------- Region
 
 /// A sub-goal region: an ellipsoid (mean, covariance, threshold on the
@@ -250,8 +262,8 @@ impl PyRegion {
         self.inner.threshold()
     }
     /// Whether `x` lies in the region.
-    fn contains(&self, x: PyReadonlyArray1<'_, f64>) -> PyResult<bool> {
-        let x = x.as_slice().map_err(value_error)?;
+    fn contains(&self, x: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let x = &vector(x)?[..];
         if x.len() != self.inner.dim() {
             return Err(value_error(format!(
                 "a point of dimension {} for a region of dimension {}",
@@ -427,8 +439,8 @@ impl PyRewards {
     }
     /// The local reward `R_j(x, a)` of segment `segment`.
     #[pyo3(signature = (segment, x, action=0))]
-    fn reward(&self, segment: usize, x: PyReadonlyArray1<'_, f64>, action: usize) -> PyResult<f64> {
-        let x = x.as_slice().map_err(value_error)?;
+    fn reward(&self, segment: usize, x: &Bound<'_, PyAny>, action: usize) -> PyResult<f64> {
+        let x = &vector(x)?[..];
         self.check(segment, x)?;
         Ok(self.inner.reward(segment, x, action))
     }
@@ -717,8 +729,8 @@ impl PyPolicy {
         self.state.lock().unwrap().as_policy().reset();
     }
     /// The greedy action for observation `obs`.
-    fn act(&self, obs: PyReadonlyArray1<'_, f64>) -> PyResult<usize> {
-        let x = obs.as_slice().map_err(value_error)?;
+    fn act(&self, obs: &Bound<'_, PyAny>) -> PyResult<usize> {
+        let x = &vector(obs)?[..];
         if let Some(d) = self.obs_dim
             && x.len() != d
         {

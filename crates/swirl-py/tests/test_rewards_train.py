@@ -117,3 +117,17 @@ def test_training_releases_the_gil():
     # With the GIL held the loop would only run in the switch intervals
     # before the native call started; released, it spins throughout.
     assert ticks > 10_000, ticks
+
+
+def test_act_takes_float32_float64_and_lists():
+    pol, _ = swirl.train("pp-fo", method="q", steps=2000, seed=0)
+    env = swirl.envs.make("pp-fo")
+    obs, _ = env.reset(seed=0)
+    for x in (obs, obs.astype(np.float32).astype(np.float64), obs.tolist()):
+        pol.reset()
+        assert pol.act(x) == pol.act(obs)
+    pol.reset()
+    a32 = pol.act(obs.astype(np.float32))
+    assert 0 <= a32 < env.action_space.n
+    with pytest.raises(ValueError, match="1-D array"):
+        pol.act("north")
