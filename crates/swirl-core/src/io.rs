@@ -18,6 +18,9 @@ use serde::{Serialize, de::DeserializeOwned};
 use crate::demo::{Demonstration, Trajectory};
 use crate::error::{Error, Result};
 
+mod csv_reader;
+pub use csv_reader::{demo_to_csv, parse_csv_demo, sniff_delimiter};
+
 /// Serialization format of a phase output or demonstration.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
@@ -140,130 +143,6 @@ pub fn read_value<T: DeserializeOwned>(path: &Path) -> Result<T> {
     from_str(&text, format, &src)
 }
 
-/// Parse CSV demonstration text.
-pub fn parse_csv_demo(text: &str, source: &str) -> Result<Trajectory> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let (hline, header) = lines
-        .next()
-        .ok_or_else(|| Error::input(source, "empty file: expected a header row"))?;
-    let names: Vec<String> = header
-        .split(',')
-        .map(|c| c.trim().trim_matches('"').to_string())
-        .collect();
-    for (i, n) in names.iter().enumerate() {
-        if n.is_empty() {
-            return Err(Error::input_at(
-                source,
-                hline,
-                format!("header cell {} is empty", i + 1),
-            ));
-        }
-        if n.parse::<f64>().is_ok() {
-            return Err(Error::input_at(
-                source,
-                hline,
-                format!("expected a header row of column names, found the number `{n}`"),
-            ));
-        }
-        if names[..i].contains(n) {
-            return Err(Error::input_at(
-                source,
-                hline,
-                format!("column `{n}` appears twice"),
-            ));
-        }
-    }
-    let action_col = names.iter().position(|n| n == "action");
-    let columns: Vec<String> = names.iter().filter(|n| *n != "action").cloned().collect();
-    if columns.is_empty() {
-        return Err(Error::input_at(
-            source,
-            hline,
-            "no state columns (only `action`)",
-        ));
-    }
-    let mut data = Vec::new();
-    let mut actions = Vec::new();
-    let mut rows = 0;
-    for (ln, line) in lines {
-        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        if cells.len() != names.len() {
-            return Err(Error::input_at(
-                source,
-                ln,
-                format!(
-                    "expected {} cells (one per header column), found {}",
-                    names.len(),
-                    cells.len()
-                ),
-            ));
-        }
-        for (i, c) in cells.iter().enumerate() {
-            if Some(i) == action_col {
-                let a: usize = c.parse().map_err(|_| {
-                    Error::input_at(
-                        source,
-                        ln,
-                        format!("action `{c}` is not a non-negative integer"),
-                    )
-                })?;
-                actions.push(a);
-            } else {
-                let v: f64 = c.parse().map_err(|_| {
-                    Error::input_at(
-                        source,
-                        ln,
-                        format!("column `{}`: `{c}` is not a number", names[i]),
-                    )
-                })?;
-                if !v.is_finite() {
-                    return Err(Error::input_at(
-                        source,
-                        ln,
-                        format!("column `{}`: value `{c}` is not finite", names[i]),
-                    ));
-                }
-                data.push(v);
-            }
-        }
-        rows += 1;
-    }
-    if rows == 0 {
-        return Err(Error::input(source, "no data rows after the header"));
-    }
-    let t = Trajectory::new(columns, data, action_col.map(|_| actions))
-        .map_err(|e| Error::input(source, e.to_string()))?;
-    Ok(t.with_source(source))
-}
-
-/// Render a demonstration as CSV (header, then one row per step; `action` last when present).
-pub fn demo_to_csv(d: &dyn Demonstration) -> String {
-    let mut s = String::new();
-    let cols: Vec<String> = d
-        .columns()
-        .map(|c| c.to_vec())
-        .unwrap_or_else(|| (0..d.dim()).map(|i| format!("x{i}")).collect());
-    let has_actions = !d.is_empty() && d.action(0).is_some();
-    s.push_str(&cols.join(","));
-    if has_actions {
-        s.push_str(",action");
-    }
-    s.push('\n');
-    for t in 0..d.len() {
-        let row: Vec<String> = d.state(t).iter().map(|v| format!("{v}")).collect();
-        s.push_str(&row.join(","));
-        if has_actions {
-            s.push_str(&format!(",{}", d.action(t).unwrap_or(0)));
-        }
-        s.push('\n');
-    }
-    s
-}
-
 /// Read one demonstration file (CSV, JSON or RON by extension).
 pub fn read_demo(path: &Path) -> Result<Trajectory> {
     let src = path.display().to_string();
@@ -380,48 +259,6 @@ pub fn read_demos(paths: &[PathBuf]) -> Result<Vec<Trajectory>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn csv_parses_with_actions_and_reports_lines() {
-        let t = parse_csv_demo("x,y,action\n1,2,0\n3,4,1\n", "d.csv").unwrap();
-        assert_eq!(t.len(), 2);
-        assert_eq!(t.dim(), 2);
-        assert_eq!(t.action(1), Some(1));
-        let e = parse_csv_demo("x,y\n1,2\n3\n", "d.csv")
-            .unwrap_err()
-            .to_string();
-        assert_eq!(
-            e,
-            "d.csv:3: expected 2 cells (one per header column), found 1"
-        );
-        let e = parse_csv_demo("x,y\n1,2\n3,abc\n", "d.csv")
-            .unwrap_err()
-            .to_string();
-        assert!(e.starts_with("d.csv:3: column `y`"), "{e}");
-        let e = parse_csv_demo("x,y\n1,NaN\n", "d.csv")
-            .unwrap_err()
-            .to_string();
-        assert!(e.starts_with("d.csv:2:") && e.contains("not finite"), "{e}");
-        let e = parse_csv_demo("x,y\n", "d.csv").unwrap_err().to_string();
-        assert!(e.contains("no data rows"), "{e}");
-        let e = parse_csv_demo("1,2\n3,4\n", "d.csv")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("header"), "{e}");
-    }
-
-    #[test]
-    fn csv_round_trip() {
-        let t = Trajectory::new(
-            vec!["a".into(), "b".into()],
-            vec![0.5, -1.25, 3.0, 1e-7],
-            Some(vec![2, 0]),
-        )
-        .unwrap();
-        let back = parse_csv_demo(&demo_to_csv(&t), "x").unwrap();
-        assert_eq!(back.data(), t.data());
-        assert_eq!(back.actions(), t.actions());
-    }
 
     #[test]
     fn json_and_ron_errors_carry_lines() {
