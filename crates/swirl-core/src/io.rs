@@ -2,13 +2,18 @@
 //!
 //! Demonstration files (see `docs/FORMATS.md`):
 //! - **CSV**: a header row naming the columns, one row per time step, an
-//!   optional integer `action` column. Cells are separated by commas; blank
-//!   lines and lines starting with `#` are skipped.
+//!   optional integer `action` column. Cells are separated by commas (or `;`
+//!   or tabs, sniffed from the header); blank lines and lines starting with
+//!   `#` are skipped.
 //! - **JSON** / **RON**: `{columns: [..], states: [[..], ..], actions: [..]}`
 //!   (`actions` optional).
+//! - **NumPy**: `.npy` (one 2-D array, one demonstration) and `.npz` (one
+//!   demonstration per array, in stored order, named by key).
+//! - **Parquet** (feature `parquet`): the LeRobot layout, one row per frame,
+//!   one demonstration per episode.
 //!
-//! A directory stands for the demonstration files it holds (`.csv`, `.json`,
-//! `.ron`), in name order. Every error names the file and, where it can,
+//! A directory stands for the demonstration files it holds (any of those
+//! extensions), in name order. Every error names the file and, where it can,
 //! the line. Every write goes to a temporary file renamed into place, so a
 //! failed run never leaves a partial output looking complete.
 use std::path::{Path, PathBuf};
@@ -19,7 +24,16 @@ use crate::demo::{Demonstration, Trajectory};
 use crate::error::{Error, Result};
 
 mod csv_reader;
+mod numpy;
+#[cfg(feature = "parquet")]
+mod parquet;
 pub use csv_reader::{demo_to_csv, parse_csv_demo, sniff_delimiter};
+pub use numpy::{
+    check_demo_shape, default_columns, demo_from_array, npy_bytes, npz_bytes, parse_npy, parse_npz,
+    read_npy, read_npz, write_npy, write_npz,
+};
+#[cfg(feature = "parquet")]
+pub use parquet::{parquet_bytes, parse_parquet, read_parquet, write_parquet};
 
 /// Serialization format of a phase output or demonstration.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -143,17 +157,138 @@ pub fn read_value<T: DeserializeOwned>(path: &Path) -> Result<T> {
     from_str(&text, format, &src)
 }
 
-/// Read one demonstration file (CSV, JSON or RON by extension).
-pub fn read_demo(path: &Path) -> Result<Trajectory> {
+/// The file formats a demonstration can be read from, by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DemoFormat {
+    /// `.csv` (also `;`- or tab-separated; see [`parse_csv_demo`]).
+    Csv,
+    /// `.json`.
+    Json,
+    /// `.ron`.
+    Ron,
+    /// `.npy`: one 2-D array, one demonstration.
+    Npy,
+    /// `.npz`: one demonstration per array.
+    Npz,
+    /// `.parquet`: LeRobot layout, one demonstration per episode (needs the
+    /// `parquet` feature).
+    Parquet,
+}
+
+impl DemoFormat {
+    /// Every format, in the order messages list them.
+    pub const ALL: [DemoFormat; 6] = [
+        DemoFormat::Csv,
+        DemoFormat::Json,
+        DemoFormat::Ron,
+        DemoFormat::Npy,
+        DemoFormat::Npz,
+        DemoFormat::Parquet,
+    ];
+
+    /// The format a path's extension names (case-insensitive), if any.
+    pub fn from_path(path: &Path) -> Option<DemoFormat> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        DemoFormat::ALL.into_iter().find(|f| f.extension() == ext)
+    }
+
+    /// The extension, without the dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            DemoFormat::Csv => "csv",
+            DemoFormat::Json => "json",
+            DemoFormat::Ron => "ron",
+            DemoFormat::Npy => "npy",
+            DemoFormat::Npz => "npz",
+            DemoFormat::Parquet => "parquet",
+        }
+    }
+}
+
+const KNOWN_EXTENSIONS: &str = ".csv, .json, .ron, .npy, .npz or .parquet";
+
+/// Options of [`read_demos_with`] and [`read_demo_file`].
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct ReadOptions {
+    /// The list column holding the state in a Parquet file (default
+    /// [`DEFAULT_STATE_COLUMN`]). Only Parquet files have such a column:
+    /// naming one for another format is an error.
+    pub column: Option<String>,
+}
+
+impl ReadOptions {
+    /// Choose the Parquet state column.
+    pub fn with_column(mut self, column: impl Into<String>) -> Self {
+        self.column = Some(column.into());
+        self
+    }
+}
+
+/// The Parquet column read as the state when none is chosen (LeRobot's name).
+pub const DEFAULT_STATE_COLUMN: &str = "observation.state";
+
+/// Read the demonstrations one file holds: one for CSV, JSON, RON and
+/// `.npy`; one per array for `.npz`; one per episode for Parquet.
+pub fn read_demo_file(path: &Path, options: &ReadOptions) -> Result<Vec<Trajectory>> {
     let src = path.display().to_string();
-    let format = Format::from_path(path).ok_or_else(|| {
+    let format = DemoFormat::from_path(path).ok_or_else(|| {
         Error::input(
             &src,
-            "unknown demonstration format: expected .csv, .json or .ron",
+            format!("unknown demonstration format: expected {KNOWN_EXTENSIONS}"),
         )
     })?;
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    parse_demo(&text, format, &src)
+    if let Some(c) = &options.column
+        && format != DemoFormat::Parquet
+    {
+        return Err(Error::input(
+            &src,
+            format!(
+                "the state column `{c}` was chosen, but only Parquet files have a state column to choose (this is a .{} file)",
+                format.extension()
+            ),
+        ));
+    }
+    let text = || std::fs::read_to_string(path).map_err(|e| Error::io(path, e));
+    Ok(match format {
+        DemoFormat::Csv => vec![parse_demo(&text()?, Format::Csv, &src)?],
+        DemoFormat::Json => vec![parse_demo(&text()?, Format::Json, &src)?],
+        DemoFormat::Ron => vec![parse_demo(&text()?, Format::Ron, &src)?],
+        DemoFormat::Npy => vec![read_npy(path)?],
+        DemoFormat::Npz => read_npz(path)?,
+        DemoFormat::Parquet => read_parquet_file(path, options)?,
+    })
+}
+
+#[cfg(feature = "parquet")]
+fn read_parquet_file(path: &Path, options: &ReadOptions) -> Result<Vec<Trajectory>> {
+    read_parquet(
+        path,
+        options.column.as_deref().unwrap_or(DEFAULT_STATE_COLUMN),
+    )
+}
+
+#[cfg(not(feature = "parquet"))]
+fn read_parquet_file(path: &Path, _options: &ReadOptions) -> Result<Vec<Trajectory>> {
+    Err(Error::input(
+        path.display().to_string(),
+        "this build cannot read Parquet: swirl-core was built without its `parquet` feature",
+    ))
+}
+
+/// Read a file holding exactly one demonstration (any format, by extension).
+pub fn read_demo(path: &Path) -> Result<Trajectory> {
+    let mut demos = read_demo_file(path, &ReadOptions::default())?;
+    if demos.len() != 1 {
+        return Err(Error::input(
+            path.display().to_string(),
+            format!(
+                "holds {} demonstrations where one was expected",
+                demos.len()
+            ),
+        ));
+    }
+    Ok(demos.remove(0))
 }
 
 /// Parse one demonstration from its text (`source` names it in errors and
@@ -196,14 +331,17 @@ fn same_columns(first: &Trajectory, d: &Trajectory) -> Result<()> {
     ))
 }
 
-/// Write one demonstration (format by extension), atomically.
+/// Write one demonstration (format by extension: `.csv`, `.json`, `.ron`,
+/// or `.npy`, which keeps the states only), atomically.
 pub fn write_demo(path: &Path, d: &dyn Demonstration) -> Result<()> {
-    match Format::from_path(path) {
-        Some(Format::Csv) => atomic_write(path, demo_to_csv(d).as_bytes()),
-        Some(f) => write_value(path, &Trajectory::from_demo(d), Some(f)),
-        None => Err(Error::input(
+    match DemoFormat::from_path(path) {
+        Some(DemoFormat::Csv) => atomic_write(path, demo_to_csv(d).as_bytes()),
+        Some(DemoFormat::Json) => write_value(path, &Trajectory::from_demo(d), Some(Format::Json)),
+        Some(DemoFormat::Ron) => write_value(path, &Trajectory::from_demo(d), Some(Format::Ron)),
+        Some(DemoFormat::Npy) => write_npy(path, d),
+        _ => Err(Error::input(
             path.display().to_string(),
-            "unknown demonstration format: expected .csv, .json or .ron",
+            "cannot write one demonstration in this format: expected .csv, .json, .ron or .npy",
         )),
     }
 }
@@ -216,13 +354,13 @@ pub fn expand_demo_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
             let mut files: Vec<PathBuf> = std::fs::read_dir(p)
                 .map_err(|e| Error::io(p, e))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| f.is_file() && Format::from_path(f).is_some())
+                .filter(|f| f.is_file() && DemoFormat::from_path(f).is_some())
                 .collect();
             files.sort();
             if files.is_empty() {
                 return Err(Error::input(
                     p.display().to_string(),
-                    "directory holds no .csv, .json or .ron demonstration files",
+                    format!("directory holds no demonstration files ({KNOWN_EXTENSIONS})"),
                 ));
             }
             out.extend(files);
@@ -241,17 +379,25 @@ pub fn expand_demo_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
 /// Read demonstrations from files and directories, checking that there is
 /// at least one and that all share the same columns.
 pub fn read_demos(paths: &[PathBuf]) -> Result<Vec<Trajectory>> {
+    read_demos_with(paths, &ReadOptions::default())
+}
+
+/// [`read_demos`] with options: files and directories (a directory stands
+/// for its demonstration files in name order), each file giving one or more
+/// demonstrations in its own order (see [`read_demo_file`]).
+pub fn read_demos_with(paths: &[PathBuf], options: &ReadOptions) -> Result<Vec<Trajectory>> {
     if paths.is_empty() {
         return Err(Error::Invalid("no demonstration given".into()));
     }
     let files = expand_demo_paths(paths)?;
     let mut demos: Vec<Trajectory> = Vec::with_capacity(files.len());
     for f in &files {
-        let d = read_demo(f)?;
-        if let Some(first) = demos.first() {
-            same_columns(first, &d)?;
+        for d in read_demo_file(f, options)? {
+            if let Some(first) = demos.first() {
+                same_columns(first, &d)?;
+            }
+            demos.push(d);
         }
-        demos.push(d);
     }
     Ok(demos)
 }
