@@ -84,6 +84,11 @@ struct RenderArgs {
     /// Demonstration files or directories to draw.
     #[arg(long)]
     demos: Vec<PathBuf>,
+    /// The Parquet list column holding the state (default
+    /// `observation.state`); only Parquet inputs have one, so naming it for
+    /// another format is an error.
+    #[arg(long, value_name = "NAME")]
+    column: Option<String>,
     /// A segmentation (JSON or RON) whose regions are drawn.
     #[arg(long)]
     segmentation: Option<PathBuf>,
@@ -299,7 +304,7 @@ fn render(a: RenderArgs) -> CliResult {
     let demos: Vec<Trajectory> = if a.demos.is_empty() {
         Vec::new()
     } else {
-        io::read_demos(&a.demos)?
+        io::read_demos_with(&a.demos, &crate::read_options(&a.column))?
     };
     let regions = match &a.segmentation {
         Some(p) => io::read_value::<Segmentation>(p)?.regions,

@@ -10,11 +10,16 @@ use crate::CliResult;
 pub struct Args {
     /// Demonstration files or directories.
     demos: Vec<PathBuf>,
+    /// The Parquet list column holding the state (default
+    /// `observation.state`); only Parquet inputs have one, so naming it for
+    /// another format is an error.
+    #[arg(long, value_name = "NAME")]
+    column: Option<String>,
 }
 
 /// Run `swirl inspect`.
 pub fn run(args: Args) -> CliResult {
-    let demos = io::read_demos(&args.demos)?;
+    let demos = io::read_demos_with(&args.demos, &crate::read_options(&args.column))?;
     let cols = demos[0].column_names().to_vec();
     let p = cols.len();
     println!(

@@ -6,7 +6,7 @@
 //! (regions and rewards) is written as JSON or RON.
 use std::path::PathBuf;
 
-use swirl_core::io::{Format, read_demos, read_value};
+use swirl_core::io::{Format, read_demos_with, read_value};
 use swirl_core::{Model, RewardSeq, Segmentation, TransitionRegion, as_dyn};
 use swirl_envs::DomainConfig;
 use swirl_reward::{
@@ -18,10 +18,15 @@ use crate::CliResult;
 /// Arguments of `swirl reward`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Demonstration files or directories (CSV, JSON, RON), in the order the
-    /// segmentation was computed on.
+    /// Demonstration files or directories (CSV, JSON, RON, .npy, .npz,
+    /// Parquet), in the order the segmentation was computed on.
     #[arg(long, num_args = 1.., required = true)]
     pub demos: Vec<PathBuf>,
+    /// The Parquet list column holding the state (default
+    /// `observation.state`); only Parquet inputs have one, so naming it for
+    /// another format is an error.
+    #[arg(long, value_name = "NAME")]
+    pub column: Option<String>,
     /// The segmentation (`swirl segment` output, JSON or RON).
     #[arg(long)]
     pub segmentation: PathBuf,
@@ -72,7 +77,7 @@ pub fn run(args: Args) -> CliResult {
         )
         .into());
     }
-    let demos = read_demos(&args.demos)?;
+    let demos = read_demos_with(&args.demos, &crate::read_options(&args.column))?;
     let segmentation: Segmentation = read_value(&args.segmentation)?;
     let dyn_demos = as_dyn(&demos);
     let rewards = match &args.model {

@@ -1,6 +1,7 @@
 //! `swirl segment`: Phase I on demonstration files.
 //!
-//! Reads the demonstrations (files or directories, CSV/JSON/RON), runs the
+//! Reads the demonstrations (files or directories: CSV, JSON, RON, .npy,
+//! .npz, LeRobot Parquet), runs the
 //! Transition State Clustering segmenter and writes the segmentation as JSON
 //! or RON (by `--format`, else the output's extension), atomically: on any
 //! error nothing is written.
@@ -16,8 +17,15 @@ use crate::CliResult;
 #[derive(clap::Args)]
 pub struct Args {
     /// Demonstration files or directories (a directory stands for its
-    /// `.csv`, `.json` and `.ron` files in name order).
+    /// `.csv`, `.json`, `.ron`, `.npy`, `.npz` and `.parquet` files in name
+    /// order; an `.npz` gives one demonstration per array, a Parquet file one
+    /// per episode).
     demos: Vec<PathBuf>,
+    /// The Parquet list column holding the state (default
+    /// `observation.state`); only Parquet inputs have one, so naming it for
+    /// another format is an error.
+    #[arg(long, value_name = "NAME")]
+    column: Option<String>,
     /// Output file (`.json` or `.ron`, or any name with `--format`).
     #[arg(long)]
     out: PathBuf,
@@ -186,7 +194,7 @@ pub fn run(args: Args) -> CliResult {
     };
     let params = params(&args)?;
     let segmenter = TscSegmenter::new(params)?;
-    let demos = io::read_demos(&args.demos)?;
+    let demos = io::read_demos_with(&args.demos, &crate::read_options(&args.column))?;
     let seg = segmenter
         .run(&as_dyn(&demos))
         .map_err(swirl_core::Error::from)?;

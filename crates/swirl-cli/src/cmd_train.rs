@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
-use swirl_core::io::{Format, atomic_write, read_demos, read_value, write_value};
+use swirl_core::io::{Format, atomic_write, read_demos_with, read_value, write_value};
 use swirl_core::{
     Demonstration, LearningCurve, PolicyTask, RewardSeq, Segmenter, TrainBudget, Trajectory, as_dyn,
 };
@@ -34,6 +34,11 @@ pub struct Args {
     /// `--method swirl` without `--rewards`).
     #[arg(long, num_args = 1..)]
     pub demos: Vec<PathBuf>,
+    /// The Parquet list column holding the state (default
+    /// `observation.state`); only Parquet inputs have one, so naming it for
+    /// another format is an error.
+    #[arg(long, value_name = "NAME")]
+    pub column: Option<String>,
     /// Learned rewards (`swirl reward` output). Without it, `--method swirl`
     /// runs Phases I and II on `--demos` itself.
     #[arg(long, value_name = "FILE")]
@@ -134,7 +139,7 @@ pub fn run(args: Args) -> CliResult {
     let demos = if args.demos.is_empty() {
         vec![]
     } else {
-        read_demos(&args.demos)?
+        read_demos_with(&args.demos, &crate::read_options(&args.column))?
     };
     let demo_refs = as_dyn(&demos);
     if !matches!(args.method.as_str(), "swirl" | "q" | "svm") {

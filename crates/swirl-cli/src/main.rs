@@ -16,6 +16,14 @@ mod experiment;
 /// Result of a subcommand.
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
+/// The demonstration read options of a `--column` flag.
+fn read_options(column: &Option<String>) -> swirl_core::io::ReadOptions {
+    match column {
+        Some(c) => swirl_core::io::ReadOptions::default().with_column(c.clone()),
+        None => swirl_core::io::ReadOptions::default(),
+    }
+}
+
 #[derive(Parser)]
 #[command(
     name = "swirl",
