@@ -186,3 +186,126 @@ proptest! {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// A column name a CSV header can carry: anything but leading or trailing
+/// whitespace (cells are trimmed), a number, or `action`.
+fn column_name() -> impl Strategy<Value = String> {
+    "[a-zA-Z0-9_ ,;\t\"#.-]{1,8}".prop_filter("a name that reads back as itself", |n| {
+        n.trim() == n && n.parse::<f64>().is_err() && n != "action"
+    })
+}
+
+/// A trajectory with arbitrary (distinct) column names.
+fn named_trajectory() -> impl Strategy<Value = Trajectory> {
+    (
+        prop::collection::btree_set(column_name(), 1..5),
+        1usize..20,
+        any::<bool>(),
+    )
+        .prop_flat_map(|(names, n, with_actions)| {
+            let names: Vec<String> = names.into_iter().collect();
+            let d = names.len();
+            (
+                prop::collection::vec(prop::num::f64::NORMAL | prop::num::f64::ZERO, d * n),
+                prop::collection::vec(0usize..1000, n),
+            )
+                .prop_map(move |(data, acts)| {
+                    Trajectory::new(names.clone(), data, with_actions.then_some(acts)).unwrap()
+                })
+        })
+}
+
+/// Demonstrations sharing one dimension, with or without actions.
+fn demo_set() -> impl Strategy<Value = Vec<Trajectory>> {
+    (1usize..4, 1usize..5, any::<bool>()).prop_flat_map(|(d, k, with_actions)| {
+        prop::collection::vec(
+            (1usize..15).prop_flat_map(move |n| {
+                (
+                    prop::collection::vec(-1e9f64..1e9, d * n),
+                    prop::collection::vec(0usize..50, n),
+                )
+                    .prop_map(move |(data, acts)| {
+                        Trajectory::from_rows(d, data, with_actions.then_some(acts)).unwrap()
+                    })
+            }),
+            k,
+        )
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Any names (quoted where they must be) and any finite doubles read
+    /// back bit for bit from the CSV the writer produces.
+    #[test]
+    fn csv_round_trips_names_values_and_actions(t in named_trajectory()) {
+        let text = demo_to_csv(&t);
+        let back = parse_csv_demo(&text, "t.csv").unwrap();
+        prop_assert_eq!(back.column_names(), t.column_names(), "{}", text);
+        let bits = |d: &[f64]| d.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        prop_assert_eq!(bits(back.data()), bits(t.data()));
+        prop_assert_eq!(back.actions(), t.actions());
+    }
+
+    /// The same table as a semicolon export reads back the same.
+    #[test]
+    fn semicolon_csv_reads_like_comma_csv(t in trajectory()) {
+        let text = demo_to_csv(&t).replace(',', ";");
+        let back = parse_csv_demo(&text, "t.csv").unwrap();
+        prop_assert_eq!(back.data(), t.data());
+        prop_assert_eq!(back.actions(), t.actions());
+    }
+
+    /// `.npy`: the states read back exactly, named `x0 ..`.
+    #[test]
+    fn npy_round_trip(t in trajectory()) {
+        let back = swirl_core::io::parse_npy(&swirl_core::io::npy_bytes(&t).unwrap(), "t.npy").unwrap();
+        prop_assert_eq!(back.data(), t.data());
+        prop_assert_eq!(back.column_names(), t.column_names());
+        prop_assert!(back.actions().is_none());
+    }
+
+    /// `.npz`: every array reads back, in the order written, named by key.
+    #[test]
+    fn npz_round_trip(
+        demos in demo_set(),
+        keys in prop::collection::btree_set("[a-zA-Z0-9_. -]{1,10}", 4),
+    ) {
+        // Shuffle the (sorted) keys deterministically so stored order is not name order.
+        let mut keys: Vec<String> = keys.into_iter().collect();
+        keys.reverse();
+        let entries: Vec<(&str, &dyn Demonstration)> = demos
+            .iter()
+            .zip(&keys)
+            .map(|(d, k)| (k.as_str(), d as &dyn Demonstration))
+            .collect();
+        let bytes = swirl_core::io::npz_bytes(&entries).unwrap();
+        let back = swirl_core::io::parse_npz(&bytes, "t.npz").unwrap();
+        prop_assert_eq!(back.len(), demos.len());
+        for ((b, d), k) in back.iter().zip(&demos).zip(&keys) {
+            prop_assert_eq!(b.data(), d.data());
+            prop_assert_eq!(b.source(), format!("t.npz[{k}]"));
+        }
+    }
+}
+
+#[cfg(feature = "parquet")]
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Parquet: one episode per demonstration, states and actions exact.
+    #[test]
+    fn parquet_round_trip(demos in demo_set(), column in "[a-z][a-z._]{0,12}") {
+        prop_assume!(!["index", "episode_index", "frame_index", "action"].contains(&column.as_str()));
+        let refs = swirl_core::as_dyn(&demos);
+        let bytes = swirl_core::io::parquet_bytes(&refs, &column).unwrap();
+        let back = swirl_core::io::parse_parquet(bytes, "t.parquet", &column).unwrap();
+        prop_assert_eq!(back.len(), demos.len());
+        for (i, (b, d)) in back.iter().zip(&demos).enumerate() {
+            prop_assert_eq!(b.data(), d.data());
+            prop_assert_eq!(b.actions(), d.actions());
+            prop_assert_eq!(b.source(), format!("t.parquet[episode {i}]"));
+        }
+    }
+}
