@@ -165,7 +165,7 @@ fn bad_inputs_fail_with_one_line_and_write_nothing() {
 /// An `.npy` file of little-endian doubles with the given shape.
 fn npy(shape: &str, data: &[f64]) -> Vec<u8> {
     let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape}, }}");
-    while (10 + header.len() + 1) % 64 != 0 {
+    while !(10 + header.len() + 1).is_multiple_of(64) {
         header.push(' ');
     }
     header.push('\n');

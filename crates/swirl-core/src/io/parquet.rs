@@ -72,6 +72,19 @@ fn read_guarded<R: ChunkReader + 'static>(
     })
 }
 
+/// The message of a failure to decode the rows from `row0` on; a codec
+/// left out of this build is named with the way around it.
+fn decode_error(e: &str, row0: usize) -> String {
+    const DISABLED: &str = "Disabled feature at compile time: ";
+    match e.find(DISABLED) {
+        Some(i) => format!(
+            "compressed with {}, which this build does not decode (it reads snappy, pyarrow's default, and uncompressed files): rewrite it with pyarrow.parquet.write_table(table, path)",
+            e[i + DISABLED.len()..].trim()
+        ),
+        None => format!("decoding the rows from row {row0}: {e}"),
+    }
+}
+
 /// How a column's values are laid out.
 #[derive(Clone, Copy, PartialEq)]
 enum Shape {
@@ -248,8 +261,7 @@ fn read_episodes<R: ChunkReader + 'static>(
     let mut action = action;
     let mut row0 = 0usize;
     for batch in batches {
-        let batch: RecordBatch =
-            batch.map_err(|e| err(format!("reading row {row0} and after: {e}")))?;
+        let batch: RecordBatch = batch.map_err(|e| err(decode_error(&e.to_string(), row0)))?;
         let col = |name: &str| batch.column_by_name(name).expect("projected column");
         let eps = integers(col(EPISODE).as_ref()).expect("checked type");
         let frs = integers(col(FRAME).as_ref()).expect("checked type");
@@ -782,6 +794,11 @@ mod tests {
             e.starts_with("d.parquet: not a readable Parquet file"),
             "{e}"
         );
+        assert_eq!(
+            decode_error("Parquet error: Disabled feature at compile time: zstd", 0),
+            "compressed with zstd, which this build does not decode (it reads snappy, pyarrow's default, and uncompressed files): rewrite it with pyarrow.parquet.write_table(table, path)"
+        );
+        assert_eq!(decode_error("EOF", 7), "decoding the rows from row 7: EOF");
         // A valid file cut short.
         let a = Trajectory::from_rows(1, vec![1.0, 2.0], None).unwrap();
         let mut bytes = parquet_bytes(&[&a], S).unwrap();
