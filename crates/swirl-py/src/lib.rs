@@ -1637,6 +1637,53 @@ fn demonstrate<'py>(
     Ok((out, cols))
 }
 
+/// Demonstrations read from files by the CLI's readers (CSV, JSON, RON,
+/// `.npy`, `.npz`, LeRobot Parquet; a directory stands for its files):
+/// a list of `(states, actions or None)`, the column names and the sources.
+#[pyfunction]
+#[pyo3(signature = (paths, column=None))]
+#[allow(clippy::type_complexity)]
+fn read_demos<'py>(
+    py: Python<'py>,
+    paths: Vec<String>,
+    column: Option<String>,
+) -> PyResult<(
+    Vec<(
+        Bound<'py, PyArray2<f64>>,
+        Option<Bound<'py, PyArray1<usize>>>,
+    )>,
+    Vec<String>,
+    Vec<String>,
+)> {
+    let demos = run_detached(py, None, move || {
+        let paths: Vec<std::path::PathBuf> = paths.iter().map(std::path::PathBuf::from).collect();
+        let options = match column {
+            Some(c) => swirl_core::io::ReadOptions::default().with_column(c),
+            None => swirl_core::io::ReadOptions::default(),
+        };
+        let demos = swirl_core::io::read_demos_with(&paths, &options)?;
+        swirl_core::io::check_same_columns(&demos)?;
+        Ok(demos)
+    })?;
+    let cols = demos
+        .first()
+        .map(|d| d.column_names().to_vec())
+        .unwrap_or_default();
+    let sources = demos.iter().map(|d| d.source().to_string()).collect();
+    let out = demos
+        .iter()
+        .map(|d| {
+            let a = Array2::from_shape_vec((d.len(), d.dim()), d.data().to_vec())
+                .expect("a trajectory is len × dim");
+            (
+                a.into_pyarray(py),
+                d.actions().map(|x| x.to_vec().into_pyarray(py)),
+            )
+        })
+        .collect();
+    Ok((out, cols, sources))
+}
+
 /// Steps a Gymnasium environment `n` times from Rust through the bridge
 /// `train` uses, with seeded uniformly random actions, resetting at episode
 /// ends; returns the number of episodes finished. For measuring the
@@ -1690,6 +1737,7 @@ fn _swirl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learn_rewards, m)?)?;
     m.add_function(wrap_pyfunction!(train, m)?)?;
     m.add_function(wrap_pyfunction!(demonstrate, m)?)?;
+    m.add_function(wrap_pyfunction!(read_demos, m)?)?;
     m.add_function(wrap_pyfunction!(bridge_random_steps, m)?)?;
     m.add_class::<PyRegion>()?;
     m.add_class::<PySegmentation>()?;

@@ -90,3 +90,50 @@ def test_segment_params_reports_the_effective_parameters():
     assert p["window"] == 4 and p["seed"] == swirl.segment_params()["seed"]
     assert swirl.segment_params(kernel="rbf", gamma=0.25)["kernel"] == {"rbf": {"gamma": 0.25}}
     assert swirl.segment_params(plain=True) != swirl.segment_params()
+
+
+FORMATS = FIXTURES / "formats"
+
+
+@pytest.mark.parametrize("name", ["lin-5x3.npz", "lin-5x3.parquet"])
+def test_npz_and_parquet_segment_as_the_csv_files(name, swirl_bin, tmp_path):
+    """The same data as numpy arrays and as LeRobot Parquet episodes give the
+    segmentation `swirl segment` gives on the CSV files (all but the
+    sources, which name the files)."""
+    out = tmp_path / "seg.json"
+    run_cli(swirl_bin, "segment", str(FIXTURES / "synthetic" / "lin-5x3"), "--out", str(out))
+    cli = json.loads(out.read_text())
+    states, _, cols, sources = swirl.read_demos(FORMATS / name)
+    assert len(states) == len(cli["sources"])
+    got = json.loads(swirl.segment(states, columns=cols).to_json())
+    for key in ("regions", "transitions", "lengths", "columns"):
+        assert got[key] == cli[key], key
+
+
+def test_parquet_written_by_pyarrow_segments_as_the_csv_files(swirl_bin, tmp_path):
+    """A LeRobot-layout file written here by pyarrow, not only the committed one."""
+    pa = pytest.importorskip("pyarrow")
+    pq = pytest.importorskip("pyarrow.parquet")
+    states, _, cols, _ = swirl.read_demos(FIXTURES / "synthetic" / "lin-5x3")
+    ep, fr, st = [], [], []
+    for i, s in enumerate(states):
+        for t, row in enumerate(s):
+            ep.append(i)
+            fr.append(t)
+            st.append([float(v) for v in row])
+    path = tmp_path / "demos.parquet"
+    pq.write_table(
+        pa.table({"episode_index": ep, "frame_index": fr, "observation.state": st}), path
+    )
+    back, _, _, sources = swirl.read_demos(path)
+    assert sources[0].endswith("[episode 0]")
+    a = json.loads(swirl.segment(states, columns=cols).to_json())
+    b = json.loads(swirl.segment(back, columns=cols).to_json())
+    assert a["regions"] == b["regions"] and a["transitions"] == b["transitions"]
+
+
+def test_parquet_without_its_column_is_one_line_value_error(tmp_path):
+    with pytest.raises(ValueError) as e:
+        swirl.read_demos(FORMATS / "lin-5x3.parquet", column="observation.missing")
+    msg = str(e.value)
+    assert "\n" not in msg and "observation.missing" in msg and "lin-5x3.parquet" in msg

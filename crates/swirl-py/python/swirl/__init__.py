@@ -30,6 +30,7 @@ __all__ = [
     "learn_rewards",
     "train",
     "demonstrate",
+    "read_demos",
     "domains",
     "segment_params",
     "Segmentation",
@@ -291,6 +292,22 @@ def demonstrate(domain: str, n: int, seed: int = 0, *, set: Optional[Mapping[str
     """
     pairs, cols = _swirl.demonstrate(domain, int(n), int(seed), set=_set_pairs(set))
     return [p[0] for p in pairs], [p[1] for p in pairs], cols
+
+
+def read_demos(paths: Union[str, Sequence[str]], *, column: Optional[str] = None):
+    """Demonstrations from files, read by the CLI's own readers.
+
+    ``paths`` is a file or directory, or a list of them: CSV, JSON, RON,
+    ``.npy`` (one demonstration), ``.npz`` (one per array, in stored order)
+    and LeRobot-layout Parquet (one per ``episode_index``; ``column`` names
+    the state column, default ``observation.state``). Returns ``(states,
+    actions, columns, sources)``, the form :func:`segment` takes; a bad file
+    raises a one-line ``ValueError`` naming the file, column and row.
+    """
+    if isinstance(paths, (str, bytes)) or hasattr(paths, "__fspath__"):
+        paths = [paths]
+    pairs, cols, sources = _swirl.read_demos([str(p) for p in paths], column=column)
+    return [p[0] for p in pairs], [p[1] for p in pairs], cols, sources
 
 
 def domains() -> List[str]:

@@ -177,4 +177,9 @@ def train(
 def demonstrate(
     domain: str, n: int, seed: int, set: Optional[Sequence[Tuple[str, str]]] = None
 ) -> Tuple[List[Tuple[npt.NDArray[np.float64], Optional[npt.NDArray[np.uint64]]]], List[str]]: ...
+def read_demos(
+    paths: Sequence[str], column: Optional[str] = None
+) -> Tuple[
+    List[Tuple[npt.NDArray[np.float64], Optional[npt.NDArray[np.uint64]]]], List[str], List[str]
+]: ...
 def bridge_random_steps(env: Any, n: int, seed: int, max_steps: Optional[int] = None) -> int: ...
