@@ -91,9 +91,38 @@ pub fn demo_from_array(source: &str, shape: &[usize], data: Vec<f64>) -> Result<
     Ok(t.with_source(source))
 }
 
+/// Refuse a header that claims more bytes than the file holds, before the
+/// reader allocates a buffer of that size: the header length is the
+/// little-endian `u16` (format 1) or `u32` (formats 2 and 3) after the
+/// 6-byte magic string and the 2-byte version.
+fn check_header_length(bytes: &[u8], source: &str) -> Result<()> {
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Ok(()); // the reader's own error says what is wrong
+    }
+    let (len, prefix) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        _ if bytes.len() >= 12 => (
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+            12,
+        ),
+        _ => return Ok(()),
+    };
+    if len > bytes.len() - prefix {
+        return Err(Error::input(
+            source,
+            format!(
+                "not a valid .npy file: its header claims {len} bytes, but only {} follow",
+                bytes.len() - prefix
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Parse one `.npy` file's bytes into a demonstration (see the module
 /// documentation); `source` names it in errors.
 pub fn parse_npy(bytes: &[u8], source: &str) -> Result<Trajectory> {
+    check_header_length(bytes, source)?;
     let npy = NpyFile::new(bytes)
         .map_err(|e| Error::input(source, format!("not a valid .npy file: {e}")))?;
     if npy.uses_pickled_array() {
@@ -270,6 +299,26 @@ pub fn write_npz(path: &Path, arrays: &[(&str, &dyn Demonstration)]) -> Result<(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_header_longer_than_the_file_is_refused_before_allocating() {
+        // Found by the `demo_binary` fuzz target: a format-2 header claiming
+        // about 3.2 GB, in a 145-byte file.
+        let mut bytes = b"\x93NUMPY\x02\x00".to_vec();
+        bytes.extend_from_slice(&0xbf7b_0076u32.to_le_bytes());
+        bytes.extend_from_slice(&[0xff; 133]);
+        let e = parse_npy(&bytes, "big.npy").unwrap_err().to_string();
+        assert!(e.contains("big.npy") && e.contains("header claims"), "{e}");
+        let mut v1 = b"\x93NUMPY\x01\x00".to_vec();
+        v1.extend_from_slice(&0xffffu16.to_le_bytes());
+        v1.extend_from_slice(b"{'descr'");
+        assert!(
+            parse_npy(&v1, "v1.npy")
+                .unwrap_err()
+                .to_string()
+                .contains("header claims")
+        );
+    }
+
     use super::*;
 
     fn demo(d: usize, data: Vec<f64>) -> Trajectory {
