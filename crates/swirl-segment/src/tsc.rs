@@ -994,29 +994,30 @@ impl TscSegmenter {
         // The regions an entry is tested against: the marginals on the kept
         // columns, or the regions themselves.
         let use_kept = prm.entry_kept_columns && !cols.kept.is_empty() && cols.kept.len() < p_all;
-        let entry_cols: Vec<usize> = if use_kept {
-            cols.kept.clone()
-        } else {
-            (0..p_all).collect()
-        };
-        let entry_regions: Vec<EllipsoidRegion> = if use_kept {
+        let marginals: Vec<EllipsoidRegion> = if use_kept {
             regions
                 .iter()
-                .map(|r| r.marginal(&entry_cols))
+                .map(|r| r.marginal(&cols.kept))
                 .collect::<std::result::Result<_, _>>()
                 .map_err(|e| SegmentError::Numeric(e.to_string()))?
         } else {
-            regions.clone()
+            Vec::new()
         };
+        let entry_regions: &[EllipsoidRegion] = if use_kept { &marginals } else { &regions };
         for (i, d) in demos.iter().enumerate() {
             let len = d.len();
             let mut out = Vec::with_capacity(regions.len());
             let mut prev: Option<usize> = None;
-            let sub = |t: usize| -> Vec<f64> {
+            // The state as the entry test sees it (a copy only for the marginals).
+            let sub = |t: usize| -> std::borrow::Cow<'_, [f64]> {
                 let s = d.state(t);
-                entry_cols.iter().map(|&j| s[j]).collect()
+                if use_kept {
+                    std::borrow::Cow::Owned(cols.kept.iter().map(|&j| s[j]).collect())
+                } else {
+                    std::borrow::Cow::Borrowed(s)
+                }
             };
-            for (dr, reg) in drafts.iter().zip(&entry_regions) {
+            for (dr, reg) in drafts.iter().zip(entry_regions) {
                 let after = prev.map_or(0, |p| p + 1).min(len - 1);
                 let own = if prm.own_transitions {
                     dr.reps[i].map(|m| trans[m].t).filter(|&t| t >= after)
