@@ -3,7 +3,7 @@
 //! A measurement, not a feature.
 //!
 //! ```text
-//! cargo run --release -p swirl-cli --example gridworld_phase1
+//! cargo run --release -p swirl-cli --example gridworld_phase1 [-- --round 2 | --merge-variance]
 //! ```
 //!
 //! For every candidate (`merge_threshold` × `window`), segments five
@@ -12,7 +12,9 @@
 //! committed demonstrations; prints, per candidate, on how many seeds both
 //! goals were found (a region within 1 cell of goal "0" at (7, 5) and a
 //! later one within 1 cell of goal "1" at (1, 2)) and the mean number of
-//! regions. Only the development columns choose.
+//! regions. Only the development columns choose. `--round 2` is the second
+//! round: development seeds 101..170, held-out seeds 1001..1060 (and the
+//! first round's 1..20, reported).
 use swirl_core::{Trajectory, TransitionRegion, as_dyn};
 use swirl_envs::DomainConfig;
 use swirl_segment::{SegmentParams, TscSegmenter};
@@ -39,17 +41,26 @@ fn main() {
             .map(|s| config.demonstrate(5, s).expect("demonstrations"))
             .collect()
     };
-    let dev = sets(101..=110);
+    let round2 = std::env::args().any(|a| a == "--round") && std::env::args().any(|a| a == "2");
+    let dev = sets(if round2 { 101..=170 } else { 101..=110 });
     let held = sets(1..=20);
+    let fresh = if round2 { sets(1001..=1060) } else { Vec::new() };
     let committed = swirl_core::io::read_demos(&[std::path::PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../fixtures/demos/gridworld"
     ))])
     .expect("committed demonstrations");
-    println!(
-        "| merge_threshold | window | development: both goals (of 10) | development: mean regions | held-out: both goals (of 20) | held-out: mean regions | committed 3: both goals, regions |"
-    );
-    println!("|---|---|---|---|---|---|---|");
+    if round2 {
+        println!(
+            "| merge_threshold | window | development: both goals (of 70) | development: mean regions | held-out 1001..1060: both goals (of 60) | held-out 1001..1060: mean regions | seeds 1..20: both goals | committed 3: both goals, regions |"
+        );
+        println!("|---|---|---|---|---|---|---|---|");
+    } else {
+        println!(
+            "| merge_threshold | window | development: both goals (of 10) | development: mean regions | held-out: both goals (of 20) | held-out: mean regions | committed 3: both goals, regions |"
+        );
+        println!("|---|---|---|---|---|---|---|");
+    }
     let grid: Vec<(f64, usize, swirl_segment::MergeVariance)> = if variances {
         use swirl_segment::MergeVariance::*;
         [Pair, Initial, Smaller]
@@ -84,10 +95,13 @@ fn main() {
             } else {
                 format!("{thr}")
             };
-            println!(
-                "| {label} | {w} | {dh} | {dm:.1} | {hh} | {hm:.1} | {}, {cn} |",
-                if ch { "yes" } else { "no" }
-            );
+            let yes = if ch { "yes" } else { "no" };
+            if round2 {
+                let (fh, fm) = score(&fresh);
+                println!("| {label} | {w} | {dh} | {dm:.1} | {fh} | {fm:.1} | {hh} | {yes}, {cn} |");
+            } else {
+                println!("| {label} | {w} | {dh} | {dm:.1} | {hh} | {hm:.1} | {yes}, {cn} |");
+            }
         }
     }
 }
