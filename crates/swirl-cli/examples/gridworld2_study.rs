@@ -28,7 +28,7 @@ use swirl_envs::grid::Cell;
 use swirl_envs::{DomainConfig, GridMap};
 use swirl_policy::{QLearner, QParams, Representation, RewardMode};
 use swirl_reward::{MaxEntLearner, MaxEntParams, QuadraticLearner, QuadraticParams};
-use swirl_segment::{SegmentParams, TscSegmenter};
+use swirl_segment::TscSegmenter;
 
 const SEEDS: usize = 10;
 const BASE_SEED: u64 = 2017;
@@ -268,14 +268,10 @@ fn main() {
         "{name}: best success within the cap of a stage-aware policy {best:.3}; of the γ = 0.9 optimal one {greedy:.3}"
     );
     let model = c.build_model().expect("model").expect("grid model");
-    let seg_params = if name == "gridworld" {
-        SegmentParams {
-            merge_threshold: 3.0,
-            ..SegmentParams::default()
-        }
-    } else {
-        SegmentParams::default()
-    };
+    // The experiment file's Phase I settings (GridWorld: `merge_threshold`).
+    let seg_params = swirl_lab::preset::Preset::for_domain(&name)
+        .expect("the domain's experiment file")
+        .segment;
     let phase1 = TscSegmenter::new(seg_params)
         .expect("parameters")
         .segment(&as_dyn(&demos))
