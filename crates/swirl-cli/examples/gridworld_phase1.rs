@@ -44,7 +44,11 @@ fn main() {
     let round2 = std::env::args().any(|a| a == "--round") && std::env::args().any(|a| a == "2");
     let dev = sets(if round2 { 101..=170 } else { 101..=110 });
     let held = sets(1..=20);
-    let fresh = if round2 { sets(1001..=1060) } else { Vec::new() };
+    let fresh = if round2 {
+        sets(1001..=1060)
+    } else {
+        Vec::new()
+    };
     let committed = swirl_core::io::read_demos(&[std::path::PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../fixtures/demos/gridworld"
@@ -98,7 +102,9 @@ fn main() {
             let yes = if ch { "yes" } else { "no" };
             if round2 {
                 let (fh, fm) = score(&fresh);
-                println!("| {label} | {w} | {dh} | {dm:.1} | {fh} | {fm:.1} | {hh} | {yes}, {cn} |");
+                println!(
+                    "| {label} | {w} | {dh} | {dm:.1} | {fh} | {fm:.1} | {hh} | {yes}, {cn} |"
+                );
             } else {
                 println!("| {label} | {w} | {dh} | {dm:.1} | {hh} | {hm:.1} | {yes}, {cn} |");
             }

@@ -58,7 +58,16 @@ fn main() {
             if trace && ep == 0 {
                 let st = policy.stage().reached();
                 let q = policy.q_values(&obs, st).expect("q").to_vec();
-                println!("obs {obs:?} stage {st} action {a} q {q:.3?}");
+                let qp = swirl_policy::QParams::default();
+                let phi = swirl_policy::qlearn::potential(
+                    &*rewards,
+                    &obs,
+                    policy.stage(),
+                    q.len(),
+                    qp.shaping_scale,
+                    qp.shaping_temperature,
+                );
+                println!("obs {obs:?} stage {st} action {a} q {q:.3?} potential {phi:.4}");
             }
             let out = env.step(a);
             // The policy advances its stage when it next acts; mirror it here.
