@@ -215,7 +215,15 @@ fn scale(label: &str, r: &dyn RewardSeq, demos: &[Trajectory]) {
             let sig = 1.0 / (1.0 + (-rbar / p.shaping_temperature).exp());
             slope += (0.05..=0.95).contains(&sig) as usize;
             n += 1;
-            let phi = potential(r, x, stage, 3, p.shaping_scale, p.shaping_temperature);
+            let phi = potential(
+                r,
+                x,
+                stage,
+                3,
+                p.shaping_scale,
+                p.shaping_temperature,
+                p.shaping_normalize,
+            );
             first.get_or_insert(phi);
             last = phi;
         }

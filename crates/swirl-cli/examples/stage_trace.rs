@@ -66,6 +66,7 @@ fn main() {
                     q.len(),
                     qp.shaping_scale,
                     qp.shaping_temperature,
+                    qp.shaping_normalize,
                 );
                 println!("obs {obs:?} stage {st} action {a} q {q:.3?} potential {phi:.4}");
             }

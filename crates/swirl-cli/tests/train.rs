@@ -31,6 +31,7 @@ fn write_rewards(dir: &Path) -> PathBuf {
             precision: vec![vec![0.01, 0.0], vec![0.0, 0.01]],
         },
         fit: None,
+        scale: None,
     };
     let r = LearnedRewards::new(
         "quadratic",

@@ -20,6 +20,15 @@ pub trait RewardSeq: Send + Sync {
     fn is_empty(&self) -> bool {
         self.len() == 0
     }
+    /// The affine scale `(m, s)` of segment `j`'s local reward over its own
+    /// demonstration states (mean and standard deviation), when it is known:
+    /// potential-based shaping reads `(R − m)/s`, which makes the potential
+    /// independent of the reward's arbitrary scale. `None` (the default):
+    /// the reward is used as it is.
+    fn potential_scale(&self, segment: usize) -> Option<(f64, f64)> {
+        let _ = segment;
+        None
+    }
 }
 
 impl<T: RewardSeq + ?Sized> RewardSeq for &T {
@@ -31,6 +40,9 @@ impl<T: RewardSeq + ?Sized> RewardSeq for &T {
     }
     fn reward(&self, segment: usize, x: &[f64], action: usize) -> f64 {
         (**self).reward(segment, x, action)
+    }
+    fn potential_scale(&self, segment: usize) -> Option<(f64, f64)> {
+        (**self).potential_scale(segment)
     }
 }
 
@@ -44,6 +56,9 @@ impl<T: RewardSeq + ?Sized> RewardSeq for std::sync::Arc<T> {
     fn reward(&self, segment: usize, x: &[f64], action: usize) -> f64 {
         (**self).reward(segment, x, action)
     }
+    fn potential_scale(&self, segment: usize) -> Option<(f64, f64)> {
+        (**self).potential_scale(segment)
+    }
 }
 
 impl<T: RewardSeq + ?Sized> RewardSeq for Box<T> {
@@ -55,6 +70,9 @@ impl<T: RewardSeq + ?Sized> RewardSeq for Box<T> {
     }
     fn reward(&self, segment: usize, x: &[f64], action: usize) -> f64 {
         (**self).reward(segment, x, action)
+    }
+    fn potential_scale(&self, segment: usize) -> Option<(f64, f64)> {
+        (**self).potential_scale(segment)
     }
 }
 

@@ -169,6 +169,11 @@ pub struct QParams {
     pub shaping_scale: f64,
     /// Temperature `T` of the shaping potential's logistic squash. Default 1.
     pub shaping_temperature: f64,
+    /// Standardize each segment's local reward by its scale over the
+    /// segment's demonstration states ([`swirl_core::RewardSeq::potential_scale`])
+    /// before the squash, when the rewards carry it. Default true: without
+    /// it the squash saturates on rewards of large scale (docs/POLICY.md).
+    pub shaping_normalize: bool,
     /// The value representation. Default [`Representation::Auto`].
     pub representation: Representation,
 }
@@ -193,6 +198,7 @@ impl QParams {
             reward_mode: RewardMode::Replace,
             shaping_scale: 0.5,
             shaping_temperature: 1.0,
+            shaping_normalize: true,
             representation: Representation::Auto,
         }
     }

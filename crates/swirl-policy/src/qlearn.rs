@@ -405,11 +405,14 @@ fn logistic(x: f64) -> f64 {
     }
 }
 
-/// The shaping potential `Φ(s, v) = c·(j + σ(R̄_seg(s)/T)) / (k + 1)` where
+/// The shaping potential `Φ(s, v) = c·(j + σ(z/T)) / (k + 1)` where
 /// `j` is the number of sub-goals reached, `seg = min(j, k−1)`, `R̄` the
-/// local reward averaged over the actions and `σ` the logistic function.
-/// `Φ` lies in `[0, c]`, rises with the local reward inside a segment and
-/// jumps up at every sub-goal (from below `j+1` to above it).
+/// local reward averaged over the actions, `z = (R̄ − m)/s` with the
+/// segment's reward scale `(m, s)` ([`RewardSeq::potential_scale`]) when
+/// `normalize` and the rewards carry one, else `z = R̄`, and `σ` the
+/// logistic function. `Φ` lies in `[0, c]`, rises with the local reward
+/// inside a segment and jumps up at every sub-goal (from below `j+1` to
+/// above it).
 pub fn potential(
     rewards: &dyn RewardSeq,
     obs: &[f64],
@@ -417,6 +420,7 @@ pub fn potential(
     n_actions: usize,
     scale: f64,
     temperature: f64,
+    normalize: bool,
 ) -> f64 {
     let k = rewards.len();
     let seg = stage.segment(k);
@@ -425,6 +429,9 @@ pub fn potential(
         r += rewards.reward(seg, obs, a);
     }
     r /= n_actions as f64;
+    if normalize && let Some((m, s)) = rewards.potential_scale(seg) {
+        r = (r - m) / s;
+    }
     scale * (stage.reached() as f64 + logistic(r / temperature)) / (k + 1) as f64
 }
 
@@ -600,9 +607,15 @@ impl QLearner {
         let mut q_next = vec![0.0; na];
         let pot = |obs: &[f64], st: Stage| -> f64 {
             match rewards {
-                Some(rs) if shaping => {
-                    potential(rs, obs, st, na, p.shaping_scale, p.shaping_temperature)
-                }
+                Some(rs) if shaping => potential(
+                    rs,
+                    obs,
+                    st,
+                    na,
+                    p.shaping_scale,
+                    p.shaping_temperature,
+                    p.shaping_normalize,
+                ),
                 _ => 0.0,
             }
         };

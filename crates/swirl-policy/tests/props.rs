@@ -221,3 +221,61 @@ proptest! {
         }
     }
 }
+
+/// `a·R + b` of an inner reward sequence, with a recorded scale `(m, s)`
+/// for the inner reward carried through the same affine map.
+struct Affine {
+    inner: GoalSeq,
+    a: f64,
+    b: f64,
+    scale: Option<(f64, f64)>,
+}
+
+impl RewardSeq for Affine {
+    fn len(&self) -> usize {
+        self.inner.len()
+    }
+    fn region(&self, segment: usize) -> &dyn swirl_core::TransitionRegion {
+        self.inner.region(segment)
+    }
+    fn reward(&self, segment: usize, x: &[f64], action: usize) -> f64 {
+        self.a * self.inner.reward(segment, x, action) + self.b
+    }
+    fn potential_scale(&self, _segment: usize) -> Option<(f64, f64)> {
+        self.scale.map(|(m, s)| (self.a * m + self.b, self.a * s))
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// With a recorded scale the potential does not depend on the reward's
+    /// scale or offset: `a·R + b` (a > 0) with its scale mapped alike gives
+    /// the same Φ, to 1e-12 (absolute, Φ ≤ c = 0.5), in every stage.
+    #[test]
+    fn the_scaled_potential_is_affine_invariant(
+        a in 1e-3f64..1e3,
+        b in -1e3f64..1e3,
+        m in -5.0f64..0.0,
+        s in 0.1f64..5.0,
+        cell in 0usize..12,
+        reached in 0usize..3,
+    ) {
+        let env = SeqGrid::corridor();
+        let (g0, g1) = (env.goal_obs(0), env.goal_obs(1));
+        let unit = Affine { inner: GoalSeq::new(&[&g0, &g1], 0.1, 1.0), a: 1.0, b: 0.0, scale: Some((m, s)) };
+        let mapped = Affine { inner: GoalSeq::new(&[&g0, &g1], 0.1, 1.0), a, b, scale: Some((m, s)) };
+        let x = [cell as f64, 0.0];
+        let mut stage = Stage::new();
+        let centres = [g0.clone(), g1.clone()];
+        for c in centres.iter().take(reached) {
+            stage.observe(&unit, &c[..]);
+        }
+        let p = QParams::default();
+        let phi = |r: &Affine, normalize: bool| swirl_policy::qlearn::potential(
+            r, &x, stage, 4, p.shaping_scale, p.shaping_temperature, normalize);
+        let (u, v) = (phi(&unit, true), phi(&mapped, true));
+        prop_assert!((u - v).abs() <= 1e-12, "{u} vs {v}");
+        prop_assert!((0.0..=p.shaping_scale).contains(&u));
+    }
+}

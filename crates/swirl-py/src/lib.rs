@@ -1452,6 +1452,7 @@ struct StageTracker {
     discount: f64,
     scale: f64,
     temperature: f64,
+    normalize: bool,
     stage: Stage,
     phi: f64,
 }
@@ -1459,7 +1460,7 @@ struct StageTracker {
 #[pymethods]
 impl StageTracker {
     #[new]
-    #[pyo3(signature = (rewards, mode, n_actions, discount=0.9, shaping_scale=0.5, shaping_temperature=1.0))]
+    #[pyo3(signature = (rewards, mode, n_actions, discount=0.9, shaping_scale=0.5, shaping_temperature=1.0, shaping_normalize=true))]
     fn new(
         rewards: &PyRewards,
         mode: &str,
@@ -1467,6 +1468,7 @@ impl StageTracker {
         discount: f64,
         shaping_scale: f64,
         shaping_temperature: f64,
+        shaping_normalize: bool,
     ) -> PyResult<StageTracker> {
         let shaping = match mode {
             "shaping" => true,
@@ -1500,6 +1502,7 @@ impl StageTracker {
             discount,
             scale: shaping_scale,
             temperature: shaping_temperature,
+            normalize: shaping_normalize,
             stage: Stage::new(),
             phi: 0.0,
         })
@@ -1517,6 +1520,7 @@ impl StageTracker {
                 self.n_actions,
                 self.scale,
                 self.temperature,
+                self.normalize,
             )
         } else {
             0.0
@@ -1552,6 +1556,7 @@ impl StageTracker {
                     self.n_actions,
                     self.scale,
                     self.temperature,
+                    self.normalize,
                 )
             };
             let r = reward + self.discount * phi_next - self.phi;

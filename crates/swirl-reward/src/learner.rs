@@ -7,7 +7,7 @@ use crate::error::{Result, RewardError};
 use crate::features::{FeatureKind, FeatureMap};
 use crate::maxent::{Dynamics, FeatureMatrix, FitOptions, MaxEntProblem, Optimizer, StartMass};
 use crate::quadratic::{check_segmentation, columns_of};
-use crate::rewards::{FitSummary, LearnedRewards, LocalReward, SegmentReward};
+use crate::rewards::{FitSummary, LearnedRewards, LocalReward, RewardScale, SegmentReward};
 
 /// Parameters of the MaxEnt-IRL learner.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -166,10 +166,18 @@ impl MaxEntLearner {
                 &map,
                 &options,
             )?;
+            let mut states = Vec::new();
+            for (i, demo) in demos.iter().enumerate() {
+                for t in segmentation.segment_ranges(i)[j].clone() {
+                    states.extend_from_slice(demo.state(t));
+                }
+            }
+            let scale = RewardScale::over_states(&reward, &states, d);
             segments.push(SegmentReward {
                 region: region.clone(),
                 reward,
                 fit: Some(fit),
+                scale,
             });
         }
         LearnedRewards::new("maxent", columns_of(demos, segmentation), segments)

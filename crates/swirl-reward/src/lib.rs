@@ -59,7 +59,10 @@ pub use maxent::{
     Optimizer, SoftPolicy, StartMass, StatePath, occupancy, soft_backward, visitation,
 };
 pub use quadratic::{QuadraticLearner, QuadraticParams, quadratic_reward};
-pub use rewards::{FitSummary, LearnedRewards, LearnedRewardsRecord, LocalReward, SegmentReward};
+pub use rewards::{
+    CONSTANT_REWARD_TOLERANCE, FitSummary, LearnedRewards, LearnedRewardsRecord, LocalReward,
+    RewardScale, SegmentReward,
+};
 
 /// The README's examples, compiled and run as doctests.
 #[doc = include_str!("../README.md")]

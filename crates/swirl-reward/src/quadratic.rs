@@ -5,7 +5,7 @@ use swirl_core::linalg::Cholesky;
 use swirl_core::{Demonstration, Model, RewardLearner, RewardSeq, Segmentation, TransitionRegion};
 
 use crate::error::{Result, RewardError};
-use crate::rewards::{LearnedRewards, LocalReward, SegmentReward};
+use crate::rewards::{LearnedRewards, LocalReward, RewardScale, SegmentReward};
 
 /// Parameters of the model-free quadratic reward.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -126,10 +126,12 @@ impl QuadraticLearner {
                         other => other,
                     }
                 })?;
+            let scale = RewardScale::over_states(&reward, &states, d);
             segments.push(SegmentReward {
                 region: region.clone(),
                 reward,
                 fit: None,
+                scale,
             });
         }
         LearnedRewards::new("quadratic", columns_of(demos, segmentation), segments)

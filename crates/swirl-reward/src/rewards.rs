@@ -124,6 +124,53 @@ pub struct FitSummary {
     pub gap: f64,
 }
 
+/// The scale of a segment's local reward over its own demonstration states:
+/// what potential-based shaping standardizes the reward by
+/// ([`RewardSeq::potential_scale`], docs/POLICY.md).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RewardScale {
+    /// Mean of `Rⱼ` over the segment's demonstration states.
+    pub mean: f64,
+    /// Standard deviation of `Rⱼ` there (positive; 1 when `Rⱼ` is constant
+    /// there).
+    pub sd: f64,
+}
+
+/// Relative spread below which a reward counts as constant over a segment's
+/// states ([`RewardScale::of`]).
+pub const CONSTANT_REWARD_TOLERANCE: f64 = 1e-12;
+
+impl RewardScale {
+    /// Mean and (population) standard deviation of `values`; `sd` is 1 when
+    /// it is at most [`CONSTANT_REWARD_TOLERANCE`]`·max(1, |mean|)`. `None`
+    /// for no value or a non-finite one.
+    pub fn of(values: &[f64]) -> Option<RewardScale> {
+        if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
+        let sd = var.sqrt();
+        let sd = if sd > CONSTANT_REWARD_TOLERANCE * mean.abs().max(1.0) {
+            sd
+        } else {
+            1.0
+        };
+        (mean.is_finite() && sd.is_finite()).then_some(RewardScale { mean, sd })
+    }
+
+    /// The scale of `reward` over the states `states` (row-major, `d` each).
+    pub fn over_states(reward: &LocalReward, states: &[f64], d: usize) -> Option<RewardScale> {
+        if d == 0 {
+            return None;
+        }
+        let values: Vec<f64> = states.chunks_exact(d).map(|x| reward.eval(x)).collect();
+        RewardScale::of(&values)
+    }
+}
+
 /// One segment: the region ending it and its local reward.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -135,6 +182,11 @@ pub struct SegmentReward {
     /// Fit diagnostics (MaxEnt-IRL only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fit: Option<FitSummary>,
+    /// The reward's scale over the segment's demonstration states (both
+    /// learners write it; files written without it keep the unscaled
+    /// shaping potential).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<RewardScale>,
 }
 
 /// The learned reward sequence: what `swirl reward` writes and Phase III reads.
@@ -206,6 +258,17 @@ impl LearnedRewards {
             s.reward
                 .validate()
                 .map_err(|e| RewardError::segment(j, e.to_string()))?;
+            if let Some(sc) = &s.scale
+                && !(sc.mean.is_finite() && sc.sd.is_finite() && sc.sd > 0.0)
+            {
+                return Err(RewardError::segment(
+                    j,
+                    format!(
+                        "scale needs a finite mean and a positive finite sd, not mean {} and sd {}",
+                        sc.mean, sc.sd
+                    ),
+                ));
+            }
             if s.region.dim() != d || s.reward.input_dim() != d {
                 return Err(RewardError::segment(
                     j,
@@ -265,5 +328,10 @@ impl RewardSeq for LearnedRewards {
         self.segments[segment.min(self.segments.len() - 1)]
             .reward
             .eval(x)
+    }
+    fn potential_scale(&self, segment: usize) -> Option<(f64, f64)> {
+        self.segments[segment.min(self.segments.len() - 1)]
+            .scale
+            .map(|s| (s.mean, s.sd))
     }
 }

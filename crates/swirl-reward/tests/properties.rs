@@ -172,6 +172,10 @@ fn learned_rewards() -> impl Strategy<Value = swirl_reward::LearnedRewards> {
                             Some(0.9),
                         )
                         .unwrap(),
+                        scale: (var[0] > 1.0).then_some(swirl_reward::RewardScale {
+                            mean: -mean[0],
+                            sd: var[0],
+                        }),
                         reward: LocalReward::Quadratic { mean, precision },
                         fit: None,
                     }

@@ -126,6 +126,7 @@ class StageTracker:
         discount: float = 0.9,
         shaping_scale: float = 0.5,
         shaping_temperature: float = 1.0,
+        shaping_normalize: bool = True,
     ) -> None: ...
     def reset(self, obs: npt.NDArray[np.float64]) -> List[float]: ...
     def step(

@@ -39,6 +39,7 @@ class Swirl(gym.Wrapper):
         discount: float = 0.9,
         shaping_scale: float = 0.5,
         shaping_temperature: float = 1.0,
+        shaping_normalize: bool = True,
     ) -> None:
         super().__init__(env)
         obs_space = env.observation_space
@@ -52,7 +53,13 @@ class Swirl(gym.Wrapper):
             )
         self._start = int(env.action_space.start)
         self._tracker = _swirl.StageTracker(
-            rewards, mode, int(env.action_space.n), discount, shaping_scale, shaping_temperature
+            rewards,
+            mode,
+            int(env.action_space.n),
+            discount,
+            shaping_scale,
+            shaping_temperature,
+            shaping_normalize,
         )
         self.rewards = rewards
         self.mode = mode
