@@ -267,7 +267,7 @@ proptest! {
         let mapped = Affine { inner: GoalSeq::new(&[&g0, &g1], 0.1, 1.0), a, b, scale: Some((m, s)) };
         let x = [cell as f64, 0.0];
         let mut stage = Stage::new();
-        let centres = [g0.clone(), g1.clone()];
+        let centres = [g0, g1];
         for c in centres.iter().take(reached) {
             stage.observe(&unit, &c[..]);
         }
