@@ -335,3 +335,61 @@ impl RewardSeq for LearnedRewards {
             .map(|s| (s.mean, s.sd))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Mean and population standard deviation against the closed form
+    /// (1, 2, 3, 4: mean 2.5, variance 1.25), to 1e-15.
+    #[test]
+    fn reward_scale_is_the_mean_and_the_standard_deviation() {
+        let s = RewardScale::of(&[1.0, 2.0, 3.0, 4.0]).unwrap();
+        assert!((s.mean - 2.5).abs() < 1e-15);
+        assert!((s.sd - 1.25f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_constant_or_empty_or_non_finite_reward_has_no_spread_to_scale_by() {
+        let c = RewardScale::of(&[-7.0; 5]).unwrap();
+        assert_eq!((c.mean, c.sd), (-7.0, 1.0));
+        assert!(RewardScale::of(&[]).is_none());
+        assert!(RewardScale::of(&[1.0, f64::NAN]).is_none());
+        assert!(RewardScale::of(&[1.0, f64::INFINITY]).is_none());
+    }
+
+    #[test]
+    fn a_file_with_a_bad_scale_is_refused() {
+        let seg = |sd: f64| SegmentReward {
+            region: EllipsoidRegion::new(vec![0.0], vec![1.0], [0.0, 1.0], None).unwrap(),
+            reward: LocalReward::Quadratic {
+                mean: vec![0.0],
+                precision: vec![vec![1.0]],
+            },
+            fit: None,
+            scale: Some(RewardScale { mean: 0.0, sd }),
+        };
+        assert!(LearnedRewards::new("quadratic", vec![], vec![seg(0.5)]).is_ok());
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = LearnedRewards::new("quadratic", vec![], vec![seg(bad)]).unwrap_err();
+            assert!(e.to_string().contains("scale"), "{e}");
+        }
+    }
+
+    #[test]
+    fn potential_scale_reads_the_segment_and_clamps_past_the_last() {
+        let seg = |m: f64| SegmentReward {
+            region: EllipsoidRegion::new(vec![m], vec![1.0], [0.0, 1.0], None).unwrap(),
+            reward: LocalReward::Quadratic {
+                mean: vec![m],
+                precision: vec![vec![1.0]],
+            },
+            fit: None,
+            scale: Some(RewardScale { mean: m, sd: 2.0 }),
+        };
+        let r = LearnedRewards::new("quadratic", vec![], vec![seg(1.0), seg(3.0)]).unwrap();
+        assert_eq!(r.potential_scale(0), Some((1.0, 2.0)));
+        assert_eq!(r.potential_scale(1), Some((3.0, 2.0)));
+        assert_eq!(r.potential_scale(5), Some((3.0, 2.0)));
+    }
+}
