@@ -44,6 +44,45 @@ fn main() {
         .expect("a grid domain");
     let mut env = GridWorld::new(&name, map, GridParams::default()).expect("env");
     let mut policy = QPolicy::new(model, Some(rewards.clone())).expect("policy");
+    // `SWIRL_PHI_STAGE=J`: the shaping potential of stage J on every cell
+    // (rows: the second coordinate, columns: the first), then exit.
+    if let Some(j) = std::env::var("SWIRL_PHI_STAGE")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        let qp = swirl_policy::QParams::default();
+        let mut stage = swirl_core::Stage::new();
+        while stage.reached() < j.min(k) {
+            let c = rewards.region(stage.reached()).center().to_vec();
+            stage.observe(&*rewards, &c);
+        }
+        let (hi0, hi1) = env
+            .obs_bounds()
+            .iter()
+            .map(|b| b.1 as usize)
+            .fold(
+                (0, 0),
+                |acc, h| if acc.0 == 0 { (h, 0) } else { (acc.0, h) },
+            );
+        for y in 0..=hi1 {
+            let row: Vec<String> = (0..=hi0)
+                .map(|x| {
+                    let phi = swirl_policy::qlearn::potential(
+                        &*rewards,
+                        &[x as f64, y as f64],
+                        stage,
+                        4,
+                        qp.shaping_scale,
+                        qp.shaping_temperature,
+                        qp.shaping_normalize,
+                    );
+                    format!("{phi:.4}")
+                })
+                .collect();
+            println!("{}", row.join(" "));
+        }
+        return;
+    }
     // outcome -> (count, stage at each goal, final stage) histograms
     let mut table: BTreeMap<String, usize> = BTreeMap::new();
     let trace = std::env::var_os("SWIRL_TRACE").is_some();
