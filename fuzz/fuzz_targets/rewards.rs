@@ -5,7 +5,8 @@
 //! the file (`LearnedRewards::new`); a file that passes must write back and
 //! read back equal, and every segment's region and reward are evaluated at
 //! its centre and at the origin, and past the last segment, as Phase III
-//! evaluates them. None of it may panic (the values are not checked).
+//! evaluates them, with its recorded scale (finite, positive spread).
+//! None of it may panic (the values are not checked).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -41,6 +42,10 @@ fuzz_target!(|data: &[u8]| {
         for x in [&centre, &origin] {
             let _ = r.region(j).contains(x);
             let _ = r.reward(j, x, 0);
+        }
+        // A recorded scale is usable by the shaping potential.
+        if let Some((m, sd)) = r.potential_scale(j) {
+            assert!(m.is_finite() && sd.is_finite() && sd > 0.0);
         }
     }
     for s in r.segments() {
