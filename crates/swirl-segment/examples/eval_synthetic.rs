@@ -323,6 +323,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
             trim_dwell: false,
             ..d
         },
+        "-arrival" => SegmentParams {
+            arrival_radius: None,
+            ..d
+        },
+        v if v.starts_with("ar") => SegmentParams {
+            arrival_radius: Some(v[2..].parse().ok()?),
+            ..d
+        },
         v if v.starts_with("dr") => SegmentParams {
             dwell_radius: v[2..].parse().ok()?,
             ..d

@@ -239,6 +239,11 @@ pub struct SegmentParams {
     /// deviation), as a share of the spread `√q` of the `q` standardized kept
     /// columns: slow motion over a larger area is not a dwell.
     pub dwell_max_spread: f64,
+    /// The arrival at the last sub-goal, when the demonstrations dwell at
+    /// the end: the first step within this distance (standardized kept
+    /// columns) of the dwell's centre, instead of the first step of the
+    /// still run. `None`: the still run's first step.
+    pub arrival_radius: Option<f64>,
     /// Decide the dwell at the start for each demonstration on its own
     /// (leaving a still start has no arrival to misplace); otherwise as at the end.
     pub dwell_start_each: bool,
@@ -304,6 +309,7 @@ impl Default for SegmentParams {
             dwell_pauses: false,
             dwell_start: true,
             dwell_max_spread: 0.2,
+            arrival_radius: Some(0.12),
             dwell_start_each: true,
             dwell_start_steps: 8,
             pause_max_trend: 1.0,
@@ -426,6 +432,9 @@ impl SegmentParams {
         pos("dwell_max_trend_each", self.dwell_max_trend_each)?;
         pos("pause_max_trend", self.pause_max_trend)?;
         pos("dwell_max_spread", self.dwell_max_spread)?;
+        if let Some(r) = self.arrival_radius {
+            pos("arrival_radius", r)?;
+        }
         if self.dwell_min_steps < 3 || self.dwell_start_steps < 3 {
             return Err(SegmentError::param(
                 "dwell_min_steps",

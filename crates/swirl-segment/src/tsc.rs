@@ -580,7 +580,15 @@ impl TscSegmenter {
             .enumerate()
             .map(|(i, z)| {
                 if q > 0 {
-                    dwell_bounds(z, q, min_len, prm.dwell_radius, starts[i], ends[i])
+                    dwell_bounds(
+                        z,
+                        q,
+                        min_len,
+                        prm.dwell_radius,
+                        starts[i],
+                        ends[i],
+                        prm.arrival_radius.map(|r| (r, prm.dwell_min_steps)),
+                    )
                 } else {
                     (0, lens0[i] - 1)
                 }
@@ -1380,9 +1388,13 @@ fn dwell_bounds(
     radius: f64,
     start: Option<f64>,
     end: Option<f64>,
+    arrival: Option<(f64, usize)>,
 ) -> (usize, usize) {
     let t = z.len() / q;
-    let b = end.map_or(t - 1, |sd| still_run(z, q, t - 1, false, radius * sd));
+    let b = end.map_or(t - 1, |sd| match arrival {
+        Some((r, n)) => end_arrival(z, q, radius * sd, r, n),
+        None => still_run(z, q, t - 1, false, radius * sd),
+    });
     let a = start.map_or(0, |sd| still_run(z, q, 0, true, radius * sd));
     if b + 1 >= a + min_len {
         (a, b)
@@ -1391,6 +1403,32 @@ fn dwell_bounds(
     } else {
         (0, t - 1)
     }
+}
+
+/// The arrival at the dwell at the end of a row-major `T × q` series: walking
+/// back over the still run (radius the larger of `still` and `r`), then
+/// forward to the first state within `r` of the centre of the last `n`
+/// states. A sub-goal is reached within `r` of where the demonstration holds,
+/// however small or large the noise of the hold.
+fn end_arrival(z: &[f64], q: usize, still: f64, r: f64, n: usize) -> usize {
+    let t = z.len() / q;
+    let w = still_run(z, q, t - 1, false, still.max(r));
+    let n = n.clamp(1, t);
+    let mut c = vec![0.0; q];
+    for u in t - n..t {
+        for (a, b) in c.iter_mut().zip(&z[u * q..(u + 1) * q]) {
+            *a += b / n as f64;
+        }
+    }
+    let within = |u: usize| {
+        z[u * q..(u + 1) * q]
+            .iter()
+            .zip(&c)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            <= r * r
+    };
+    (w..t).find(|&u| within(u)).unwrap_or(w)
 }
 
 /// Smooth single-step flips `a, b, a → a, a, a` (one left-to-right pass).
@@ -1660,13 +1698,35 @@ mod tests {
         let start = end_stats(&z, 2, 8, 3, false).unwrap();
         let end = end_stats(&z, 2, 8, 3, true).unwrap();
         assert!(start.0 < 1.5 && end.0 < 1.5, "{start:?} {end:?}");
-        let (a, b) = dwell_bounds(&z, 2, 3, 3.0, Some(start.1), Some(end.1));
+        let (a, b) = dwell_bounds(&z, 2, 3, 3.0, Some(start.1), Some(end.1), None);
         assert!((10..=12).contains(&a), "departure {a}");
         assert!((23..=24).contains(&b), "arrival {b}");
         // Without dwell the end drifts, and nothing is trimmed.
         let z = approach_then_hold(40, 0, 0.12, 0.0);
         assert!(end_stats(&z, 2, 8, 3, true).unwrap().0 > 2.0);
-        assert_eq!(dwell_bounds(&z, 2, 3, 3.0, None, None), (0, 39));
+        assert_eq!(dwell_bounds(&z, 2, 3, 3.0, None, None, None), (0, 39));
+    }
+
+    #[test]
+    fn the_end_arrival_is_the_first_step_near_the_hold() {
+        // A 1-d approach halving its distance to 0 every step from 1, then
+        // a hold at 0: the first state within 0.1 of the hold is 2⁻⁴ (step 4).
+        let mut z: Vec<f64> = (0..12).map(|u| 0.5f64.powi(u)).collect();
+        z.extend([0.0; 10]);
+        let z: Vec<f64> = z
+            .iter()
+            .enumerate()
+            .map(|(u, v)| if u >= 12 { 1e-4 * (u % 3) as f64 } else { *v })
+            .collect();
+        assert_eq!(end_arrival(&z, 1, 3e-4, 0.1, 8), 4);
+        // A noisy hold whose still run reaches back beyond the radius: the
+        // walk back goes to 0.25 (step 2), the arrival is still step 4.
+        assert_eq!(end_arrival(&z, 1, 0.3, 0.1, 8), 4);
+        // The old rule (the still run's first state) stops late, at step 12.
+        assert_eq!(still_run(&z, 1, 21, false, 3e-4), 12);
+        // A radius below every state's distance keeps the walk back's end.
+        let far: Vec<f64> = (0..10).map(|u| 1.0 + 1e-3 * u as f64).collect();
+        assert_eq!(end_arrival(&far, 1, 0.5, 1e-9, 2), 0);
     }
 
     #[test]
