@@ -323,6 +323,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
             trim_dwell: false,
             ..d
         },
+        "-spread-each" => SegmentParams {
+            dwell_spread_each: None,
+            ..d
+        },
+        v if v.starts_with("se") => SegmentParams {
+            dwell_spread_each: Some(v[2..].parse().ok()?),
+            ..d
+        },
         "-arrival" => SegmentParams {
             arrival_radius: None,
             ..d

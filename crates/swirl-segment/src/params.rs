@@ -239,6 +239,12 @@ pub struct SegmentParams {
     /// deviation), as a share of the spread `√q` of the `q` standardized kept
     /// columns: slow motion over a larger area is not a dwell.
     pub dwell_max_spread: f64,
+    /// The spread bound at the end applies to the median deviation of all
+    /// demonstrations' end states (as the drift test does), and to each
+    /// one's deviation divided by this factor: a hold noisier than the
+    /// others is still a hold, a wide motion is not. `None`: to each one's
+    /// own deviation.
+    pub dwell_spread_each: Option<f64>,
     /// The arrival at the last sub-goal, when the demonstrations dwell at
     /// the end: the first step within this distance (standardized kept
     /// columns) of the dwell's centre, instead of the first step of the
@@ -309,6 +315,7 @@ impl Default for SegmentParams {
             dwell_pauses: false,
             dwell_start: true,
             dwell_max_spread: 0.2,
+            dwell_spread_each: Some(1.5),
             arrival_radius: Some(0.12),
             dwell_start_each: true,
             dwell_start_steps: 8,
@@ -432,6 +439,9 @@ impl SegmentParams {
         pos("dwell_max_trend_each", self.dwell_max_trend_each)?;
         pos("pause_max_trend", self.pause_max_trend)?;
         pos("dwell_max_spread", self.dwell_max_spread)?;
+        if let Some(f) = self.dwell_spread_each {
+            pos("dwell_spread_each", f)?;
+        }
         if let Some(r) = self.arrival_radius {
             pos("arrival_radius", r)?;
         }

@@ -550,6 +550,15 @@ impl TscSegmenter {
                 .collect();
             r.sort_by(|a, b| a.total_cmp(b));
             let med = r[(r.len() - 1) / 2];
+            // The median deviation of the end states, for the spread test
+            // decided on all demonstrations.
+            let mut sds: Vec<f64> = st
+                .iter()
+                .map(|s| s.map_or(f64::INFINITY, |s| s.1))
+                .collect();
+            sds.sort_by(|a, b| a.total_cmp(b));
+            let med_sd = sds[(sds.len() - 1) / 2];
+            let each = if at_end { prm.dwell_spread_each } else { None };
             st.iter()
                 .map(|s| {
                     s.filter(|&(ratio, _)| {
@@ -562,7 +571,12 @@ impl TscSegmenter {
                     // A dwell stays within a small part of the data's spread
                     // (the kept columns are standardized: √q in all).
                     .filter(|&(_, sd)| {
-                        prm.dwell_radius * sd <= prm.dwell_max_spread * (q as f64).sqrt()
+                        within_spread(
+                            prm.dwell_radius * sd,
+                            prm.dwell_radius * med_sd,
+                            prm.dwell_max_spread * (q as f64).sqrt(),
+                            each,
+                        )
                     })
                     .map(|s| s.1)
                 })
@@ -1405,6 +1419,16 @@ fn dwell_bounds(
     }
 }
 
+/// Whether a dwell of radius `own` is small enough: at most `bound`, or,
+/// with a factor `each`, the median radius `median` of all demonstrations'
+/// dwells at most `bound` and `own` at most `each × bound`.
+fn within_spread(own: f64, median: f64, bound: f64, each: Option<f64>) -> bool {
+    match each {
+        Some(f) => median <= bound && own <= f * bound,
+        None => own <= bound,
+    }
+}
+
 /// The arrival at the dwell at the end of a row-major `T × q` series: walking
 /// back over the still run (radius the larger of `still` and `r`), then
 /// forward to the first state within `r` of the centre of the last `n`
@@ -1727,6 +1751,16 @@ mod tests {
         // A radius below every state's distance keeps the walk back's end.
         let far: Vec<f64> = (0..10).map(|u| 1.0 + 1e-3 * u as f64).collect();
         assert_eq!(end_arrival(&far, 1, 0.5, 1e-9, 2), 0);
+    }
+
+    #[test]
+    fn a_noisier_hold_counts_when_the_median_hold_is_small() {
+        assert!(within_spread(0.3, 0.1, 0.35, None));
+        assert!(!within_spread(0.4, 0.1, 0.35, None));
+        assert!(within_spread(0.4, 0.1, 0.35, Some(1.5)));
+        assert!(!within_spread(0.6, 0.1, 0.35, Some(1.5)));
+        assert!(!within_spread(0.3, 0.4, 0.35, Some(1.5)));
+        assert!(!within_spread(f64::NAN, 0.1, 0.35, Some(1.5)));
     }
 
     #[test]
