@@ -331,6 +331,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             dwell_spread_each: Some(v[2..].parse().ok()?),
             ..d
         },
+        "-tnorm" => SegmentParams {
+            time_split_normalized: false,
+            ..d
+        },
         "-arrival" => SegmentParams {
             arrival_radius: None,
             ..d

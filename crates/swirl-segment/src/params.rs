@@ -191,6 +191,10 @@ pub struct SegmentParams {
     /// demonstrations `n` as `clamp(1 − 1/n, 0.5, 0.8)`, with at least
     /// `min(2, n)` demonstrations.
     pub prune: Option<f64>,
+    /// Split a state cluster by the transitions' times as a share of their
+    /// demonstration's length (×100), not in steps: demonstrations of
+    /// different speeds reach one sub-goal at different steps.
+    pub time_split_normalized: bool,
     /// One representative transition per demonstration per region (the one
     /// closest to the region's centre); otherwise all transitions shape the region.
     pub representative: bool,
@@ -301,6 +305,7 @@ impl Default for SegmentParams {
             transition_leader_init: Some(1.0),
             time_split: TimeSplit::Revisit,
             prune: None,
+            time_split_normalized: true,
             representative: true,
             own_transitions: true,
             entry_kept_columns: false,
@@ -344,6 +349,7 @@ impl SegmentParams {
             transition_covariance: CovarianceType::Full,
             transition_leader_init: None,
             time_split: TimeSplit::Always,
+            time_split_normalized: false,
             prune: Some(0.9),
             representative: false,
             own_transitions: false,

@@ -39,6 +39,18 @@ struct Transition {
     t: usize,
 }
 
+/// The time a transition is split by: its step, or with `normalized` its
+/// step as a share of its demonstration's length, in percent (the step at
+/// which a demonstration reaches a sub-goal scales with its speed).
+fn split_time(x: &Transition, lens: &[usize], normalized: bool) -> f64 {
+    if normalized {
+        let len = lens.get(x.demo).copied().unwrap_or(2).max(2) as f64;
+        100.0 * x.t as f64 / (len - 1.0)
+    } else {
+        x.t as f64
+    }
+}
+
 fn col_name(demos: &[&dyn Demonstration], j: usize) -> String {
     demos[0]
         .columns()
@@ -809,7 +821,7 @@ impl TscSegmenter {
                     .map(|&m| {
                         let z: f64 =
                             rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng);
-                        trans[m].t as f64 + 1e-3 * z
+                        split_time(&trans[m], &lens, prm.time_split_normalized) + 1e-3 * z
                     })
                     .collect();
                 let gm = self.dpgmm(
@@ -1761,6 +1773,20 @@ mod tests {
         assert!(!within_spread(0.6, 0.1, 0.35, Some(1.5)));
         assert!(!within_spread(0.3, 0.4, 0.35, Some(1.5)));
         assert!(!within_spread(f64::NAN, 0.1, 0.35, Some(1.5)));
+    }
+
+    #[test]
+    fn split_times_scale_with_the_length() {
+        let lens = [51, 101, 1];
+        let a = Transition { demo: 0, t: 20 };
+        let b = Transition { demo: 1, t: 40 };
+        assert_eq!(split_time(&a, &lens, false), 20.0);
+        assert_eq!(split_time(&b, &lens, false), 40.0);
+        assert_eq!(split_time(&a, &lens, true), 40.0);
+        assert_eq!(split_time(&b, &lens, true), 40.0);
+        // A one-step demonstration does not divide by zero.
+        let c = Transition { demo: 2, t: 0 };
+        assert_eq!(split_time(&c, &lens, true), 0.0);
     }
 
     #[test]
