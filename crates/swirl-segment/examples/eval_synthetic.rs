@@ -335,6 +335,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
             time_split_normalized: false,
             ..d
         },
+        "-pause" => SegmentParams {
+            pause_min_steps: None,
+            ..d
+        },
+        v if v.starts_with("pm") => SegmentParams {
+            pause_min_steps: Some(v[2..].parse().ok()?),
+            ..d
+        },
         "-arrival" => SegmentParams {
             arrival_radius: None,
             ..d

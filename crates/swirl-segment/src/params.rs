@@ -254,6 +254,11 @@ pub struct SegmentParams {
     /// columns) of the dwell's centre, instead of the first step of the
     /// still run. `None`: the still run's first step.
     pub arrival_radius: Option<f64>,
+    /// A demonstration pauses at an intermediate sub-goal when at least this
+    /// many states up to its time there stay within `arrival_radius / 2` of
+    /// their centre; its time is then the arrival, the first step within
+    /// `arrival_radius` of that centre. `None`: no such test.
+    pub pause_min_steps: Option<usize>,
     /// Decide the dwell at the start for each demonstration on its own
     /// (leaving a still start has no arrival to misplace); otherwise as at the end.
     pub dwell_start_each: bool,
@@ -322,6 +327,7 @@ impl Default for SegmentParams {
             dwell_max_spread: 0.2,
             dwell_spread_each: Some(1.5),
             arrival_radius: Some(0.12),
+            pause_min_steps: Some(10),
             dwell_start_each: true,
             dwell_start_steps: 8,
             pause_max_trend: 1.0,
@@ -447,6 +453,9 @@ impl SegmentParams {
         pos("dwell_max_spread", self.dwell_max_spread)?;
         if let Some(f) = self.dwell_spread_each {
             pos("dwell_spread_each", f)?;
+        }
+        if self.pause_min_steps == Some(0) {
+            return Err(SegmentError::param("pause_min_steps", "must be at least 1"));
         }
         if let Some(r) = self.arrival_radius {
             pos("arrival_radius", r)?;

@@ -1087,6 +1087,14 @@ impl TscSegmenter {
                 } else {
                     t
                 };
+                // A pause at an intermediate sub-goal: the arrival, the
+                // first step near where the demonstration held.
+                let t = match (prm.pause_min_steps, prm.arrival_radius) {
+                    (Some(m), Some(r)) if q > 0 && t + 1 < len && out.len() + 1 < drafts.len() => {
+                        pause_arrival(&cols.z[i], q, t, after, r, m)
+                    }
+                    _ => t,
+                };
                 out.push(t);
                 prev = Some(t);
             }
@@ -1441,6 +1449,69 @@ fn within_spread(own: f64, median: f64, bound: f64, each: Option<f64>) -> bool {
     }
 }
 
+/// The radius of the ball a pause stays in, as a share of the arrival
+/// radius: an approach crosses it in a few steps.
+const PAUSE_BALL_SHARE: f64 = 0.5;
+
+/// The arrival at a pause that ends at step `t` of a row-major `T × q`
+/// series: when at least `min_run` states up to `t` stay within `r / 2` of
+/// the state at `t` (one state outside tolerated), the first step from `lo`
+/// on within `r` of their centre (at most `t`); otherwise `t`. An approach passes
+/// through a ball of radius `r / 2` in a few steps; a demonstration that
+/// holds at a sub-goal stays in it.
+fn pause_arrival(z: &[f64], q: usize, t: usize, lo: usize, r: f64, min_run: usize) -> usize {
+    if q == 0 || z.len() < (t + 1) * q || lo > t {
+        return t;
+    }
+    // The states before `t` within `r / 2` of its state (one outside
+    // tolerated), the centre fixed at `z_t`.
+    let zt = &z[t * q..(t + 1) * q];
+    let frac = PAUSE_BALL_SHARE;
+    let near = |u: usize, c: &[f64], rr: f64| {
+        z[u * q..(u + 1) * q]
+            .iter()
+            .zip(c)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            <= rr * rr
+    };
+    let mut w = t;
+    while w > lo {
+        if near(w - 1, zt, frac * r) {
+            w -= 1;
+        } else if w > lo + 1 && near(w - 2, zt, frac * r) {
+            w -= 2;
+        } else {
+            break;
+        }
+    }
+    if t + 1 - w < min_run {
+        return t;
+    }
+    let n = (t + 1 - w) as f64;
+    let mut c = vec![0.0; q];
+    for u in w..=t {
+        for (a, b) in c.iter_mut().zip(&z[u * q..(u + 1) * q]) {
+            *a += b / n;
+        }
+    }
+    let within = |u: usize| {
+        z[u * q..(u + 1) * q]
+            .iter()
+            .zip(&c)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            <= r * r
+    };
+    // Walk back over the states near the centre, then forward to the first
+    // of them within `r`.
+    let mut u = w;
+    while u > lo && within(u - 1) {
+        u -= 1;
+    }
+    (u..=t).find(|&v| within(v)).unwrap_or(t)
+}
+
 /// The arrival at the dwell at the end of a row-major `T × q` series: walking
 /// back over the still run (radius the larger of `still` and `r`), then
 /// forward to the first state within `r` of the centre of the last `n`
@@ -1787,6 +1858,27 @@ mod tests {
         // A one-step demonstration does not divide by zero.
         let c = Transition { demo: 2, t: 0 };
         assert_eq!(split_time(&c, &lens, true), 0.0);
+    }
+
+    #[test]
+    fn a_pause_reports_the_arrival_and_an_approach_its_own_step() {
+        // 1-d: approach 1 → 0 halving every step (steps 0..=11), a pause
+        // at 0 for 12 steps (12..=23), then a departure upwards.
+        let mut z: Vec<f64> = (0..12).map(|u| 0.5f64.powi(u)).collect();
+        z.extend((0..12).map(|u| 1e-3 * (u % 2) as f64));
+        z.extend((1..6).map(|u| 0.2 * u as f64));
+        // The first state within 0.12 of the pause is 2⁻⁴ (step 4).
+        assert_eq!(pause_arrival(&z, 1, 23, 0, 0.12, 10), 4);
+        // Too short a run for the test: the time stays.
+        assert_eq!(pause_arrival(&z, 1, 23, 0, 0.12, 30), 23);
+        // Never before `lo`.
+        assert_eq!(pause_arrival(&z, 1, 23, 8, 0.12, 10), 8);
+        // A steady approach (steps of 0.05) passes the 0.06 ball in two steps.
+        let line: Vec<f64> = (0..30).map(|u| 0.05 * u as f64).collect();
+        assert_eq!(pause_arrival(&line, 1, 29, 0, 0.12, 10), 29);
+        // Bad input leaves the time alone.
+        assert_eq!(pause_arrival(&line, 1, 40, 0, 0.12, 10), 40);
+        assert_eq!(pause_arrival(&line, 0, 5, 0, 0.12, 10), 5);
     }
 
     #[test]
