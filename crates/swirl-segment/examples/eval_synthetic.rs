@@ -347,6 +347,18 @@ fn variant(name: &str) -> Option<SegmentParams> {
             arrival_radius: None,
             ..d
         },
+        v if v.starts_with("ts") && !v.starts_with("tsd") => SegmentParams {
+            transition_prior_sd: v[2..].parse().ok()?,
+            ..d
+        },
+        "-fixedpoint" => SegmentParams {
+            merge_fixed_point: None,
+            ..d
+        },
+        v if v.starts_with("fp") => SegmentParams {
+            merge_fixed_point: Some(v[2..].parse().ok()?),
+            ..d
+        },
         v if v.starts_with("ar") => SegmentParams {
             arrival_radius: Some(v[2..].parse().ok()?),
             ..d

@@ -168,6 +168,13 @@ pub struct SegmentParams {
     pub merge_variance: MergeVariance,
     /// Steps on each side of a boundary on which the two laws are compared.
     pub merge_context: usize,
+    /// Also merge two adjacent window clusters whose affine laws lead to one
+    /// point: both fixed points exist, both laws' predicted steps at the
+    /// meeting states point towards them (mean cosine at least 0.5), and
+    /// the distance between them is at most this share of the meeting
+    /// states' distance to the nearer one (a change of speed on the way to
+    /// a sub-goal is not a new sub-goal). `None`: no such merge.
+    pub merge_fixed_point: Option<f64>,
     /// Runs shorter than this are absorbed into the preceding run (0: off).
     pub min_segment: usize,
     /// Count the last step of every demonstration as a transition.
@@ -302,6 +309,7 @@ impl Default for SegmentParams {
             merge_union: Some(0.5),
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
+            merge_fixed_point: Some(0.5),
             min_segment: 0,
             end_transitions: true,
             transition_covariance: CovarianceType::Spherical,
@@ -351,6 +359,7 @@ impl SegmentParams {
             dof: Dof::TwoDPlus1,
             weight_mass: 0.9,
             merge: false,
+            merge_fixed_point: None,
             end_transitions: false,
             transition_covariance: CovarianceType::Full,
             transition_leader_init: None,

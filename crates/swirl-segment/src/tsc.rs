@@ -121,6 +121,68 @@ fn affine_fit(x: &[f64], y: &[f64], q: usize, r: usize, ridge: f64) -> (Vec<f64>
     (beta, sse, ch)
 }
 
+/// Relative pivot below which the matrix of a law counts as singular (the
+/// law has no fixed point).
+const FIXED_POINT_PIVOT: f64 = 1e-6;
+
+/// Largest distance from the origin (the pooled mean of the standardized
+/// columns), in units of `√q`, of a fixed point that is used: one beyond
+/// is not a place the demonstrations go to.
+const FIXED_POINT_RANGE: f64 = 3.0;
+
+/// Smallest mean cosine between a law's predicted steps at the meeting
+/// states and the direction to its fixed point for the fixed-point merge:
+/// the law must lead to the point (a circular arc's law turns around its
+/// centre instead).
+const FIXED_POINT_MIN_COSINE: f64 = 0.5;
+
+/// The fixed point `z*` of the affine law `Δz = A z + b` fitted by
+/// [`affine_fit`] (`q × q` with `r = q`): the solution of `A z* = −b` by
+/// Gaussian elimination with partial pivoting. `None` when `A` is
+/// (numerically) singular or the point is farther than
+/// `FIXED_POINT_RANGE · √q` from the origin.
+fn fixed_point(beta: &[f64], q: usize) -> Option<Vec<f64>> {
+    if q == 0 || beta.len() < (q + 1) * q {
+        return None;
+    }
+    // m[j][i] = A[j][i] = β[i][j]; rhs[j] = −b[j] = −β[q][j].
+    let mut m: Vec<f64> = (0..q * q).map(|k| beta[(k % q) * q + k / q]).collect();
+    let mut rhs: Vec<f64> = (0..q).map(|j| -beta[q * q + j]).collect();
+    let scale = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    for c in 0..q {
+        let p = (c..q).max_by(|&a, &b| m[a * q + c].abs().total_cmp(&m[b * q + c].abs()))?;
+        if m[p * q + c].abs() <= FIXED_POINT_PIVOT * scale {
+            return None;
+        }
+        if p != c {
+            for k in 0..q {
+                m.swap(p * q + k, c * q + k);
+            }
+            rhs.swap(p, c);
+        }
+        for r in c + 1..q {
+            let f = m[r * q + c] / m[c * q + c];
+            for k in c..q {
+                m[r * q + k] -= f * m[c * q + k];
+            }
+            rhs[r] -= f * rhs[c];
+        }
+    }
+    let mut z = vec![0.0; q];
+    for c in (0..q).rev() {
+        let mut v = rhs[c];
+        for k in c + 1..q {
+            v -= m[c * q + k] * z[k];
+        }
+        z[c] = v / m[c * q + c];
+    }
+    let norm = z.iter().map(|v| v * v).sum::<f64>().sqrt();
+    (norm.is_finite() && norm <= FIXED_POINT_RANGE * (q as f64).sqrt()).then_some(z)
+}
+
 /// Leverage `x̃ᵀ G⁻¹ x̃` of `x̃ = [x, 1]`.
 fn leverage(ch: &Cholesky, x: &[f64]) -> f64 {
     let mut v = x.to_vec();
@@ -1204,6 +1266,38 @@ impl TscSegmenter {
             // Disagreement on the meeting states of every adjacent pair.
             let mut pairs: std::collections::BTreeMap<(usize, usize), (f64, usize)> =
                 Default::default();
+            // Fixed points of the laws, and per pair the summed distance of
+            // the meeting states to the nearer of the two.
+            let fps: std::collections::BTreeMap<usize, Option<Vec<f64>>> =
+                if prm.merge_fixed_point.is_some() {
+                    ids.iter()
+                        .map(|&c| (c, fixed_point(&laws[&c].0, q)))
+                        .collect()
+                } else {
+                    Default::default()
+                };
+            // Per pair: summed distance to the nearer fixed point, and the
+            // smaller of the two laws' summed cosines between the predicted
+            // step and the direction to their fixed point.
+            let mut reach: std::collections::BTreeMap<(usize, usize), (f64, f64, f64)> =
+                Default::default();
+            let cosine = |step: &[f64], x: &[f64], p: &[f64]| -> f64 {
+                let (mut dot, mut n1, mut n2) = (0.0, 0.0, 0.0);
+                for ((s, a), b) in step.iter().zip(x).zip(p) {
+                    dot += s * (b - a);
+                    n1 += s * s;
+                    n2 += (b - a) * (b - a);
+                }
+                let den = (n1 * n2).sqrt();
+                if den > 0.0 { dot / den } else { 0.0 }
+            };
+            let dist = |x: &[f64], p: &[f64]| -> f64 {
+                x.iter()
+                    .zip(p)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            };
             let m = prm.merge_context;
             let mut pa = vec![0.0; q];
             let mut pb = vec![0.0; q];
@@ -1244,6 +1338,12 @@ impl TscSegmenter {
                             };
                             entry.0 += diff / (q as f64 * sigma2 * var);
                             entry.1 += 1;
+                            if let (Some(Some(u)), Some(Some(v))) = (fps.get(&a), fps.get(&b)) {
+                                let e = reach.entry((a, b)).or_insert((0.0, 0.0, 0.0));
+                                e.0 += dist(x, u).min(dist(x, v));
+                                e.1 += cosine(&pa, x, u);
+                                e.2 += cosine(&pb, x, v);
+                            }
                         }
                     }
                 }
@@ -1254,6 +1354,25 @@ impl TscSegmenter {
                     continue;
                 }
                 let dis = s / cnt as f64;
+                // Two laws that lead to one point lead to one sub-goal (a
+                // change of speed on the way, a pause on arrival).
+                // Seen from where they meet: the distance between the two
+                // fixed points against the meeting states' distance to them.
+                let same_goal = prm.merge_fixed_point.is_some_and(|tol| {
+                    match (fps.get(&a), fps.get(&b), reach.get(&(a, b))) {
+                        (Some(Some(u)), Some(Some(v)), Some(&(r, ca, cb))) => {
+                            let n = cnt as f64;
+                            dist(u, v) <= tol * r / n && ca.min(cb) / n >= FIXED_POINT_MIN_COSINE
+                        }
+                        _ => false,
+                    }
+                });
+                if same_goal {
+                    if best.is_none_or(|(_, v)| dis < v) {
+                        best = Some(((a, b), dis));
+                    }
+                    continue;
+                }
                 if dis >= prm.merge_threshold {
                     continue;
                 }
@@ -1285,7 +1404,7 @@ impl TscSegmenter {
                 eprintln!("merge candidates {}", all.join(" "));
             }
             match best {
-                Some(((a, b), dis)) if dis < prm.merge_threshold => {
+                Some(((a, b), _)) => {
                     for l in labels.iter_mut() {
                         for v in l.iter_mut() {
                             if *v == b {
@@ -1879,6 +1998,28 @@ mod tests {
         // Bad input leaves the time alone.
         assert_eq!(pause_arrival(&line, 1, 40, 0, 0.12, 10), 40);
         assert_eq!(pause_arrival(&line, 0, 5, 0, 0.12, 10), 5);
+    }
+
+    #[test]
+    fn the_fixed_point_of_a_law_is_where_it_leads() {
+        // Δz = A (z − g) with A = −0.2 I plus a rotation: b = −A g.
+        let g = [0.4, -0.3];
+        let a = [[-0.2, 0.05], [-0.05, -0.2]];
+        // β rows: β[i][j] = A[j][i], last row b.
+        let b: Vec<f64> = (0..2).map(|j| -(a[j][0] * g[0] + a[j][1] * g[1])).collect();
+        let beta = vec![a[0][0], a[1][0], a[0][1], a[1][1], b[0], b[1]];
+        let z = fixed_point(&beta, 2).unwrap();
+        assert!(
+            (z[0] - g[0]).abs() < 1e-12 && (z[1] - g[1]).abs() < 1e-12,
+            "{z:?}"
+        );
+        // A constant drift (A = 0) has none; nor has a point far away.
+        assert!(fixed_point(&[0.0, 0.0, 0.0, 0.0, 0.1, 0.0], 2).is_none());
+        assert!(fixed_point(&[-1e-3, 0.0, 0.0, -1e-3, 1.0, 1.0], 2).is_none());
+        // Bad input.
+        assert!(fixed_point(&[1.0], 2).is_none());
+        assert!(fixed_point(&[], 0).is_none());
+        assert!(fixed_point(&[f64::NAN, 0.0], 1).is_none());
     }
 
     #[test]
