@@ -331,8 +331,8 @@ fn variant(name: &str) -> Option<SegmentParams> {
             dwell_spread_each: Some(v[2..].parse().ok()?),
             ..d
         },
-        "-tnorm" => SegmentParams {
-            time_split_normalized: false,
+        "+tnorm" => SegmentParams {
+            time_split_normalized: true,
             ..d
         },
         "-pause" => SegmentParams {
@@ -341,6 +341,13 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         v if v.starts_with("pm") => SegmentParams {
             pause_min_steps: Some(v[2..].parse().ok()?),
+            ..d
+        },
+        "round2" => SegmentParams {
+            arrival_radius: None,
+            dwell_spread_each: None,
+            pause_min_steps: None,
+            merge_fixed_point: None,
             ..d
         },
         "-arrival" => SegmentParams {

@@ -318,7 +318,7 @@ impl Default for SegmentParams {
             transition_leader_init: Some(1.0),
             time_split: TimeSplit::Revisit,
             prune: None,
-            time_split_normalized: true,
+            time_split_normalized: false,
             representative: true,
             own_transitions: true,
             entry_kept_columns: false,
