@@ -323,6 +323,53 @@ fn variant(name: &str) -> Option<SegmentParams> {
             trim_dwell: false,
             ..d
         },
+        "-spread-each" => SegmentParams {
+            dwell_spread_each: None,
+            ..d
+        },
+        v if v.starts_with("se") => SegmentParams {
+            dwell_spread_each: Some(v[2..].parse().ok()?),
+            ..d
+        },
+        "+tnorm" => SegmentParams {
+            time_split_normalized: true,
+            ..d
+        },
+        "-pause" => SegmentParams {
+            pause_min_steps: None,
+            ..d
+        },
+        v if v.starts_with("pm") => SegmentParams {
+            pause_min_steps: Some(v[2..].parse().ok()?),
+            ..d
+        },
+        "round2" => SegmentParams {
+            arrival_radius: None,
+            dwell_spread_each: None,
+            pause_min_steps: None,
+            merge_fixed_point: None,
+            ..d
+        },
+        "-arrival" => SegmentParams {
+            arrival_radius: None,
+            ..d
+        },
+        v if v.starts_with("ts") && !v.starts_with("tsd") => SegmentParams {
+            transition_prior_sd: v[2..].parse().ok()?,
+            ..d
+        },
+        "-fixedpoint" => SegmentParams {
+            merge_fixed_point: None,
+            ..d
+        },
+        v if v.starts_with("fp") => SegmentParams {
+            merge_fixed_point: Some(v[2..].parse().ok()?),
+            ..d
+        },
+        v if v.starts_with("ar") => SegmentParams {
+            arrival_radius: Some(v[2..].parse().ok()?),
+            ..d
+        },
         v if v.starts_with("dr") => SegmentParams {
             dwell_radius: v[2..].parse().ok()?,
             ..d

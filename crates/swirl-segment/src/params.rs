@@ -168,6 +168,13 @@ pub struct SegmentParams {
     pub merge_variance: MergeVariance,
     /// Steps on each side of a boundary on which the two laws are compared.
     pub merge_context: usize,
+    /// Also merge two adjacent window clusters whose affine laws lead to one
+    /// point: both fixed points exist, both laws' predicted steps at the
+    /// meeting states point towards them (mean cosine at least 0.5), and
+    /// the distance between them is at most this share of the meeting
+    /// states' distance to the nearer one (a change of speed on the way to
+    /// a sub-goal is not a new sub-goal). `None`: no such merge.
+    pub merge_fixed_point: Option<f64>,
     /// Runs shorter than this are absorbed into the preceding run (0: off).
     pub min_segment: usize,
     /// Count the last step of every demonstration as a transition.
@@ -191,6 +198,10 @@ pub struct SegmentParams {
     /// demonstrations `n` as `clamp(1 − 1/n, 0.5, 0.8)`, with at least
     /// `min(2, n)` demonstrations.
     pub prune: Option<f64>,
+    /// Split a state cluster by the transitions' times as a share of their
+    /// demonstration's length (×100), not in steps: demonstrations of
+    /// different speeds reach one sub-goal at different steps.
+    pub time_split_normalized: bool,
     /// One representative transition per demonstration per region (the one
     /// closest to the region's centre); otherwise all transitions shape the region.
     pub representative: bool,
@@ -239,6 +250,22 @@ pub struct SegmentParams {
     /// deviation), as a share of the spread `√q` of the `q` standardized kept
     /// columns: slow motion over a larger area is not a dwell.
     pub dwell_max_spread: f64,
+    /// The spread bound at the end applies to the median deviation of all
+    /// demonstrations' end states (as the drift test does), and to each
+    /// one's deviation divided by this factor: a hold noisier than the
+    /// others is still a hold, a wide motion is not. `None`: to each one's
+    /// own deviation.
+    pub dwell_spread_each: Option<f64>,
+    /// The arrival at the last sub-goal, when the demonstrations dwell at
+    /// the end: the first step within this distance (standardized kept
+    /// columns) of the dwell's centre, instead of the first step of the
+    /// still run. `None`: the still run's first step.
+    pub arrival_radius: Option<f64>,
+    /// A demonstration pauses at an intermediate sub-goal when at least this
+    /// many states up to its time there stay within `arrival_radius / 2` of
+    /// their centre; its time is then the arrival, the first step within
+    /// `arrival_radius` of that centre. `None`: no such test.
+    pub pause_min_steps: Option<usize>,
     /// Decide the dwell at the start for each demonstration on its own
     /// (leaving a still start has no arrival to misplace); otherwise as at the end.
     pub dwell_start_each: bool,
@@ -282,6 +309,7 @@ impl Default for SegmentParams {
             merge_union: Some(0.5),
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
+            merge_fixed_point: Some(0.5),
             min_segment: 0,
             end_transitions: true,
             transition_covariance: CovarianceType::Spherical,
@@ -290,6 +318,7 @@ impl Default for SegmentParams {
             transition_leader_init: Some(1.0),
             time_split: TimeSplit::Revisit,
             prune: None,
+            time_split_normalized: false,
             representative: true,
             own_transitions: true,
             entry_kept_columns: false,
@@ -304,6 +333,9 @@ impl Default for SegmentParams {
             dwell_pauses: false,
             dwell_start: true,
             dwell_max_spread: 0.2,
+            dwell_spread_each: Some(1.5),
+            arrival_radius: Some(0.12),
+            pause_min_steps: Some(10),
             dwell_start_each: true,
             dwell_start_steps: 8,
             pause_max_trend: 1.0,
@@ -327,10 +359,12 @@ impl SegmentParams {
             dof: Dof::TwoDPlus1,
             weight_mass: 0.9,
             merge: false,
+            merge_fixed_point: None,
             end_transitions: false,
             transition_covariance: CovarianceType::Full,
             transition_leader_init: None,
             time_split: TimeSplit::Always,
+            time_split_normalized: false,
             prune: Some(0.9),
             representative: false,
             own_transitions: false,
@@ -426,6 +460,15 @@ impl SegmentParams {
         pos("dwell_max_trend_each", self.dwell_max_trend_each)?;
         pos("pause_max_trend", self.pause_max_trend)?;
         pos("dwell_max_spread", self.dwell_max_spread)?;
+        if let Some(f) = self.dwell_spread_each {
+            pos("dwell_spread_each", f)?;
+        }
+        if self.pause_min_steps == Some(0) {
+            return Err(SegmentError::param("pause_min_steps", "must be at least 1"));
+        }
+        if let Some(r) = self.arrival_radius {
+            pos("arrival_radius", r)?;
+        }
         if self.dwell_min_steps < 3 || self.dwell_start_steps < 3 {
             return Err(SegmentError::param(
                 "dwell_min_steps",

@@ -39,6 +39,18 @@ struct Transition {
     t: usize,
 }
 
+/// The time a transition is split by: its step, or with `normalized` its
+/// step as a share of its demonstration's length, in percent (the step at
+/// which a demonstration reaches a sub-goal scales with its speed).
+fn split_time(x: &Transition, lens: &[usize], normalized: bool) -> f64 {
+    if normalized {
+        let len = lens.get(x.demo).copied().unwrap_or(2).max(2) as f64;
+        100.0 * x.t as f64 / (len - 1.0)
+    } else {
+        x.t as f64
+    }
+}
+
 fn col_name(demos: &[&dyn Demonstration], j: usize) -> String {
     demos[0]
         .columns()
@@ -107,6 +119,68 @@ fn affine_fit(x: &[f64], y: &[f64], q: usize, r: usize, ridge: f64) -> (Vec<f64>
         }
     }
     (beta, sse, ch)
+}
+
+/// Relative pivot below which the matrix of a law counts as singular (the
+/// law has no fixed point).
+const FIXED_POINT_PIVOT: f64 = 1e-6;
+
+/// Largest distance from the origin (the pooled mean of the standardized
+/// columns), in units of `√q`, of a fixed point that is used: one beyond
+/// is not a place the demonstrations go to.
+const FIXED_POINT_RANGE: f64 = 3.0;
+
+/// Smallest mean cosine between a law's predicted steps at the meeting
+/// states and the direction to its fixed point for the fixed-point merge:
+/// the law must lead to the point (a circular arc's law turns around its
+/// centre instead).
+const FIXED_POINT_MIN_COSINE: f64 = 0.5;
+
+/// The fixed point `z*` of the affine law `Δz = A z + b` fitted by
+/// [`affine_fit`] (`q × q` with `r = q`): the solution of `A z* = −b` by
+/// Gaussian elimination with partial pivoting. `None` when `A` is
+/// (numerically) singular or the point is farther than
+/// `FIXED_POINT_RANGE · √q` from the origin.
+fn fixed_point(beta: &[f64], q: usize) -> Option<Vec<f64>> {
+    if q == 0 || beta.len() < (q + 1) * q {
+        return None;
+    }
+    // m[j][i] = A[j][i] = β[i][j]; rhs[j] = −b[j] = −β[q][j].
+    let mut m: Vec<f64> = (0..q * q).map(|k| beta[(k % q) * q + k / q]).collect();
+    let mut rhs: Vec<f64> = (0..q).map(|j| -beta[q * q + j]).collect();
+    let scale = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    for c in 0..q {
+        let p = (c..q).max_by(|&a, &b| m[a * q + c].abs().total_cmp(&m[b * q + c].abs()))?;
+        if m[p * q + c].abs() <= FIXED_POINT_PIVOT * scale {
+            return None;
+        }
+        if p != c {
+            for k in 0..q {
+                m.swap(p * q + k, c * q + k);
+            }
+            rhs.swap(p, c);
+        }
+        for r in c + 1..q {
+            let f = m[r * q + c] / m[c * q + c];
+            for k in c..q {
+                m[r * q + k] -= f * m[c * q + k];
+            }
+            rhs[r] -= f * rhs[c];
+        }
+    }
+    let mut z = vec![0.0; q];
+    for c in (0..q).rev() {
+        let mut v = rhs[c];
+        for k in c + 1..q {
+            v -= m[c * q + k] * z[k];
+        }
+        z[c] = v / m[c * q + c];
+    }
+    let norm = z.iter().map(|v| v * v).sum::<f64>().sqrt();
+    (norm.is_finite() && norm <= FIXED_POINT_RANGE * (q as f64).sqrt()).then_some(z)
 }
 
 /// Leverage `x̃ᵀ G⁻¹ x̃` of `x̃ = [x, 1]`.
@@ -550,6 +624,15 @@ impl TscSegmenter {
                 .collect();
             r.sort_by(|a, b| a.total_cmp(b));
             let med = r[(r.len() - 1) / 2];
+            // The median deviation of the end states, for the spread test
+            // decided on all demonstrations.
+            let mut sds: Vec<f64> = st
+                .iter()
+                .map(|s| s.map_or(f64::INFINITY, |s| s.1))
+                .collect();
+            sds.sort_by(|a, b| a.total_cmp(b));
+            let med_sd = sds[(sds.len() - 1) / 2];
+            let each = if at_end { prm.dwell_spread_each } else { None };
             st.iter()
                 .map(|s| {
                     s.filter(|&(ratio, _)| {
@@ -562,7 +645,12 @@ impl TscSegmenter {
                     // A dwell stays within a small part of the data's spread
                     // (the kept columns are standardized: √q in all).
                     .filter(|&(_, sd)| {
-                        prm.dwell_radius * sd <= prm.dwell_max_spread * (q as f64).sqrt()
+                        within_spread(
+                            prm.dwell_radius * sd,
+                            prm.dwell_radius * med_sd,
+                            prm.dwell_max_spread * (q as f64).sqrt(),
+                            each,
+                        )
                     })
                     .map(|s| s.1)
                 })
@@ -580,7 +668,15 @@ impl TscSegmenter {
             .enumerate()
             .map(|(i, z)| {
                 if q > 0 {
-                    dwell_bounds(z, q, min_len, prm.dwell_radius, starts[i], ends[i])
+                    dwell_bounds(
+                        z,
+                        q,
+                        min_len,
+                        prm.dwell_radius,
+                        starts[i],
+                        ends[i],
+                        prm.arrival_radius.map(|r| (r, prm.dwell_min_steps)),
+                    )
                 } else {
                     (0, lens0[i] - 1)
                 }
@@ -787,7 +883,7 @@ impl TscSegmenter {
                     .map(|&m| {
                         let z: f64 =
                             rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng);
-                        trans[m].t as f64 + 1e-3 * z
+                        split_time(&trans[m], &lens, prm.time_split_normalized) + 1e-3 * z
                     })
                     .collect();
                 let gm = self.dpgmm(
@@ -1053,6 +1149,14 @@ impl TscSegmenter {
                 } else {
                     t
                 };
+                // A pause at an intermediate sub-goal: the arrival, the
+                // first step near where the demonstration held.
+                let t = match (prm.pause_min_steps, prm.arrival_radius) {
+                    (Some(m), Some(r)) if q > 0 && t + 1 < len && out.len() + 1 < drafts.len() => {
+                        pause_arrival(&cols.z[i], q, t, after, r, m)
+                    }
+                    _ => t,
+                };
                 out.push(t);
                 prev = Some(t);
             }
@@ -1162,6 +1266,38 @@ impl TscSegmenter {
             // Disagreement on the meeting states of every adjacent pair.
             let mut pairs: std::collections::BTreeMap<(usize, usize), (f64, usize)> =
                 Default::default();
+            // Fixed points of the laws, and per pair the summed distance of
+            // the meeting states to the nearer of the two.
+            let fps: std::collections::BTreeMap<usize, Option<Vec<f64>>> =
+                if prm.merge_fixed_point.is_some() {
+                    ids.iter()
+                        .map(|&c| (c, fixed_point(&laws[&c].0, q)))
+                        .collect()
+                } else {
+                    Default::default()
+                };
+            // Per pair: summed distance to the nearer fixed point, and the
+            // smaller of the two laws' summed cosines between the predicted
+            // step and the direction to their fixed point.
+            let mut reach: std::collections::BTreeMap<(usize, usize), (f64, f64, f64)> =
+                Default::default();
+            let cosine = |step: &[f64], x: &[f64], p: &[f64]| -> f64 {
+                let (mut dot, mut n1, mut n2) = (0.0, 0.0, 0.0);
+                for ((s, a), b) in step.iter().zip(x).zip(p) {
+                    dot += s * (b - a);
+                    n1 += s * s;
+                    n2 += (b - a) * (b - a);
+                }
+                let den = (n1 * n2).sqrt();
+                if den > 0.0 { dot / den } else { 0.0 }
+            };
+            let dist = |x: &[f64], p: &[f64]| -> f64 {
+                x.iter()
+                    .zip(p)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            };
             let m = prm.merge_context;
             let mut pa = vec![0.0; q];
             let mut pb = vec![0.0; q];
@@ -1202,6 +1338,12 @@ impl TscSegmenter {
                             };
                             entry.0 += diff / (q as f64 * sigma2 * var);
                             entry.1 += 1;
+                            if let (Some(Some(u)), Some(Some(v))) = (fps.get(&a), fps.get(&b)) {
+                                let e = reach.entry((a, b)).or_insert((0.0, 0.0, 0.0));
+                                e.0 += dist(x, u).min(dist(x, v));
+                                e.1 += cosine(&pa, x, u);
+                                e.2 += cosine(&pb, x, v);
+                            }
                         }
                     }
                 }
@@ -1212,6 +1354,25 @@ impl TscSegmenter {
                     continue;
                 }
                 let dis = s / cnt as f64;
+                // Two laws that lead to one point lead to one sub-goal (a
+                // change of speed on the way, a pause on arrival).
+                // Seen from where they meet: the distance between the two
+                // fixed points against the meeting states' distance to them.
+                let same_goal = prm.merge_fixed_point.is_some_and(|tol| {
+                    match (fps.get(&a), fps.get(&b), reach.get(&(a, b))) {
+                        (Some(Some(u)), Some(Some(v)), Some(&(r, ca, cb))) => {
+                            let n = cnt as f64;
+                            dist(u, v) <= tol * r / n && ca.min(cb) / n >= FIXED_POINT_MIN_COSINE
+                        }
+                        _ => false,
+                    }
+                });
+                if same_goal {
+                    if best.is_none_or(|(_, v)| dis < v) {
+                        best = Some(((a, b), dis));
+                    }
+                    continue;
+                }
                 if dis >= prm.merge_threshold {
                     continue;
                 }
@@ -1243,7 +1404,7 @@ impl TscSegmenter {
                 eprintln!("merge candidates {}", all.join(" "));
             }
             match best {
-                Some(((a, b), dis)) if dis < prm.merge_threshold => {
+                Some(((a, b), _)) => {
                     for l in labels.iter_mut() {
                         for v in l.iter_mut() {
                             if *v == b {
@@ -1380,9 +1541,13 @@ fn dwell_bounds(
     radius: f64,
     start: Option<f64>,
     end: Option<f64>,
+    arrival: Option<(f64, usize)>,
 ) -> (usize, usize) {
     let t = z.len() / q;
-    let b = end.map_or(t - 1, |sd| still_run(z, q, t - 1, false, radius * sd));
+    let b = end.map_or(t - 1, |sd| match arrival {
+        Some((r, n)) => end_arrival(z, q, radius * sd, r, n),
+        None => still_run(z, q, t - 1, false, radius * sd),
+    });
     let a = start.map_or(0, |sd| still_run(z, q, 0, true, radius * sd));
     if b + 1 >= a + min_len {
         (a, b)
@@ -1391,6 +1556,105 @@ fn dwell_bounds(
     } else {
         (0, t - 1)
     }
+}
+
+/// Whether a dwell of radius `own` is small enough: at most `bound`, or,
+/// with a factor `each`, the median radius `median` of all demonstrations'
+/// dwells at most `bound` and `own` at most `each × bound`.
+fn within_spread(own: f64, median: f64, bound: f64, each: Option<f64>) -> bool {
+    match each {
+        Some(f) => median <= bound && own <= f * bound,
+        None => own <= bound,
+    }
+}
+
+/// The radius of the ball a pause stays in, as a share of the arrival
+/// radius: an approach crosses it in a few steps.
+const PAUSE_BALL_SHARE: f64 = 0.5;
+
+/// The arrival at a pause that ends at step `t` of a row-major `T × q`
+/// series: when at least `min_run` states up to `t` stay within `r / 2` of
+/// the state at `t` (one state outside tolerated), the first step from `lo`
+/// on within `r` of their centre (at most `t`); otherwise `t`. An approach passes
+/// through a ball of radius `r / 2` in a few steps; a demonstration that
+/// holds at a sub-goal stays in it.
+fn pause_arrival(z: &[f64], q: usize, t: usize, lo: usize, r: f64, min_run: usize) -> usize {
+    if q == 0 || z.len() < (t + 1) * q || lo > t {
+        return t;
+    }
+    // The states before `t` within `r / 2` of its state (one outside
+    // tolerated), the centre fixed at `z_t`.
+    let zt = &z[t * q..(t + 1) * q];
+    let frac = PAUSE_BALL_SHARE;
+    let near = |u: usize, c: &[f64], rr: f64| {
+        z[u * q..(u + 1) * q]
+            .iter()
+            .zip(c)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            <= rr * rr
+    };
+    let mut w = t;
+    while w > lo {
+        if near(w - 1, zt, frac * r) {
+            w -= 1;
+        } else if w > lo + 1 && near(w - 2, zt, frac * r) {
+            w -= 2;
+        } else {
+            break;
+        }
+    }
+    if t + 1 - w < min_run {
+        return t;
+    }
+    let n = (t + 1 - w) as f64;
+    let mut c = vec![0.0; q];
+    for u in w..=t {
+        for (a, b) in c.iter_mut().zip(&z[u * q..(u + 1) * q]) {
+            *a += b / n;
+        }
+    }
+    let within = |u: usize| {
+        z[u * q..(u + 1) * q]
+            .iter()
+            .zip(&c)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            <= r * r
+    };
+    // Walk back over the states near the centre, then forward to the first
+    // of them within `r`.
+    let mut u = w;
+    while u > lo && within(u - 1) {
+        u -= 1;
+    }
+    (u..=t).find(|&v| within(v)).unwrap_or(t)
+}
+
+/// The arrival at the dwell at the end of a row-major `T × q` series: walking
+/// back over the still run (radius the larger of `still` and `r`), then
+/// forward to the first state within `r` of the centre of the last `n`
+/// states. A sub-goal is reached within `r` of where the demonstration holds,
+/// however small or large the noise of the hold.
+fn end_arrival(z: &[f64], q: usize, still: f64, r: f64, n: usize) -> usize {
+    let t = z.len() / q;
+    let w = still_run(z, q, t - 1, false, still.max(r));
+    let n = n.clamp(1, t);
+    let mut c = vec![0.0; q];
+    for u in t - n..t {
+        for (a, b) in c.iter_mut().zip(&z[u * q..(u + 1) * q]) {
+            *a += b / n as f64;
+        }
+    }
+    let within = |u: usize| {
+        z[u * q..(u + 1) * q]
+            .iter()
+            .zip(&c)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            <= r * r
+    };
+    (w..t).find(|&u| within(u)).unwrap_or(w)
 }
 
 /// Smooth single-step flips `a, b, a → a, a, a` (one left-to-right pass).
@@ -1660,13 +1924,102 @@ mod tests {
         let start = end_stats(&z, 2, 8, 3, false).unwrap();
         let end = end_stats(&z, 2, 8, 3, true).unwrap();
         assert!(start.0 < 1.5 && end.0 < 1.5, "{start:?} {end:?}");
-        let (a, b) = dwell_bounds(&z, 2, 3, 3.0, Some(start.1), Some(end.1));
+        let (a, b) = dwell_bounds(&z, 2, 3, 3.0, Some(start.1), Some(end.1), None);
         assert!((10..=12).contains(&a), "departure {a}");
         assert!((23..=24).contains(&b), "arrival {b}");
         // Without dwell the end drifts, and nothing is trimmed.
         let z = approach_then_hold(40, 0, 0.12, 0.0);
         assert!(end_stats(&z, 2, 8, 3, true).unwrap().0 > 2.0);
-        assert_eq!(dwell_bounds(&z, 2, 3, 3.0, None, None), (0, 39));
+        assert_eq!(dwell_bounds(&z, 2, 3, 3.0, None, None, None), (0, 39));
+    }
+
+    #[test]
+    fn the_end_arrival_is_the_first_step_near_the_hold() {
+        // A 1-d approach halving its distance to 0 every step from 1, then
+        // a hold at 0: the first state within 0.1 of the hold is 2⁻⁴ (step 4).
+        let mut z: Vec<f64> = (0..12).map(|u| 0.5f64.powi(u)).collect();
+        z.extend([0.0; 10]);
+        let z: Vec<f64> = z
+            .iter()
+            .enumerate()
+            .map(|(u, v)| if u >= 12 { 1e-4 * (u % 3) as f64 } else { *v })
+            .collect();
+        assert_eq!(end_arrival(&z, 1, 3e-4, 0.1, 8), 4);
+        // A noisy hold whose still run reaches back beyond the radius: the
+        // walk back goes to 0.25 (step 2), the arrival is still step 4.
+        assert_eq!(end_arrival(&z, 1, 0.3, 0.1, 8), 4);
+        // The old rule (the still run's first state) stops late, at step 12.
+        assert_eq!(still_run(&z, 1, 21, false, 3e-4), 12);
+        // A radius below every state's distance keeps the walk back's end.
+        let far: Vec<f64> = (0..10).map(|u| 1.0 + 1e-3 * u as f64).collect();
+        assert_eq!(end_arrival(&far, 1, 0.5, 1e-9, 2), 0);
+    }
+
+    #[test]
+    fn a_noisier_hold_counts_when_the_median_hold_is_small() {
+        assert!(within_spread(0.3, 0.1, 0.35, None));
+        assert!(!within_spread(0.4, 0.1, 0.35, None));
+        assert!(within_spread(0.4, 0.1, 0.35, Some(1.5)));
+        assert!(!within_spread(0.6, 0.1, 0.35, Some(1.5)));
+        assert!(!within_spread(0.3, 0.4, 0.35, Some(1.5)));
+        assert!(!within_spread(f64::NAN, 0.1, 0.35, Some(1.5)));
+    }
+
+    #[test]
+    fn split_times_scale_with_the_length() {
+        let lens = [51, 101, 1];
+        let a = Transition { demo: 0, t: 20 };
+        let b = Transition { demo: 1, t: 40 };
+        assert_eq!(split_time(&a, &lens, false), 20.0);
+        assert_eq!(split_time(&b, &lens, false), 40.0);
+        assert_eq!(split_time(&a, &lens, true), 40.0);
+        assert_eq!(split_time(&b, &lens, true), 40.0);
+        // A one-step demonstration does not divide by zero.
+        let c = Transition { demo: 2, t: 0 };
+        assert_eq!(split_time(&c, &lens, true), 0.0);
+    }
+
+    #[test]
+    fn a_pause_reports_the_arrival_and_an_approach_its_own_step() {
+        // 1-d: approach 1 → 0 halving every step (steps 0..=11), a pause
+        // at 0 for 12 steps (12..=23), then a departure upwards.
+        let mut z: Vec<f64> = (0..12).map(|u| 0.5f64.powi(u)).collect();
+        z.extend((0..12).map(|u| 1e-3 * (u % 2) as f64));
+        z.extend((1..6).map(|u| 0.2 * u as f64));
+        // The first state within 0.12 of the pause is 2⁻⁴ (step 4).
+        assert_eq!(pause_arrival(&z, 1, 23, 0, 0.12, 10), 4);
+        // Too short a run for the test: the time stays.
+        assert_eq!(pause_arrival(&z, 1, 23, 0, 0.12, 30), 23);
+        // Never before `lo`.
+        assert_eq!(pause_arrival(&z, 1, 23, 8, 0.12, 10), 8);
+        // A steady approach (steps of 0.05) passes the 0.06 ball in two steps.
+        let line: Vec<f64> = (0..30).map(|u| 0.05 * u as f64).collect();
+        assert_eq!(pause_arrival(&line, 1, 29, 0, 0.12, 10), 29);
+        // Bad input leaves the time alone.
+        assert_eq!(pause_arrival(&line, 1, 40, 0, 0.12, 10), 40);
+        assert_eq!(pause_arrival(&line, 0, 5, 0, 0.12, 10), 5);
+    }
+
+    #[test]
+    fn the_fixed_point_of_a_law_is_where_it_leads() {
+        // Δz = A (z − g) with A = −0.2 I plus a rotation: b = −A g.
+        let g = [0.4, -0.3];
+        let a = [[-0.2, 0.05], [-0.05, -0.2]];
+        // β rows: β[i][j] = A[j][i], last row b.
+        let b: Vec<f64> = (0..2).map(|j| -(a[j][0] * g[0] + a[j][1] * g[1])).collect();
+        let beta = vec![a[0][0], a[1][0], a[0][1], a[1][1], b[0], b[1]];
+        let z = fixed_point(&beta, 2).unwrap();
+        assert!(
+            (z[0] - g[0]).abs() < 1e-12 && (z[1] - g[1]).abs() < 1e-12,
+            "{z:?}"
+        );
+        // A constant drift (A = 0) has none; nor has a point far away.
+        assert!(fixed_point(&[0.0, 0.0, 0.0, 0.0, 0.1, 0.0], 2).is_none());
+        assert!(fixed_point(&[-1e-3, 0.0, 0.0, -1e-3, 1.0, 1.0], 2).is_none());
+        // Bad input.
+        assert!(fixed_point(&[1.0], 2).is_none());
+        assert!(fixed_point(&[], 0).is_none());
+        assert!(fixed_point(&[f64::NAN, 0.0], 1).is_none());
     }
 
     #[test]
