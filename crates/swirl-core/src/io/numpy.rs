@@ -91,11 +91,25 @@ pub fn demo_from_array(source: &str, shape: &[usize], data: Vec<f64>) -> Result<
     Ok(t.with_source(source))
 }
 
-/// Refuse a header that claims more bytes than the file holds, before the
-/// reader allocates a buffer of that size: the header length is the
+/// Longest `.npy` header accepted, in bytes: NumPy's own default
+/// `max_header_size` (headers are a short dictionary literal; NumPy refuses
+/// longer ones for the same reason, the cost of parsing them).
+pub const MAX_NPY_HEADER_BYTES: usize = 10_000;
+
+/// Deepest bracket nesting accepted in a `.npy` header. A plain array's
+/// header nests two deep (`{'shape': (..)}`), a structured dtype's three or
+/// four; the header parser backtracks exponentially in the depth (found by
+/// the `demo_binary` fuzz target: 107 nested `{` in a 366-byte file took
+/// longer than 10 s).
+pub const MAX_NPY_HEADER_DEPTH: usize = 8;
+
+/// Refuse a header before the reader sees it when it claims more bytes than
+/// the file holds (the reader would allocate a buffer of that size), is
+/// longer than [`MAX_NPY_HEADER_BYTES`], or nests brackets deeper than
+/// [`MAX_NPY_HEADER_DEPTH`] outside quoted strings. The header length is the
 /// little-endian `u16` (format 1) or `u32` (formats 2 and 3) after the
 /// 6-byte magic string and the 2-byte version.
-fn check_header_length(bytes: &[u8], source: &str) -> Result<()> {
+fn check_header(bytes: &[u8], source: &str) -> Result<()> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return Ok(()); // the reader's own error says what is wrong
     }
@@ -116,13 +130,43 @@ fn check_header_length(bytes: &[u8], source: &str) -> Result<()> {
             ),
         ));
     }
+    if len > MAX_NPY_HEADER_BYTES {
+        return Err(Error::input(
+            source,
+            format!(
+                "not a valid .npy file: its header is {len} bytes, more than the {MAX_NPY_HEADER_BYTES} accepted"
+            ),
+        ));
+    }
+    let mut depth = 0usize;
+    let mut quote: Option<u8> = None;
+    for &b in &bytes[prefix..prefix + len] {
+        match (quote, b) {
+            (Some(q), _) if b == q => quote = None,
+            (Some(_), _) => {}
+            (None, b'\'' | b'"') => quote = Some(b),
+            (None, b'{' | b'(' | b'[') => {
+                depth += 1;
+                if depth > MAX_NPY_HEADER_DEPTH {
+                    return Err(Error::input(
+                        source,
+                        format!(
+                            "not a valid .npy file: its header nests brackets more than {MAX_NPY_HEADER_DEPTH} deep"
+                        ),
+                    ));
+                }
+            }
+            (None, b'}' | b')' | b']') => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
     Ok(())
 }
 
 /// Parse one `.npy` file's bytes into a demonstration (see the module
 /// documentation); `source` names it in errors.
 pub fn parse_npy(bytes: &[u8], source: &str) -> Result<Trajectory> {
-    check_header_length(bytes, source)?;
+    check_header(bytes, source)?;
     let npy = NpyFile::new(bytes)
         .map_err(|e| Error::input(source, format!("not a valid .npy file: {e}")))?;
     if npy.uses_pickled_array() {
@@ -299,6 +343,30 @@ pub fn write_npz(path: &Path, arrays: &[(&str, &dyn Demonstration)]) -> Result<(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_deeply_nested_or_overlong_header_is_refused_before_parsing() {
+        // Found by the `demo_binary` fuzz target (a timeout): 107 nested
+        // `{` in the header of a 366-byte file.
+        let header = |h: &[u8]| {
+            let mut b = b"\x93NUMPY\x01\x00".to_vec();
+            b.extend_from_slice(&(h.len() as u16).to_le_bytes());
+            b.extend_from_slice(h);
+            b
+        };
+        let deep = header(&[b'{'; 107]);
+        let e = parse_npy(&deep, "deep.npy").unwrap_err().to_string();
+        assert!(
+            e.contains("deep.npy") && e.contains("nests brackets"),
+            "{e}"
+        );
+        // Brackets inside quotes do not count; a real header passes the check.
+        let quoted = header(b"{'descr': '<f8', 'x': '((((((((((((', 'shape': (2, 1), }");
+        assert!(check_header(&quoted, "q.npy").is_ok());
+        let long = header(&vec![b' '; MAX_NPY_HEADER_BYTES + 1]);
+        let e = parse_npy(&long, "long.npy").unwrap_err().to_string();
+        assert!(e.contains("more than the 10000 accepted"), "{e}");
+    }
+
     #[test]
     fn a_header_longer_than_the_file_is_refused_before_allocating() {
         // Found by the `demo_binary` fuzz target: a format-2 header claiming
