@@ -1444,6 +1444,28 @@ fn exact_hold(d: &dyn Demonstration, min_len: usize) -> (usize, usize) {
     }
 }
 
+/// Squared Euclidean distance of row `u` of a row-major `T × q` series to `c`.
+fn row_dist2(z: &[f64], q: usize, u: usize, c: &[f64]) -> f64 {
+    z[u * q..(u + 1) * q]
+        .iter()
+        .zip(c)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum()
+}
+
+/// Mean of the rows `range` of a row-major `T × q` series (each row divided
+/// by their number, then summed).
+fn mean_rows(z: &[f64], q: usize, range: std::ops::Range<usize>) -> Vec<f64> {
+    let n = range.len() as f64;
+    let mut c = vec![0.0; q];
+    for u in range {
+        for (a, b) in c.iter_mut().zip(&z[u * q..(u + 1) * q]) {
+            *a += b / n;
+        }
+    }
+    c
+}
+
 /// The last index of the run of states that stays near `z[from]`, walking
 /// from `from` in direction `step` (±1): states within `r` of the run's
 /// centre (first `z[from]`, then the mean of the run, twice), a single state
@@ -1451,8 +1473,7 @@ fn exact_hold(d: &dyn Demonstration, min_len: usize) -> (usize, usize) {
 fn still_run(z: &[f64], q: usize, from: usize, forward: bool, r: f64) -> usize {
     let t = z.len() / q;
     let row = |u: usize| &z[u * q..(u + 1) * q];
-    let dist2 =
-        |u: usize, c: &[f64]| -> f64 { row(u).iter().zip(c).map(|(a, b)| (a - b).powi(2)).sum() };
+    let dist2 = |u: usize, c: &[f64]| row_dist2(z, q, u, c);
     let next = |u: usize| -> Option<usize> {
         if forward {
             (u + 1 < t).then_some(u + 1)
@@ -1586,14 +1607,7 @@ fn pause_arrival(z: &[f64], q: usize, t: usize, lo: usize, r: f64, min_run: usiz
     // tolerated), the centre fixed at `z_t`.
     let zt = &z[t * q..(t + 1) * q];
     let frac = PAUSE_BALL_SHARE;
-    let near = |u: usize, c: &[f64], rr: f64| {
-        z[u * q..(u + 1) * q]
-            .iter()
-            .zip(c)
-            .map(|(a, b)| (a - b).powi(2))
-            .sum::<f64>()
-            <= rr * rr
-    };
+    let near = |u: usize, c: &[f64], rr: f64| row_dist2(z, q, u, c) <= rr * rr;
     let mut w = t;
     while w > lo {
         if near(w - 1, zt, frac * r) {
@@ -1607,21 +1621,8 @@ fn pause_arrival(z: &[f64], q: usize, t: usize, lo: usize, r: f64, min_run: usiz
     if t + 1 - w < min_run {
         return t;
     }
-    let n = (t + 1 - w) as f64;
-    let mut c = vec![0.0; q];
-    for u in w..=t {
-        for (a, b) in c.iter_mut().zip(&z[u * q..(u + 1) * q]) {
-            *a += b / n;
-        }
-    }
-    let within = |u: usize| {
-        z[u * q..(u + 1) * q]
-            .iter()
-            .zip(&c)
-            .map(|(a, b)| (a - b).powi(2))
-            .sum::<f64>()
-            <= r * r
-    };
+    let c = mean_rows(z, q, w..t + 1);
+    let within = |u: usize| near(u, &c, r);
     // Walk back over the states near the centre, then forward to the first
     // of them within `r`.
     let mut u = w;
@@ -1640,20 +1641,8 @@ fn end_arrival(z: &[f64], q: usize, still: f64, r: f64, n: usize) -> usize {
     let t = z.len() / q;
     let w = still_run(z, q, t - 1, false, still.max(r));
     let n = n.clamp(1, t);
-    let mut c = vec![0.0; q];
-    for u in t - n..t {
-        for (a, b) in c.iter_mut().zip(&z[u * q..(u + 1) * q]) {
-            *a += b / n as f64;
-        }
-    }
-    let within = |u: usize| {
-        z[u * q..(u + 1) * q]
-            .iter()
-            .zip(&c)
-            .map(|(a, b)| (a - b).powi(2))
-            .sum::<f64>()
-            <= r * r
-    };
+    let c = mean_rows(z, q, t - n..t);
+    let within = |u: usize| row_dist2(z, q, u, &c) <= r * r;
     (w..t).find(|&u| within(u)).unwrap_or(w)
 }
 
