@@ -56,14 +56,8 @@ fn main() {
             let c = rewards.region(stage.reached()).center().to_vec();
             stage.observe(&*rewards, &c);
         }
-        let (hi0, hi1) = env
-            .obs_bounds()
-            .iter()
-            .map(|b| b.1 as usize)
-            .fold(
-                (0, 0),
-                |acc, h| if acc.0 == 0 { (h, 0) } else { (acc.0, h) },
-            );
+        let bounds = env.obs_bounds();
+        let (hi0, hi1) = (bounds[0].1 as usize, bounds[1].1 as usize);
         for y in 0..=hi1 {
             let row: Vec<String> = (0..=hi0)
                 .map(|x| {

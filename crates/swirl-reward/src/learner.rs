@@ -6,7 +6,7 @@ use crate::discretize::{GridParams, StateLocator, discretize};
 use crate::error::{Result, RewardError};
 use crate::features::{FeatureKind, FeatureMap};
 use crate::maxent::{Dynamics, FeatureMatrix, FitOptions, MaxEntProblem, Optimizer, StartMass};
-use crate::quadratic::{check_segmentation, columns_of};
+use crate::quadratic::{check_segmentation, columns_of, segment_states};
 use crate::rewards::{FitSummary, LearnedRewards, LocalReward, RewardScale, SegmentReward};
 
 /// Parameters of the MaxEnt-IRL learner.
@@ -166,12 +166,7 @@ impl MaxEntLearner {
                 &map,
                 &options,
             )?;
-            let mut states = Vec::new();
-            for (i, demo) in demos.iter().enumerate() {
-                for t in segmentation.segment_ranges(i)[j].clone() {
-                    states.extend_from_slice(demo.state(t));
-                }
-            }
+            let states = segment_states(demos, segmentation, j);
             let scale = RewardScale::over_states(&reward, &states, d);
             segments.push(SegmentReward {
                 region: region.clone(),

@@ -111,12 +111,7 @@ impl QuadraticLearner {
         let d = demos[0].dim();
         let mut segments = Vec::with_capacity(segmentation.len());
         for (j, region) in segmentation.regions.iter().enumerate() {
-            let mut states = Vec::new();
-            for (i, demo) in demos.iter().enumerate() {
-                for t in segmentation.segment_ranges(i)[j].clone() {
-                    states.extend_from_slice(demo.state(t));
-                }
-            }
+            let states = segment_states(demos, segmentation, j);
             let reward =
                 quadratic_reward(&states, d, region.center(), self.params.ridge).map_err(|e| {
                     match e {
@@ -153,6 +148,21 @@ pub(crate) fn check_segmentation(
         ));
     }
     Ok(())
+}
+
+/// The states of segment `j`, pooled over the demonstrations (row-major).
+pub(crate) fn segment_states(
+    demos: &[&dyn Demonstration],
+    segmentation: &Segmentation,
+    j: usize,
+) -> Vec<f64> {
+    let mut states = Vec::new();
+    for (i, demo) in demos.iter().enumerate() {
+        for t in segmentation.segment_ranges(i)[j].clone() {
+            states.extend_from_slice(demo.state(t));
+        }
+    }
+    states
 }
 
 pub(crate) fn columns_of(demos: &[&dyn Demonstration], segmentation: &Segmentation) -> Vec<String> {
