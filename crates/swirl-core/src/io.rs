@@ -108,14 +108,20 @@ pub fn to_string<T: Serialize>(value: &T, format: Format) -> Result<String> {
 /// Parse JSON or RON text; errors carry `source:line:column`.
 pub fn from_str<T: DeserializeOwned>(text: &str, format: Format, source: &str) -> Result<T> {
     match format {
+        // A check of the parsed value (`try_from`) reports no position
+        // (line 0): the message then names the file only.
         Format::Json => serde_json::from_str(text).map_err(|e| Error::Input {
             file: source.to_string(),
-            line: Some(e.line()),
-            message: format!(
-                "column {}: {}",
-                e.column(),
+            line: (e.line() > 0).then_some(e.line()),
+            message: if e.line() > 0 {
+                format!(
+                    "column {}: {}",
+                    e.column(),
+                    strip_json_position(&e.to_string())
+                )
+            } else {
                 strip_json_position(&e.to_string())
-            ),
+            },
         }),
         Format::Ron => ron_options().from_str(text).map_err(|e| Error::Input {
             file: source.to_string(),

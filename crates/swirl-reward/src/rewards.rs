@@ -377,6 +377,26 @@ mod tests {
     }
 
     #[test]
+    fn a_bad_scale_in_a_file_is_one_line_naming_the_file_without_a_false_position() {
+        let dir = std::env::temp_dir().join(format!("swirl-scale-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bad.json");
+        std::fs::write(
+            &path,
+            r#"{"method": "quadratic", "segments": [{"region": {"mean": [0.0], "covariance": [[1.0]], "time": [0, 1]},
+               "reward": {"Quadratic": {"mean": [0.0], "precision": [[1.0]]}}, "scale": {"mean": 0.0, "sd": 0.0}}]}"#,
+        )
+        .unwrap();
+        let e = LearnedRewards::read(&path).unwrap_err().to_string();
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(
+            e.contains("bad.json") && e.contains("segment 0: scale"),
+            "{e}"
+        );
+        assert!(!e.contains(":0:") && !e.contains('\n'), "{e}");
+    }
+
+    #[test]
     fn potential_scale_reads_the_segment_and_clamps_past_the_last() {
         let seg = |m: f64| SegmentReward {
             region: EllipsoidRegion::new(vec![m], vec![1.0], [0.0, 1.0], None).unwrap(),
