@@ -47,7 +47,9 @@ pub mod svm;
 
 pub use error::{PolicyError, Result};
 pub use features::{RbfRecord, RbfRep, SparseFeatures, TabularRep, ValueRep};
-pub use params::{LearningRate, QParams, RbfParams, Representation, RewardMode, StageEncoding};
+pub use params::{
+    LearningRate, QParams, RateClock, RbfParams, Representation, RewardMode, StageEncoding,
+};
 pub use qlearn::{
     ObsIndex, QLearner, QModel, QPolicy, RepModel, argmax_first, behaviour_action, potential,
 };

@@ -55,6 +55,22 @@ pub enum LearningRate {
     Constant,
 }
 
+/// What the learning-rate schedule counts as its `episode`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RateClock {
+    /// The finished learning episodes that reached the stage of the state
+    /// being updated. Stage 0 is reached by every episode, so with no
+    /// segments (plain Q-learning) this is [`RateClock::Episodes`] exactly;
+    /// a later stage's values get the schedule as if their problem began
+    /// when the stage was first reached (docs/POLICY.md, *The rate's clock in
+    /// a late stage*).
+    #[default]
+    StageEpisodes,
+    /// Every finished learning episode of the run, whatever the stage (RLPy's
+    /// count, written for one problem).
+    Episodes,
+}
+
 /// Parameters of the Gaussian RBF representation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -155,6 +171,9 @@ pub struct QParams {
     pub n0: f64,
     /// The learning-rate schedule. Default Boyan.
     pub schedule: LearningRate,
+    /// What the schedule's `episode` counts. Default
+    /// [`RateClock::StageEpisodes`] (the same as RLPy's count with no segments).
+    pub rate_clock: RateClock,
     /// Divide the learning rate by the L1 norm of the active features
     /// (RLPy does; 1 for tabular and normalized RBF features). Default true.
     pub l1_normalize: bool,
@@ -193,6 +212,7 @@ impl QParams {
             alpha0: 0.1,
             n0: 100.0,
             schedule: LearningRate::Boyan,
+            rate_clock: RateClock::StageEpisodes,
             l1_normalize: true,
             initial_q: 0.0,
             reward_mode: RewardMode::Replace,

@@ -11,7 +11,7 @@ use swirl_core::{
 
 use crate::error::{PolicyError, Result};
 use crate::features::{RbfRep, SparseFeatures, TabularRep, ValueRep};
-use crate::params::{QParams, RbfParams, Representation, RewardMode};
+use crate::params::{QParams, RateClock, RbfParams, Representation, RewardMode};
 
 /// The representation of a learned [`QPolicy`], serializable.
 // One value per policy, built once: boxing the large variant buys nothing.
@@ -628,7 +628,7 @@ impl QLearner {
         rep.features(env.observation(), d0, 0, &mut f_cur)?;
         q_values(&w, &f_cur, &mut q_cur);
         let mut phi_cur = pot(env.observation(), stage);
-        let mut alpha = p.learning_rate(0);
+        let mut clock = StageClock::new(p, k);
 
         for t in 0..budget.steps {
             let a = behaviour_action(&q_cur, p.epsilon, &mut rng);
@@ -676,8 +676,9 @@ impl QLearner {
                 }
                 r + gamma * m
             };
+            clock.reach(next_stage.reached());
             let delta = target - q_cur[a];
-            let mut lr = alpha;
+            let mut lr = clock.rate(stage.reached());
             if p.l1_normalize {
                 let l1 = f_cur.l1();
                 if l1 > 0.0 {
@@ -691,7 +692,7 @@ impl QLearner {
             if out.terminated || truncated {
                 curve.learning_successes += (out.terminated && env.success()) as u64;
                 episode += 1;
-                alpha = p.learning_rate(episode);
+                clock.end_episode(p, episode);
                 ep_len = 0;
                 env.reset(Some(seed::derive(train_seed, episode)));
                 stage = Stage::new();
@@ -728,6 +729,59 @@ impl QLearner {
     }
 }
 
+/// The learning rate of each stage under [`QParams::rate_clock`]: per stage,
+/// the schedule at the number of finished episodes that reached the stage
+/// (stage 0: every episode), or at the run's episode count.
+#[derive(Clone, Debug)]
+struct StageClock {
+    per_stage: bool,
+    /// Finished learning episodes that reached each stage `0..=k`.
+    reached: Vec<u64>,
+    /// The current rate of each stage (before the L1 normalization).
+    alphas: Vec<f64>,
+    /// The highest stage reached in the current episode.
+    top: usize,
+}
+
+impl StageClock {
+    fn new(p: &QParams, k: usize) -> Self {
+        StageClock {
+            per_stage: p.rate_clock == RateClock::StageEpisodes,
+            reached: vec![0; k + 1],
+            alphas: vec![p.learning_rate(0); k + 1],
+            top: 0,
+        }
+    }
+
+    /// The rate of an update made in `stage` (clamped to the last stage).
+    #[inline]
+    fn rate(&self, stage: usize) -> f64 {
+        self.alphas[stage.min(self.alphas.len() - 1)]
+    }
+
+    /// The current episode has reached `stage`.
+    #[inline]
+    fn reach(&mut self, stage: usize) {
+        self.top = self.top.max(stage.min(self.alphas.len() - 1));
+    }
+
+    /// An episode ended; `episode` is the run's count of finished episodes.
+    fn end_episode(&mut self, p: &QParams, episode: u64) {
+        for (j, (e, a)) in self
+            .reached
+            .iter_mut()
+            .zip(self.alphas.iter_mut())
+            .enumerate()
+        {
+            if j <= self.top {
+                *e += 1;
+            }
+            *a = p.learning_rate(if self.per_stage { *e } else { episode });
+        }
+        self.top = 0;
+    }
+}
+
 impl PolicyLearner for QLearner {
     fn learn(&self, env: &mut dyn Env, task: &PolicyTask<'_>) -> swirl_core::Result<Trained> {
         let (policy, curve) = self.learn_q(env, task)?;
@@ -735,5 +789,52 @@ impl PolicyLearner for QLearner {
             policy: Box::new(policy),
             curve,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rates compared exactly where both sides are the same expression; the
+    /// schedule at 0 episodes is α₀ to 1e-15 (`α₀·(N₀+1)/(N₀+1)` rounds).
+    #[test]
+    fn a_stage_first_reached_late_starts_at_alpha0() {
+        let p = QParams::grid();
+        assert!((p.learning_rate(0) - p.alpha0).abs() <= 1e-15);
+        let mut c = StageClock::new(&p, 2);
+        for e in 1..=1000 {
+            c.reach(0);
+            c.end_episode(&p, e);
+        }
+        assert_eq!(c.rate(0), p.learning_rate(1000));
+        assert_eq!(c.rate(1), p.learning_rate(0));
+        assert_eq!(c.rate(2), p.learning_rate(0));
+        assert_eq!(c.rate(7), p.learning_rate(0), "stages beyond k clamp to the last");
+        c.reach(2);
+        c.end_episode(&p, 1001);
+        assert_eq!(c.rate(0), p.learning_rate(1001));
+        assert_eq!(c.rate(1), p.learning_rate(1));
+        assert_eq!(c.rate(2), p.learning_rate(1));
+        c.reach(1);
+        c.end_episode(&p, 1002);
+        assert_eq!(c.rate(1), p.learning_rate(2));
+        assert_eq!(c.rate(2), p.learning_rate(1));
+    }
+
+    #[test]
+    fn the_global_clock_counts_every_episode_in_every_stage() {
+        let p = QParams {
+            rate_clock: RateClock::Episodes,
+            ..QParams::grid()
+        };
+        let mut c = StageClock::new(&p, 3);
+        for e in 1..=50 {
+            c.end_episode(&p, e);
+        }
+        for j in 0..=3 {
+            assert_eq!(c.rate(j), p.learning_rate(50));
+        }
+        assert!(c.rate(3) < p.alpha0);
     }
 }

@@ -8,8 +8,8 @@ use proptest::prelude::*;
 use rand::RngExt;
 use swirl_core::{Policy, PolicyTask, RewardSeq, Stage, TrainBudget, seed};
 use swirl_policy::{
-    ObsIndex, QLearner, QModel, QParams, QPolicy, RepModel, Representation, RewardMode, TabularRep,
-    argmax_first, behaviour_action,
+    ObsIndex, QLearner, QModel, QParams, QPolicy, RateClock, RepModel, Representation, RewardMode,
+    TabularRep, argmax_first, behaviour_action,
 };
 
 fn corridor_rewards() -> Arc<dyn RewardSeq> {
@@ -47,6 +47,38 @@ proptest! {
         prop_assert_eq!(c1.points.len(), 5);
         prop_assert_eq!(c1, c2);
         prop_assert_eq!(w1, w2);
+    }
+
+    /// With no segments (plain Q-learning) the per-stage clock is the run's
+    /// episode count: the curve and the weights are identical under both
+    /// clocks (the per-stage counts themselves are unit-tested in `qlearn`).
+    #[test]
+    fn the_stage_clock_leaves_plain_q_learning_unchanged(s in any::<u64>(), rbf in any::<bool>()) {
+        let run = |clock: RateClock, rewards: Option<Arc<dyn RewardSeq>>| {
+            let mut env = SeqGrid::corridor();
+            let task = PolicyTask {
+                demos: &[],
+                rewards,
+                budget: TrainBudget { steps: 4_000, eval_every: 1_000, eval_episodes: 3 },
+                seed: s,
+            };
+            let params = QParams {
+                rate_clock: clock,
+                reward_mode: RewardMode::Shaping,
+                representation: if rbf {
+                    Representation::Rbf(swirl_policy::RbfParams { n_centres: 50, ..Default::default() })
+                } else {
+                    Representation::Tabular
+                },
+                ..QParams::grid()
+            };
+            let (p, c) = QLearner::new(params).learn_q(&mut env, &task).unwrap();
+            (c, p.model().weights.clone())
+        };
+        let plain_stage = run(RateClock::StageEpisodes, None);
+        let plain_global = run(RateClock::Episodes, None);
+        prop_assert_eq!(plain_stage.0.points.len(), 4);
+        prop_assert_eq!(&plain_stage, &plain_global);
     }
 
     /// Along any observation sequence the policy's stage never skips a
