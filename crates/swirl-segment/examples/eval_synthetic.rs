@@ -350,6 +350,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_fixed_point: None,
             ..d
         },
+        "round3" => SegmentParams {
+            arrival_noise: None,
+            ..d
+        },
         "-arrival" => SegmentParams {
             arrival_radius: None,
             ..d
@@ -364,6 +368,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         v if v.starts_with("fp") => SegmentParams {
             merge_fixed_point: Some(v[2..].parse().ok()?),
+            ..d
+        },
+        "-arrival-noise" => SegmentParams {
+            arrival_noise: None,
+            ..d
+        },
+        v if v.starts_with("an") => SegmentParams {
+            arrival_noise: Some(v[2..].parse().ok()?),
             ..d
         },
         v if v.starts_with("ar") => SegmentParams {
@@ -642,6 +654,9 @@ fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool)
                                 if valid { "" } else { " INVALID" },
                             );
                         }
+                        if std::env::var("EVAL_DUMP").is_ok_and(|v| c.tag().starts_with(&v)) {
+                            dump(&case.demos, &case.switches, &s.transitions);
+                        }
                         if verbose && (!ok || sc.f1 < 0.999) {
                             println!(
                                 "    truth {:?}\n    found {:?}",
@@ -673,3 +688,76 @@ fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool)
 
 /// Cases of the development suite.
 const SUITE_CASES: usize = 120;
+
+/// Diagnostic (`EVAL_DUMP=TAG`): per demonstration and region, the true and
+/// found times and, over the steps around them, the distance of each state
+/// to the state at the found time and the step length, in the position
+/// columns (`x*`) standardized over the pooled states.
+fn dump(demos: &[swirl_core::Trajectory], truth: &[Vec<usize>], found: &[Vec<usize>]) {
+    let cols: Vec<usize> = demos[0]
+        .columns()
+        .map(|c| {
+            c.iter()
+                .enumerate()
+                .filter(|(_, n)| n.starts_with('x'))
+                .map(|(j, _)| j)
+                .collect()
+        })
+        .unwrap_or_default();
+    let n: usize = demos.iter().map(|d| d.len()).sum();
+    let mean: Vec<f64> = cols
+        .iter()
+        .map(|&j| {
+            demos
+                .iter()
+                .flat_map(|d| (0..d.len()).map(move |t| d.state(t)[j]))
+                .sum::<f64>()
+                / n as f64
+        })
+        .collect();
+    let sd: Vec<f64> = cols
+        .iter()
+        .zip(&mean)
+        .map(|(&j, m)| {
+            (demos
+                .iter()
+                .flat_map(|d| (0..d.len()).map(move |t| (d.state(t)[j] - m).powi(2)))
+                .sum::<f64>()
+                / n as f64)
+                .sqrt()
+        })
+        .collect();
+    for (i, d) in demos.iter().enumerate() {
+        let z = |t: usize| -> Vec<f64> {
+            cols.iter()
+                .enumerate()
+                .map(|(k, &j)| (d.state(t)[j] - mean[k]) / sd[k])
+                .collect()
+        };
+        let dist = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .map(|(u, v)| (u - v).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        println!(
+            "    demo {i} len {} truth {:?} found {:?}",
+            d.len(),
+            truth[i],
+            found[i]
+        );
+        for (j, &f) in found[i].iter().enumerate() {
+            let lo = f.saturating_sub(18);
+            let hi = (f + 3).min(d.len() - 1);
+            let zf = z(f);
+            let s: Vec<String> = (lo..=hi)
+                .map(|t| {
+                    let step = if t > 0 { dist(&z(t), &z(t - 1)) } else { 0.0 };
+                    format!("{t}:{:.3}/{:.3}", dist(&z(t), &zf), step)
+                })
+                .collect();
+            println!("      r{j} found {f}: {}", s.join(" "));
+        }
+    }
+}

@@ -266,6 +266,11 @@ pub struct SegmentParams {
     /// their centre; its time is then the arrival, the first step within
     /// `arrival_radius` of that centre. `None`: no such test.
     pub pause_min_steps: Option<usize>,
+    /// Widen the end arrival radius to this many deviations `s` of the
+    /// demonstration's end dwell (`max(arrival_radius, f · s)`): a noisy
+    /// hold is reached when the state comes within its spread. `None`: the
+    /// fixed `arrival_radius`.
+    pub arrival_noise: Option<f64>,
     /// Decide the dwell at the start for each demonstration on its own
     /// (leaving a still start has no arrival to misplace); otherwise as at the end.
     pub dwell_start_each: bool,
@@ -336,6 +341,7 @@ impl Default for SegmentParams {
             dwell_spread_each: Some(1.5),
             arrival_radius: Some(0.12),
             pause_min_steps: Some(10),
+            arrival_noise: Some(1.5),
             dwell_start_each: true,
             dwell_start_steps: 8,
             pause_max_trend: 1.0,
@@ -468,6 +474,9 @@ impl SegmentParams {
         }
         if let Some(r) = self.arrival_radius {
             pos("arrival_radius", r)?;
+        }
+        if let Some(f) = self.arrival_noise {
+            pos("arrival_noise", f)?;
         }
         if self.dwell_min_steps < 3 || self.dwell_start_steps < 3 {
             return Err(SegmentError::param(

@@ -675,7 +675,12 @@ impl TscSegmenter {
                         prm.dwell_radius,
                         starts[i],
                         ends[i],
-                        prm.arrival_radius.map(|r| (r, prm.dwell_min_steps)),
+                        prm.arrival_radius.map(|r| {
+                            (
+                                arrival_within(r, ends[i], prm.arrival_noise),
+                                prm.dwell_min_steps,
+                            )
+                        }),
                     )
                 } else {
                     (0, lens0[i] - 1)
@@ -1589,6 +1594,16 @@ fn within_spread(own: f64, median: f64, bound: f64, each: Option<f64>) -> bool {
     }
 }
 
+/// The arrival radius `r`, widened to `f` hold deviations when the
+/// demonstrations hold with a deviation `sd` and a factor `f` is given: a
+/// noisy hold is reached when the state comes within its own spread.
+fn arrival_within(r: f64, sd: Option<f64>, f: Option<f64>) -> f64 {
+    match (sd, f) {
+        (Some(sd), Some(f)) if sd.is_finite() => r.max(f * sd),
+        _ => r,
+    }
+}
+
 /// The radius of the ball a pause stays in, as a share of the arrival
 /// radius: an approach crosses it in a few steps.
 const PAUSE_BALL_SHARE: f64 = 0.5;
@@ -1920,6 +1935,29 @@ mod tests {
         let z = approach_then_hold(40, 0, 0.12, 0.0);
         assert!(end_stats(&z, 2, 8, 3, true).unwrap().0 > 2.0);
         assert_eq!(dwell_bounds(&z, 2, 3, 3.0, None, None, None), (0, 39));
+    }
+
+    #[test]
+    fn a_noisy_hold_widens_the_end_arrival() {
+        // The radius widens to f hold deviations, never below r.
+        assert_eq!(
+            arrival_within(0.12, Some(0.1), Some(1.5)),
+            0.15000000000000002
+        );
+        assert_eq!(arrival_within(0.12, Some(0.05), Some(1.5)), 0.12);
+        assert_eq!(arrival_within(0.12, None, Some(1.5)), 0.12);
+        assert_eq!(arrival_within(0.12, Some(0.1), None), 0.12);
+        assert_eq!(arrival_within(0.12, Some(f64::INFINITY), Some(1.5)), 0.12);
+        // An approach halving its distance to 0 from 1, then a hold whose
+        // states alternate between ±0.14 around 0 (deviation 0.14): with
+        // r = 0.12 the first state near the hold's centre is a hold state
+        // (step 12, the approach's 2⁻³ = 0.125 is outside), with the radius
+        // widened to 1.5 × 0.14 = 0.21 it is the approach's 2⁻³ (step 3).
+        let mut z: Vec<f64> = (0..12).map(|u| 0.5f64.powi(u)).collect();
+        z.extend((0..16).map(|u| if u % 2 == 0 { 0.14 } else { -0.14 }));
+        let r = arrival_within(0.12, Some(0.14), Some(1.5));
+        assert!(end_arrival(&z, 1, 0.42, 0.12, 8) >= 4);
+        assert_eq!(end_arrival(&z, 1, 0.42, r, 8), 3);
     }
 
     #[test]
