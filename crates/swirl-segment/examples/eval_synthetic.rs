@@ -352,6 +352,7 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         "round3" => SegmentParams {
             arrival_noise: None,
+            time_split_normalized_1d: false,
             ..d
         },
         "-arrival" => SegmentParams {
@@ -372,6 +373,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         "-arrival-noise" => SegmentParams {
             arrival_noise: None,
+            ..d
+        },
+        "-tnorm1d" => SegmentParams {
+            time_split_normalized_1d: false,
             ..d
         },
         v if v.starts_with("an") => SegmentParams {

@@ -202,6 +202,10 @@ pub struct SegmentParams {
     /// demonstration's length (×100), not in steps: demonstrations of
     /// different speeds reach one sub-goal at different steps.
     pub time_split_normalized: bool,
+    /// `time_split_normalized` when the clustering keeps a single column
+    /// (one-dimensional positions revisit values, and the split by steps
+    /// then cuts a region's transitions into groups by speed).
+    pub time_split_normalized_1d: bool,
     /// One representative transition per demonstration per region (the one
     /// closest to the region's centre); otherwise all transitions shape the region.
     pub representative: bool,
@@ -324,6 +328,7 @@ impl Default for SegmentParams {
             time_split: TimeSplit::Revisit,
             prune: None,
             time_split_normalized: false,
+            time_split_normalized_1d: true,
             representative: true,
             own_transitions: true,
             entry_kept_columns: false,
@@ -371,6 +376,7 @@ impl SegmentParams {
             transition_leader_init: None,
             time_split: TimeSplit::Always,
             time_split_normalized: false,
+            time_split_normalized_1d: false,
             prune: Some(0.9),
             representative: false,
             own_transitions: false,

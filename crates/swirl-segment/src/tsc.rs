@@ -51,6 +51,13 @@ fn split_time(x: &Transition, lens: &[usize], normalized: bool) -> f64 {
     }
 }
 
+/// Whether the time split sees normalized times: always with
+/// `time_split_normalized`, and with `time_split_normalized_1d` when the
+/// clustering keeps a single column.
+fn normalized_split(prm: &SegmentParams, kept: usize) -> bool {
+    prm.time_split_normalized || (prm.time_split_normalized_1d && kept == 1)
+}
+
 fn col_name(demos: &[&dyn Demonstration], j: usize) -> String {
     demos[0]
         .columns()
@@ -888,7 +895,7 @@ impl TscSegmenter {
                     .map(|&m| {
                         let z: f64 =
                             rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng);
-                        split_time(&trans[m], &lens, prm.time_split_normalized) + 1e-3 * z
+                        split_time(&trans[m], &lens, normalized_split(prm, q)) + 1e-3 * z
                     })
                     .collect();
                 let gm = self.dpgmm(
@@ -1990,6 +1997,26 @@ mod tests {
         assert!(!within_spread(0.6, 0.1, 0.35, Some(1.5)));
         assert!(!within_spread(0.3, 0.4, 0.35, Some(1.5)));
         assert!(!within_spread(f64::NAN, 0.1, 0.35, Some(1.5)));
+    }
+
+    #[test]
+    fn normalized_split_in_one_dimension_only() {
+        let on = SegmentParams::default();
+        assert!(on.time_split_normalized_1d);
+        assert!(normalized_split(&on, 1));
+        assert!(!normalized_split(&on, 2));
+        assert!(!normalized_split(&on, 0));
+        let off = SegmentParams {
+            time_split_normalized_1d: false,
+            ..Default::default()
+        };
+        assert!(!normalized_split(&off, 1));
+        let all = SegmentParams {
+            time_split_normalized: true,
+            time_split_normalized_1d: false,
+            ..Default::default()
+        };
+        assert!(normalized_split(&all, 1) && normalized_split(&all, 3));
     }
 
     #[test]
