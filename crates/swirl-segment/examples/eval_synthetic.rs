@@ -353,6 +353,7 @@ fn variant(name: &str) -> Option<SegmentParams> {
         "round3" => SegmentParams {
             arrival_noise: None,
             time_split_normalized_1d: false,
+            end_representative_1d: false,
             ..d
         },
         "-arrival" => SegmentParams {
@@ -375,8 +376,21 @@ fn variant(name: &str) -> Option<SegmentParams> {
             arrival_noise: None,
             ..d
         },
+        "round4" => SegmentParams {
+            time_split_normalized_1d: false,
+            end_representative_1d: false,
+            ..d
+        },
         "-tnorm1d" => SegmentParams {
             time_split_normalized_1d: false,
+            ..d
+        },
+        "+endrep" => SegmentParams {
+            end_representative: true,
+            ..d
+        },
+        "-endrep1d" => SegmentParams {
+            end_representative_1d: false,
             ..d
         },
         v if v.starts_with("an") => SegmentParams {

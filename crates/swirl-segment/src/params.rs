@@ -209,6 +209,14 @@ pub struct SegmentParams {
     /// One representative transition per demonstration per region (the one
     /// closest to the region's centre); otherwise all transitions shape the region.
     pub representative: bool,
+    /// In a cluster that holds a demonstration's last step (the end
+    /// transition), that step is the demonstration's representative: every
+    /// demonstration ends at the task's goal, and a one-dimensional position
+    /// that passes the goal's value on the way puts earlier transitions in
+    /// the goal's cluster.
+    pub end_representative: bool,
+    /// `end_representative` when the clustering keeps a single column.
+    pub end_representative_1d: bool,
     /// Report a demonstration's own detected transition for a region, else its
     /// first entry into the region; otherwise always the first entry.
     pub own_transitions: bool,
@@ -330,6 +338,8 @@ impl Default for SegmentParams {
             time_split_normalized: false,
             time_split_normalized_1d: true,
             representative: true,
+            end_representative: false,
+            end_representative_1d: true,
             own_transitions: true,
             entry_kept_columns: false,
             ordered_representatives: false,
@@ -379,6 +389,8 @@ impl SegmentParams {
             time_split_normalized_1d: false,
             prune: Some(0.9),
             representative: false,
+            end_representative: false,
+            end_representative_1d: false,
             own_transitions: false,
             entry_kept_columns: false,
             ordered_representatives: false,

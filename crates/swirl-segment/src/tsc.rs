@@ -58,6 +58,13 @@ fn normalized_split(prm: &SegmentParams, kept: usize) -> bool {
     prm.time_split_normalized || (prm.time_split_normalized_1d && kept == 1)
 }
 
+/// Whether a demonstration's end transition is its representative in the
+/// cluster that holds it: always with `end_representative`, and with
+/// `end_representative_1d` when the clustering keeps a single column.
+fn end_representative(prm: &SegmentParams, kept: usize) -> bool {
+    prm.end_representative || (prm.end_representative_1d && kept == 1)
+}
+
 fn col_name(demos: &[&dyn Demonstration], j: usize) -> String {
     demos[0]
         .columns()
@@ -973,8 +980,17 @@ impl TscSegmenter {
                 }
             }
             let mut reps: Vec<Option<usize>> = vec![None; n_demos];
+            let is_end = |m: usize| trans[m].t + 1 == lens[trans[m].demo];
+            let end_rep = end_representative(prm, q);
             for &m in &c {
                 let d = trans[m].demo;
+                if end_rep && reps[d].is_some_and(is_end) {
+                    continue;
+                }
+                if end_rep && is_end(m) {
+                    reps[d] = Some(m);
+                    continue;
+                }
                 let dist = |k: usize| -> f64 {
                     tstate(&trans[k])
                         .iter()
@@ -2017,6 +2033,21 @@ mod tests {
             ..Default::default()
         };
         assert!(normalized_split(&all, 1) && normalized_split(&all, 3));
+    }
+
+    #[test]
+    fn end_representative_in_one_dimension_only() {
+        let on = SegmentParams::default();
+        assert!(on.end_representative_1d && !on.end_representative);
+        assert!(end_representative(&on, 1));
+        assert!(!end_representative(&on, 2));
+        let all = SegmentParams {
+            end_representative: true,
+            end_representative_1d: false,
+            ..Default::default()
+        };
+        assert!(end_representative(&all, 1) && end_representative(&all, 4));
+        assert!(!end_representative(&SegmentParams::plain(), 1));
     }
 
     #[test]
