@@ -354,6 +354,7 @@ fn variant(name: &str) -> Option<SegmentParams> {
             arrival_noise: None,
             time_split_normalized_1d: false,
             end_representative_1d: false,
+            arrival_slowdown_1d: None,
             ..d
         },
         "-arrival" => SegmentParams {
@@ -379,6 +380,7 @@ fn variant(name: &str) -> Option<SegmentParams> {
         "round4" => SegmentParams {
             time_split_normalized_1d: false,
             end_representative_1d: false,
+            arrival_slowdown_1d: None,
             ..d
         },
         "-tnorm1d" => SegmentParams {
@@ -391,6 +393,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         "-endrep1d" => SegmentParams {
             end_representative_1d: false,
+            ..d
+        },
+        "-slow1d" => SegmentParams {
+            arrival_slowdown_1d: None,
+            ..d
+        },
+        v if v.starts_with("slow1d") => SegmentParams {
+            arrival_slowdown_1d: Some(v[6..].parse().ok()?),
             ..d
         },
         v if v.starts_with("an") => SegmentParams {

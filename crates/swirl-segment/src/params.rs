@@ -217,6 +217,13 @@ pub struct SegmentParams {
     pub end_representative: bool,
     /// `end_representative` when the clustering keeps a single column.
     pub end_representative_1d: bool,
+    /// In one dimension (a single kept column), a region other than the
+    /// last is left out when, at its representatives' times, the median step
+    /// length is more than this share of the largest step over the
+    /// `ARRIVAL_PEAK_STEPS` steps before: the demonstrations do not slow
+    /// down there (a speed change inside a segment, not an arrival).
+    /// `None`: off.
+    pub arrival_slowdown_1d: Option<f64>,
     /// Report a demonstration's own detected transition for a region, else its
     /// first entry into the region; otherwise always the first entry.
     pub own_transitions: bool,
@@ -340,6 +347,7 @@ impl Default for SegmentParams {
             representative: true,
             end_representative: false,
             end_representative_1d: true,
+            arrival_slowdown_1d: Some(0.2),
             own_transitions: true,
             entry_kept_columns: false,
             ordered_representatives: false,
@@ -391,6 +399,7 @@ impl SegmentParams {
             representative: false,
             end_representative: false,
             end_representative_1d: false,
+            arrival_slowdown_1d: None,
             own_transitions: false,
             entry_kept_columns: false,
             ordered_representatives: false,
@@ -495,6 +504,9 @@ impl SegmentParams {
         }
         if let Some(f) = self.arrival_noise {
             pos("arrival_noise", f)?;
+        }
+        if let Some(f) = self.arrival_slowdown_1d {
+            pos("arrival_slowdown_1d", f)?;
         }
         if self.dwell_min_steps < 3 || self.dwell_start_steps < 3 {
             return Err(SegmentError::param(

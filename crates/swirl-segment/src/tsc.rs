@@ -1025,6 +1025,29 @@ impl TscSegmenter {
             });
         }
         drafts.sort_by(|a, b| a.order_key.total_cmp(&b.order_key));
+        // In one dimension, a region where the demonstrations do not slow
+        // down is not an arrival (a speed change inside a segment).
+        if let Some(f) = prm.arrival_slowdown_1d.filter(|_| q == 1) {
+            let last = drafts.len().saturating_sub(1);
+            let mut k = 0;
+            let mut dropped = 0;
+            drafts.retain(|dr| {
+                let keep = k == last || {
+                    let mut r: Vec<f64> = dr
+                        .reps
+                        .iter()
+                        .flatten()
+                        .filter_map(|&m| step_share(&cols.z[trans[m].demo], trans[m].t))
+                        .collect();
+                    r.sort_by(|a, b| a.total_cmp(b));
+                    r.is_empty() || r[(r.len() - 1) / 2] <= f
+                };
+                k += 1;
+                dropped += !keep as usize;
+                keep
+            });
+            diag.insert("not_slowing".into(), json!(dropped));
+        }
 
         // Representatives in task order: for every demonstration, one
         // transition per region with increasing times, the set closest to
@@ -1449,6 +1472,33 @@ impl TscSegmenter {
         }
         merges
     }
+}
+
+/// Steps before a region's time over which its largest step is taken
+/// (`arrival_slowdown_1d`).
+const ARRIVAL_PEAK_STEPS: usize = 30;
+
+/// Steps either side of a region's time over which its smallest step is
+/// taken (`arrival_slowdown_1d`): a reported time may be a few steps off the
+/// arrival, or the departure of a pause.
+const ARRIVAL_NEAR_STEPS: usize = 2;
+
+/// In one dimension, the smallest step within `ARRIVAL_NEAR_STEPS` of `t`
+/// as a share of the largest step over the `ARRIVAL_PEAK_STEPS` steps
+/// before (`None` at the first step or when the demonstration did not move).
+fn step_share(z: &[f64], t: usize) -> Option<f64> {
+    if t == 0 || t >= z.len() {
+        return None;
+    }
+    let step = |u: usize| (z[u] - z[u - 1]).abs();
+    let peak = (t.saturating_sub(ARRIVAL_PEAK_STEPS).max(1)..=t)
+        .map(step)
+        .fold(0.0, f64::max);
+    let near = (t.saturating_sub(ARRIVAL_NEAR_STEPS).max(1)
+        ..=(t + ARRIVAL_NEAR_STEPS).min(z.len() - 1))
+        .map(step)
+        .fold(f64::INFINITY, f64::min);
+    (peak > 0.0).then(|| near / peak)
 }
 
 /// The steps `[a, b]` left after removing exact repeats of the first and of
@@ -2048,6 +2098,22 @@ mod tests {
         };
         assert!(end_representative(&all, 1) && end_representative(&all, 4));
         assert!(!end_representative(&SegmentParams::plain(), 1));
+    }
+
+    #[test]
+    fn a_step_share_is_small_at_an_arrival_only() {
+        // An approach whose steps halve, then a new segment from step 6,
+        // its speed changed at step 10 (steps 0.6 → 0.4).
+        let z = [
+            0.0, 1.0, 1.5, 1.75, 1.875, 1.9375, 2.9375, 3.5375, 4.1375, 4.7375, 5.1375, 5.5375,
+            5.9375,
+        ];
+        assert!(step_share(&z, 5).unwrap() < 0.1);
+        assert!(step_share(&z, 10).unwrap() > 0.3);
+        assert_eq!(SegmentParams::default().arrival_slowdown_1d, Some(0.2));
+        assert_eq!(SegmentParams::plain().arrival_slowdown_1d, None);
+        assert_eq!(step_share(&z, 0), None);
+        assert_eq!(step_share(&[1.0, 1.0, 1.0], 2), None);
     }
 
     #[test]
