@@ -355,6 +355,7 @@ fn variant(name: &str) -> Option<SegmentParams> {
             time_split_normalized_1d: false,
             end_representative_1d: false,
             arrival_slowdown_1d: None,
+            merge_fixed_point: Some(0.5),
             ..d
         },
         "-arrival" => SegmentParams {
@@ -381,6 +382,7 @@ fn variant(name: &str) -> Option<SegmentParams> {
             time_split_normalized_1d: false,
             end_representative_1d: false,
             arrival_slowdown_1d: None,
+            merge_fixed_point: Some(0.5),
             ..d
         },
         "-tnorm1d" => SegmentParams {

@@ -333,7 +333,7 @@ impl Default for SegmentParams {
             merge_union: Some(0.5),
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
-            merge_fixed_point: Some(0.5),
+            merge_fixed_point: Some(0.7),
             min_segment: 0,
             end_transitions: true,
             transition_covariance: CovarianceType::Spherical,
