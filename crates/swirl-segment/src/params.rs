@@ -202,9 +202,28 @@ pub struct SegmentParams {
     /// demonstration's length (×100), not in steps: demonstrations of
     /// different speeds reach one sub-goal at different steps.
     pub time_split_normalized: bool,
+    /// `time_split_normalized` when the clustering keeps a single column
+    /// (one-dimensional positions revisit values, and the split by steps
+    /// then cuts a region's transitions into groups by speed).
+    pub time_split_normalized_1d: bool,
     /// One representative transition per demonstration per region (the one
     /// closest to the region's centre); otherwise all transitions shape the region.
     pub representative: bool,
+    /// In a cluster that holds a demonstration's last step (the end
+    /// transition), that step is the demonstration's representative: every
+    /// demonstration ends at the task's goal, and a one-dimensional position
+    /// that passes the goal's value on the way puts earlier transitions in
+    /// the goal's cluster.
+    pub end_representative: bool,
+    /// `end_representative` when the clustering keeps a single column.
+    pub end_representative_1d: bool,
+    /// In one dimension (a single kept column), a region other than the
+    /// last is left out when, at its representatives' times, the median step
+    /// length is more than this share of the largest step over the
+    /// `ARRIVAL_PEAK_STEPS` steps before: the demonstrations do not slow
+    /// down there (a speed change inside a segment, not an arrival).
+    /// `None`: off.
+    pub arrival_slowdown_1d: Option<f64>,
     /// Report a demonstration's own detected transition for a region, else its
     /// first entry into the region; otherwise always the first entry.
     pub own_transitions: bool,
@@ -266,6 +285,11 @@ pub struct SegmentParams {
     /// their centre; its time is then the arrival, the first step within
     /// `arrival_radius` of that centre. `None`: no such test.
     pub pause_min_steps: Option<usize>,
+    /// Widen the end arrival radius to this many deviations `s` of the
+    /// demonstration's end dwell (`max(arrival_radius, f · s)`): a noisy
+    /// hold is reached when the state comes within its spread. `None`: the
+    /// fixed `arrival_radius`.
+    pub arrival_noise: Option<f64>,
     /// Decide the dwell at the start for each demonstration on its own
     /// (leaving a still start has no arrival to misplace); otherwise as at the end.
     pub dwell_start_each: bool,
@@ -309,7 +333,7 @@ impl Default for SegmentParams {
             merge_union: Some(0.5),
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
-            merge_fixed_point: Some(0.5),
+            merge_fixed_point: Some(0.7),
             min_segment: 0,
             end_transitions: true,
             transition_covariance: CovarianceType::Spherical,
@@ -319,7 +343,11 @@ impl Default for SegmentParams {
             time_split: TimeSplit::Revisit,
             prune: None,
             time_split_normalized: false,
+            time_split_normalized_1d: true,
             representative: true,
+            end_representative: false,
+            end_representative_1d: true,
+            arrival_slowdown_1d: Some(0.2),
             own_transitions: true,
             entry_kept_columns: false,
             ordered_representatives: false,
@@ -336,6 +364,7 @@ impl Default for SegmentParams {
             dwell_spread_each: Some(1.5),
             arrival_radius: Some(0.12),
             pause_min_steps: Some(10),
+            arrival_noise: Some(1.5),
             dwell_start_each: true,
             dwell_start_steps: 8,
             pause_max_trend: 1.0,
@@ -365,8 +394,12 @@ impl SegmentParams {
             transition_leader_init: None,
             time_split: TimeSplit::Always,
             time_split_normalized: false,
+            time_split_normalized_1d: false,
             prune: Some(0.9),
             representative: false,
+            end_representative: false,
+            end_representative_1d: false,
+            arrival_slowdown_1d: None,
             own_transitions: false,
             entry_kept_columns: false,
             ordered_representatives: false,
@@ -468,6 +501,12 @@ impl SegmentParams {
         }
         if let Some(r) = self.arrival_radius {
             pos("arrival_radius", r)?;
+        }
+        if let Some(f) = self.arrival_noise {
+            pos("arrival_noise", f)?;
+        }
+        if let Some(f) = self.arrival_slowdown_1d {
+            pos("arrival_slowdown_1d", f)?;
         }
         if self.dwell_min_steps < 3 || self.dwell_start_steps < 3 {
             return Err(SegmentError::param(

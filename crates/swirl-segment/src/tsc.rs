@@ -51,6 +51,20 @@ fn split_time(x: &Transition, lens: &[usize], normalized: bool) -> f64 {
     }
 }
 
+/// Whether the time split sees normalized times: always with
+/// `time_split_normalized`, and with `time_split_normalized_1d` when the
+/// clustering keeps a single column.
+fn normalized_split(prm: &SegmentParams, kept: usize) -> bool {
+    prm.time_split_normalized || (prm.time_split_normalized_1d && kept == 1)
+}
+
+/// Whether a demonstration's end transition is its representative in the
+/// cluster that holds it: always with `end_representative`, and with
+/// `end_representative_1d` when the clustering keeps a single column.
+fn end_representative(prm: &SegmentParams, kept: usize) -> bool {
+    prm.end_representative || (prm.end_representative_1d && kept == 1)
+}
+
 fn col_name(demos: &[&dyn Demonstration], j: usize) -> String {
     demos[0]
         .columns()
@@ -675,7 +689,12 @@ impl TscSegmenter {
                         prm.dwell_radius,
                         starts[i],
                         ends[i],
-                        prm.arrival_radius.map(|r| (r, prm.dwell_min_steps)),
+                        prm.arrival_radius.map(|r| {
+                            (
+                                arrival_within(r, ends[i], prm.arrival_noise),
+                                prm.dwell_min_steps,
+                            )
+                        }),
                     )
                 } else {
                     (0, lens0[i] - 1)
@@ -883,7 +902,7 @@ impl TscSegmenter {
                     .map(|&m| {
                         let z: f64 =
                             rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng);
-                        split_time(&trans[m], &lens, prm.time_split_normalized) + 1e-3 * z
+                        split_time(&trans[m], &lens, normalized_split(prm, q)) + 1e-3 * z
                     })
                     .collect();
                 let gm = self.dpgmm(
@@ -961,8 +980,17 @@ impl TscSegmenter {
                 }
             }
             let mut reps: Vec<Option<usize>> = vec![None; n_demos];
+            let is_end = |m: usize| trans[m].t + 1 == lens[trans[m].demo];
+            let end_rep = end_representative(prm, q);
             for &m in &c {
                 let d = trans[m].demo;
+                if end_rep && reps[d].is_some_and(is_end) {
+                    continue;
+                }
+                if end_rep && is_end(m) {
+                    reps[d] = Some(m);
+                    continue;
+                }
                 let dist = |k: usize| -> f64 {
                     tstate(&trans[k])
                         .iter()
@@ -997,6 +1025,29 @@ impl TscSegmenter {
             });
         }
         drafts.sort_by(|a, b| a.order_key.total_cmp(&b.order_key));
+        // In one dimension, a region where the demonstrations do not slow
+        // down is not an arrival (a speed change inside a segment).
+        if let Some(f) = prm.arrival_slowdown_1d.filter(|_| q == 1) {
+            let last = drafts.len().saturating_sub(1);
+            let mut k = 0;
+            let mut dropped = 0;
+            drafts.retain(|dr| {
+                let keep = k == last || {
+                    let mut r: Vec<f64> = dr
+                        .reps
+                        .iter()
+                        .flatten()
+                        .filter_map(|&m| step_share(&cols.z[trans[m].demo], trans[m].t))
+                        .collect();
+                    r.sort_by(|a, b| a.total_cmp(b));
+                    r.is_empty() || r[(r.len() - 1) / 2] <= f
+                };
+                k += 1;
+                dropped += !keep as usize;
+                keep
+            });
+            diag.insert("not_slowing".into(), json!(dropped));
+        }
 
         // Representatives in task order: for every demonstration, one
         // transition per region with increasing times, the set closest to
@@ -1423,6 +1474,33 @@ impl TscSegmenter {
     }
 }
 
+/// Steps before a region's time over which its largest step is taken
+/// (`arrival_slowdown_1d`).
+const ARRIVAL_PEAK_STEPS: usize = 30;
+
+/// Steps either side of a region's time over which its smallest step is
+/// taken (`arrival_slowdown_1d`): a reported time may be a few steps off the
+/// arrival, or the departure of a pause.
+const ARRIVAL_NEAR_STEPS: usize = 2;
+
+/// In one dimension, the smallest step within `ARRIVAL_NEAR_STEPS` of `t`
+/// as a share of the largest step over the `ARRIVAL_PEAK_STEPS` steps
+/// before (`None` at the first step or when the demonstration did not move).
+fn step_share(z: &[f64], t: usize) -> Option<f64> {
+    if t == 0 || t >= z.len() {
+        return None;
+    }
+    let step = |u: usize| (z[u] - z[u - 1]).abs();
+    let peak = (t.saturating_sub(ARRIVAL_PEAK_STEPS).max(1)..=t)
+        .map(step)
+        .fold(0.0, f64::max);
+    let near = (t.saturating_sub(ARRIVAL_NEAR_STEPS).max(1)
+        ..=(t + ARRIVAL_NEAR_STEPS).min(z.len() - 1))
+        .map(step)
+        .fold(f64::INFINITY, f64::min);
+    (peak > 0.0).then(|| near / peak)
+}
+
 /// The steps `[a, b]` left after removing exact repeats of the first and of
 /// the last state, keeping at least `min_len` steps.
 fn exact_hold(d: &dyn Demonstration, min_len: usize) -> (usize, usize) {
@@ -1586,6 +1664,16 @@ fn within_spread(own: f64, median: f64, bound: f64, each: Option<f64>) -> bool {
     match each {
         Some(f) => median <= bound && own <= f * bound,
         None => own <= bound,
+    }
+}
+
+/// The arrival radius `r`, widened to `f` hold deviations when the
+/// demonstrations hold with a deviation `sd` and a factor `f` is given: a
+/// noisy hold is reached when the state comes within its own spread.
+fn arrival_within(r: f64, sd: Option<f64>, f: Option<f64>) -> f64 {
+    match (sd, f) {
+        (Some(sd), Some(f)) if sd.is_finite() => r.max(f * sd),
+        _ => r,
     }
 }
 
@@ -1923,6 +2011,29 @@ mod tests {
     }
 
     #[test]
+    fn a_noisy_hold_widens_the_end_arrival() {
+        // The radius widens to f hold deviations, never below r.
+        assert_eq!(
+            arrival_within(0.12, Some(0.1), Some(1.5)),
+            0.15000000000000002
+        );
+        assert_eq!(arrival_within(0.12, Some(0.05), Some(1.5)), 0.12);
+        assert_eq!(arrival_within(0.12, None, Some(1.5)), 0.12);
+        assert_eq!(arrival_within(0.12, Some(0.1), None), 0.12);
+        assert_eq!(arrival_within(0.12, Some(f64::INFINITY), Some(1.5)), 0.12);
+        // An approach halving its distance to 0 from 1, then a hold whose
+        // states alternate between ±0.14 around 0 (deviation 0.14): with
+        // r = 0.12 the first state near the hold's centre is a hold state
+        // (step 12, the approach's 2⁻³ = 0.125 is outside), with the radius
+        // widened to 1.5 × 0.14 = 0.21 it is the approach's 2⁻³ (step 3).
+        let mut z: Vec<f64> = (0..12).map(|u| 0.5f64.powi(u)).collect();
+        z.extend((0..16).map(|u| if u % 2 == 0 { 0.14 } else { -0.14 }));
+        let r = arrival_within(0.12, Some(0.14), Some(1.5));
+        assert!(end_arrival(&z, 1, 0.42, 0.12, 8) >= 4);
+        assert_eq!(end_arrival(&z, 1, 0.42, r, 8), 3);
+    }
+
+    #[test]
     fn the_end_arrival_is_the_first_step_near_the_hold() {
         // A 1-d approach halving its distance to 0 every step from 1, then
         // a hold at 0: the first state within 0.1 of the hold is 2⁻⁴ (step 4).
@@ -1952,6 +2063,57 @@ mod tests {
         assert!(!within_spread(0.6, 0.1, 0.35, Some(1.5)));
         assert!(!within_spread(0.3, 0.4, 0.35, Some(1.5)));
         assert!(!within_spread(f64::NAN, 0.1, 0.35, Some(1.5)));
+    }
+
+    #[test]
+    fn normalized_split_in_one_dimension_only() {
+        let on = SegmentParams::default();
+        assert!(on.time_split_normalized_1d);
+        assert!(normalized_split(&on, 1));
+        assert!(!normalized_split(&on, 2));
+        assert!(!normalized_split(&on, 0));
+        let off = SegmentParams {
+            time_split_normalized_1d: false,
+            ..Default::default()
+        };
+        assert!(!normalized_split(&off, 1));
+        let all = SegmentParams {
+            time_split_normalized: true,
+            time_split_normalized_1d: false,
+            ..Default::default()
+        };
+        assert!(normalized_split(&all, 1) && normalized_split(&all, 3));
+    }
+
+    #[test]
+    fn end_representative_in_one_dimension_only() {
+        let on = SegmentParams::default();
+        assert!(on.end_representative_1d && !on.end_representative);
+        assert!(end_representative(&on, 1));
+        assert!(!end_representative(&on, 2));
+        let all = SegmentParams {
+            end_representative: true,
+            end_representative_1d: false,
+            ..Default::default()
+        };
+        assert!(end_representative(&all, 1) && end_representative(&all, 4));
+        assert!(!end_representative(&SegmentParams::plain(), 1));
+    }
+
+    #[test]
+    fn a_step_share_is_small_at_an_arrival_only() {
+        // An approach whose steps halve, then a new segment from step 6,
+        // its speed changed at step 10 (steps 0.6 → 0.4).
+        let z = [
+            0.0, 1.0, 1.5, 1.75, 1.875, 1.9375, 2.9375, 3.5375, 4.1375, 4.7375, 5.1375, 5.5375,
+            5.9375,
+        ];
+        assert!(step_share(&z, 5).unwrap() < 0.1);
+        assert!(step_share(&z, 10).unwrap() > 0.3);
+        assert_eq!(SegmentParams::default().arrival_slowdown_1d, Some(0.2));
+        assert_eq!(SegmentParams::plain().arrival_slowdown_1d, None);
+        assert_eq!(step_share(&z, 0), None);
+        assert_eq!(step_share(&[1.0, 1.0, 1.0], 2), None);
     }
 
     #[test]
