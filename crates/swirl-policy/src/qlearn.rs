@@ -810,7 +810,11 @@ mod tests {
         assert_eq!(c.rate(0), p.learning_rate(1000));
         assert_eq!(c.rate(1), p.learning_rate(0));
         assert_eq!(c.rate(2), p.learning_rate(0));
-        assert_eq!(c.rate(7), p.learning_rate(0), "stages beyond k clamp to the last");
+        assert_eq!(
+            c.rate(7),
+            p.learning_rate(0),
+            "stages beyond k clamp to the last"
+        );
         c.reach(2);
         c.end_episode(&p, 1001);
         assert_eq!(c.rate(0), p.learning_rate(1001));
