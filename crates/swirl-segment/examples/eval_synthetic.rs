@@ -401,6 +401,22 @@ fn variant(name: &str) -> Option<SegmentParams> {
             arrival_slowdown_1d: None,
             ..d
         },
+        v if v.starts_with("slownd") => SegmentParams {
+            arrival_slowdown_nd: Some(v[6..].parse().ok()?),
+            ..d
+        },
+        v if v.starts_with("slownear") => SegmentParams {
+            arrival_slowdown_near: v[8..].parse().ok()?,
+            ..d
+        },
+        v if v.starts_with("psmooth") => SegmentParams {
+            pause_smooth: v[7..].parse().ok()?,
+            ..d
+        },
+        v if v.starts_with("pnoise") => SegmentParams {
+            pause_noise: Some(v[6..].parse().ok()?),
+            ..d
+        },
         v if v.starts_with("slow1d") => SegmentParams {
             arrival_slowdown_1d: Some(v[6..].parse().ok()?),
             ..d

@@ -224,6 +224,14 @@ pub struct SegmentParams {
     /// down there (a speed change inside a segment, not an arrival).
     /// `None`: off.
     pub arrival_slowdown_1d: Option<f64>,
+    /// `arrival_slowdown_1d` when the clustering keeps two or more columns,
+    /// with the step's Euclidean length on the kept columns. `None`: off.
+    pub arrival_slowdown_nd: Option<f64>,
+    /// Steps either side of a region's time over which the slowdown tests
+    /// (`arrival_slowdown_1d`, `arrival_slowdown_nd`) take the smallest
+    /// step: a reported time may be a few steps off the arrival, or the
+    /// departure of a pause.
+    pub arrival_slowdown_near: usize,
     /// Report a demonstration's own detected transition for a region, else its
     /// first entry into the region; otherwise always the first entry.
     pub own_transitions: bool,
@@ -285,6 +293,16 @@ pub struct SegmentParams {
     /// their centre; its time is then the arrival, the first step within
     /// `arrival_radius` of that centre. `None`: no such test.
     pub pause_min_steps: Option<usize>,
+    /// Widen the pause test's radii (`arrival_radius` and its half) to this
+    /// many median step lengths of the `pause_min_steps` steps up to the
+    /// time, when larger, and then require a winding run (its net
+    /// displacement at most half its path): at high noise a pause's states
+    /// scatter beyond the fixed ball. `None`: the fixed radii.
+    pub pause_noise: Option<f64>,
+    /// The pause test's ball sees each state as the mean of this many
+    /// states up to it (the noise of a held state shrinks, the drift of a
+    /// slow approach does not); 0 or 1: the states themselves.
+    pub pause_smooth: usize,
     /// Widen the end arrival radius to this many deviations `s` of the
     /// demonstration's end dwell (`max(arrival_radius, f · s)`): a noisy
     /// hold is reached when the state comes within its spread. `None`: the
@@ -348,6 +366,8 @@ impl Default for SegmentParams {
             end_representative: false,
             end_representative_1d: true,
             arrival_slowdown_1d: Some(0.2),
+            arrival_slowdown_nd: None,
+            arrival_slowdown_near: 2,
             own_transitions: true,
             entry_kept_columns: false,
             ordered_representatives: false,
@@ -364,6 +384,8 @@ impl Default for SegmentParams {
             dwell_spread_each: Some(1.5),
             arrival_radius: Some(0.12),
             pause_min_steps: Some(10),
+            pause_noise: None,
+            pause_smooth: 0,
             arrival_noise: Some(1.5),
             dwell_start_each: true,
             dwell_start_steps: 8,
@@ -400,6 +422,8 @@ impl SegmentParams {
             end_representative: false,
             end_representative_1d: false,
             arrival_slowdown_1d: None,
+            arrival_slowdown_nd: None,
+            pause_noise: None,
             own_transitions: false,
             entry_kept_columns: false,
             ordered_representatives: false,
@@ -507,6 +531,12 @@ impl SegmentParams {
         }
         if let Some(f) = self.arrival_slowdown_1d {
             pos("arrival_slowdown_1d", f)?;
+        }
+        if let Some(f) = self.arrival_slowdown_nd {
+            pos("arrival_slowdown_nd", f)?;
+        }
+        if let Some(f) = self.pause_noise {
+            pos("pause_noise", f)?;
         }
         if self.dwell_min_steps < 3 || self.dwell_start_steps < 3 {
             return Err(SegmentError::param(

@@ -1027,7 +1027,13 @@ impl TscSegmenter {
         drafts.sort_by(|a, b| a.order_key.total_cmp(&b.order_key));
         // In one dimension, a region where the demonstrations do not slow
         // down is not an arrival (a speed change inside a segment).
-        if let Some(f) = prm.arrival_slowdown_1d.filter(|_| q == 1) {
+        let slowdown = if q == 1 {
+            prm.arrival_slowdown_1d
+        } else {
+            prm.arrival_slowdown_nd.filter(|_| q > 1)
+        };
+        if let Some(f) = slowdown {
+            let near = prm.arrival_slowdown_near;
             let last = drafts.len().saturating_sub(1);
             let mut k = 0;
             let mut dropped = 0;
@@ -1037,7 +1043,7 @@ impl TscSegmenter {
                         .reps
                         .iter()
                         .flatten()
-                        .filter_map(|&m| step_share(&cols.z[trans[m].demo], trans[m].t))
+                        .filter_map(|&m| step_share(&cols.z[trans[m].demo], q, trans[m].t, near))
                         .collect();
                     r.sort_by(|a, b| a.total_cmp(b));
                     r.is_empty() || r[(r.len() - 1) / 2] <= f
@@ -1204,7 +1210,16 @@ impl TscSegmenter {
                 // first step near where the demonstration held.
                 let t = match (prm.pause_min_steps, prm.arrival_radius) {
                     (Some(m), Some(r)) if q > 0 && t + 1 < len && out.len() + 1 < drafts.len() => {
-                        pause_arrival(&cols.z[i], q, t, after, r, m)
+                        pause_arrival(
+                            &cols.z[i],
+                            q,
+                            t,
+                            after,
+                            r,
+                            m,
+                            prm.pause_noise,
+                            prm.pause_smooth,
+                        )
                     }
                     _ => t,
                 };
@@ -1478,24 +1493,25 @@ impl TscSegmenter {
 /// (`arrival_slowdown_1d`).
 const ARRIVAL_PEAK_STEPS: usize = 30;
 
-/// Steps either side of a region's time over which its smallest step is
-/// taken (`arrival_slowdown_1d`): a reported time may be a few steps off the
-/// arrival, or the departure of a pause.
-const ARRIVAL_NEAR_STEPS: usize = 2;
-
-/// In one dimension, the smallest step within `ARRIVAL_NEAR_STEPS` of `t`
-/// as a share of the largest step over the `ARRIVAL_PEAK_STEPS` steps
-/// before (`None` at the first step or when the demonstration did not move).
-fn step_share(z: &[f64], t: usize) -> Option<f64> {
-    if t == 0 || t >= z.len() {
+/// The smallest step within `near` steps of `t` of a row-major `T × q`
+/// series (Euclidean length) as a share of the largest step over the
+/// `ARRIVAL_PEAK_STEPS` steps before (`None` at the first step or when the
+/// demonstration did not move).
+fn step_share(z: &[f64], q: usize, t: usize, near: usize) -> Option<f64> {
+    let len = z.len().checked_div(q).unwrap_or(0);
+    if t == 0 || t >= len {
         return None;
     }
-    let step = |u: usize| (z[u] - z[u - 1]).abs();
+    let step = |u: usize| {
+        (0..q)
+            .map(|j| (z[u * q + j] - z[(u - 1) * q + j]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
     let peak = (t.saturating_sub(ARRIVAL_PEAK_STEPS).max(1)..=t)
         .map(step)
         .fold(0.0, f64::max);
-    let near = (t.saturating_sub(ARRIVAL_NEAR_STEPS).max(1)
-        ..=(t + ARRIVAL_NEAR_STEPS).min(z.len() - 1))
+    let near = (t.saturating_sub(near).max(1)..=(t + near).min(len - 1))
         .map(step)
         .fold(f64::INFINITY, f64::min);
     (peak > 0.0).then(|| near / peak)
@@ -1681,26 +1697,68 @@ fn arrival_within(r: f64, sd: Option<f64>, f: Option<f64>) -> f64 {
 /// radius: an approach crosses it in a few steps.
 const PAUSE_BALL_SHARE: f64 = 0.5;
 
+/// The largest net displacement of a pause's run, as a share of its path,
+/// when its ball is widened (`pause_noise`).
+const PAUSE_WINDING: f64 = 0.3;
+
 /// The arrival at a pause that ends at step `t` of a row-major `T × q`
 /// series: when at least `min_run` states up to `t` stay within `r / 2` of
 /// the state at `t` (one state outside tolerated), the first step from `lo`
 /// on within `r` of their centre (at most `t`); otherwise `t`. An approach passes
 /// through a ball of radius `r / 2` in a few steps; a demonstration that
-/// holds at a sub-goal stays in it.
-fn pause_arrival(z: &[f64], q: usize, t: usize, lo: usize, r: f64, min_run: usize) -> usize {
+/// holds at a sub-goal stays in it. With `noise = Some(f)` both radii widen
+/// to `f` median steps of the run before `t` when larger, and a winding run
+/// is then required (`pause_noise`); with `smooth` > 1 the ball test sees
+/// the mean of the `smooth` states up to each state (`pause_smooth`).
+#[allow(clippy::too_many_arguments)]
+fn pause_arrival(
+    z: &[f64],
+    q: usize,
+    t: usize,
+    lo: usize,
+    r: f64,
+    min_run: usize,
+    noise: Option<f64>,
+    smooth: usize,
+) -> usize {
     if q == 0 || z.len() < (t + 1) * q || lo > t {
         return t;
     }
+    // At high noise the radii widen to `f` median steps of the run.
+    let step = |u: usize| row_dist2(z, q, u, &z[(u - 1) * q..u * q]).sqrt();
+    let first = t.saturating_sub(min_run.max(2) - 1).max(lo).max(1);
+    let widened = noise.and_then(|f| {
+        let mut s: Vec<f64> = (first..=t).map(step).collect();
+        s.sort_by(|a, b| a.total_cmp(b));
+        let m = *s.get((s.len().max(1) - 1) / 2)?;
+        (f * m > PAUSE_BALL_SHARE * r).then(|| f * m / PAUSE_BALL_SHARE)
+    });
+    let r = widened.unwrap_or(r);
     // The states before `t` within `r / 2` of its state (one outside
     // tolerated), the centre fixed at `z_t`.
     let zt = &z[t * q..(t + 1) * q];
     let frac = PAUSE_BALL_SHARE;
     let near = |u: usize, c: &[f64], rr: f64| row_dist2(z, q, u, c) <= rr * rr;
+    // With `smooth` > 1 the ball test sees each state as the mean of the
+    // `smooth` states up to it (from `lo` on): the noise shrinks, a drift
+    // does not.
+    let zs: Vec<f64> = if smooth > 1 {
+        (0..=t)
+            .flat_map(|u| {
+                let a = (u + 1).saturating_sub(smooth).max(lo.min(u));
+                mean_rows(z, q, a..u + 1)
+            })
+            .collect()
+    } else {
+        z[..(t + 1) * q].to_vec()
+    };
+    let zst = &zs[t * q..(t + 1) * q];
+    let near_s = |u: usize, rr: f64| row_dist2(&zs, q, u, zst) <= rr * rr;
     let mut w = t;
     while w > lo {
-        if near(w - 1, zt, frac * r) {
+        if near_s(w - 1, frac * r) {
             w -= 1;
-        } else if w > lo + 1 && near(w - 2, zt, frac * r) {
+        } else if w > lo + 1 && near_s(w - 2, frac * r) {
             w -= 2;
         } else {
             break;
@@ -1708,6 +1766,14 @@ fn pause_arrival(z: &[f64], q: usize, t: usize, lo: usize, r: f64, min_run: usiz
     }
     if t + 1 - w < min_run {
         return t;
+    }
+    // A widened ball also requires a winding run: a slow approach moves
+    // one way, a pause's states scatter.
+    if widened.is_some() {
+        let path: f64 = (w + 1..=t).map(step).sum();
+        if row_dist2(z, q, w, zt).sqrt() > PAUSE_WINDING * path {
+            return t;
+        }
     }
     let c = mean_rows(z, q, w..t + 1);
     let within = |u: usize| near(u, &c, r);
@@ -2108,12 +2174,12 @@ mod tests {
             0.0, 1.0, 1.5, 1.75, 1.875, 1.9375, 2.9375, 3.5375, 4.1375, 4.7375, 5.1375, 5.5375,
             5.9375,
         ];
-        assert!(step_share(&z, 5).unwrap() < 0.1);
-        assert!(step_share(&z, 10).unwrap() > 0.3);
+        assert!(step_share(&z, 1, 5, 2).unwrap() < 0.1);
+        assert!(step_share(&z, 1, 10, 2).unwrap() > 0.3);
         assert_eq!(SegmentParams::default().arrival_slowdown_1d, Some(0.2));
         assert_eq!(SegmentParams::plain().arrival_slowdown_1d, None);
-        assert_eq!(step_share(&z, 0), None);
-        assert_eq!(step_share(&[1.0, 1.0, 1.0], 2), None);
+        assert_eq!(step_share(&z, 1, 0, 2), None);
+        assert_eq!(step_share(&[1.0, 1.0, 1.0], 1, 2, 2), None);
     }
 
     #[test]
@@ -2138,17 +2204,60 @@ mod tests {
         z.extend((0..12).map(|u| 1e-3 * (u % 2) as f64));
         z.extend((1..6).map(|u| 0.2 * u as f64));
         // The first state within 0.12 of the pause is 2⁻⁴ (step 4).
-        assert_eq!(pause_arrival(&z, 1, 23, 0, 0.12, 10), 4);
+        assert_eq!(pause_arrival(&z, 1, 23, 0, 0.12, 10, None, 0), 4);
         // Too short a run for the test: the time stays.
-        assert_eq!(pause_arrival(&z, 1, 23, 0, 0.12, 30), 23);
+        assert_eq!(pause_arrival(&z, 1, 23, 0, 0.12, 30, None, 0), 23);
         // Never before `lo`.
-        assert_eq!(pause_arrival(&z, 1, 23, 8, 0.12, 10), 8);
+        assert_eq!(pause_arrival(&z, 1, 23, 8, 0.12, 10, None, 0), 8);
         // A steady approach (steps of 0.05) passes the 0.06 ball in two steps.
         let line: Vec<f64> = (0..30).map(|u| 0.05 * u as f64).collect();
-        assert_eq!(pause_arrival(&line, 1, 29, 0, 0.12, 10), 29);
+        assert_eq!(pause_arrival(&line, 1, 29, 0, 0.12, 10, None, 0), 29);
         // Bad input leaves the time alone.
-        assert_eq!(pause_arrival(&line, 1, 40, 0, 0.12, 10), 40);
-        assert_eq!(pause_arrival(&line, 0, 5, 0, 0.12, 10), 5);
+        assert_eq!(pause_arrival(&line, 1, 40, 0, 0.12, 10, None, 0), 40);
+        assert_eq!(pause_arrival(&line, 0, 5, 0, 0.12, 10, None, 0), 5);
+    }
+
+    #[test]
+    fn a_noisy_pause_is_found_with_a_widened_or_a_smoothed_ball() {
+        // 1-d: approach 1 → 0 halving every step (steps 0..=5), a pause at
+        // 0 whose states go −0.05, +0.05, −0.05 over and over (steps
+        // 6..=19, +0.05 at 19), then a departure.
+        let mut z: Vec<f64> = (0..6).map(|u| 0.5f64.powi(u)).collect();
+        z.extend((0..14).map(|u| if u % 3 == 1 { 0.05 } else { -0.05 }));
+        z.extend((1..6).map(|u| 0.2 * u as f64));
+        // The fixed ball (0.06 around the state at 19) holds one state in
+        // three, and two in a row are outside.
+        assert_eq!(pause_arrival(&z, 1, 19, 0, 0.12, 10, None, 0), 19);
+        // Widened to 2 median steps (0.1): the radii become 0.4 and 0.2.
+        let t = pause_arrival(&z, 1, 19, 0, 0.12, 10, Some(2.0), 0);
+        assert!(t <= 6, "{t}");
+        // Smoothed over 2 states the pause's states are 0: the fixed ball.
+        let t = pause_arrival(&z, 1, 19, 0, 0.12, 10, None, 2);
+        assert!(t <= 6, "{t}");
+        // A steady approach stays a steady approach either way.
+        let line: Vec<f64> = (0..30).map(|u| 0.05 * u as f64).collect();
+        assert_eq!(pause_arrival(&line, 1, 29, 0, 0.12, 10, Some(2.0), 0), 29);
+        assert_eq!(pause_arrival(&line, 1, 29, 0, 0.12, 10, None, 4), 29);
+        assert_eq!(SegmentParams::default().pause_noise, None);
+        assert_eq!(SegmentParams::default().pause_smooth, 0);
+        assert_eq!(SegmentParams::plain().pause_noise, None);
+    }
+
+    #[test]
+    fn a_step_share_in_several_dimensions_and_with_a_wider_neighbourhood() {
+        // 2-d: steps of length 0.5 (0.3, 0.4), then one of length 0.05.
+        let mut z = vec![0.0, 0.0];
+        for u in 1..=6 {
+            z.extend([0.3 * u as f64, 0.4 * u as f64]);
+        }
+        z.extend([1.8 + 0.03, 2.4 + 0.04]);
+        assert!((step_share(&z, 2, 3, 0).unwrap() - 1.0).abs() < 1e-12);
+        assert!((step_share(&z, 2, 7, 0).unwrap() - 0.1).abs() < 1e-12);
+        // The smallest step within 4 steps of step 3 reaches step 7.
+        assert!((step_share(&z, 2, 3, 4).unwrap() - 0.1).abs() < 1e-12);
+        assert_eq!(SegmentParams::default().arrival_slowdown_nd, None);
+        assert_eq!(SegmentParams::default().arrival_slowdown_near, 2);
+        assert_eq!(SegmentParams::plain().arrival_slowdown_nd, None);
     }
 
     #[test]
