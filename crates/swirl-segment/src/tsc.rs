@@ -1502,12 +1502,7 @@ fn step_share(z: &[f64], q: usize, t: usize, near: usize) -> Option<f64> {
     if t == 0 || t >= len {
         return None;
     }
-    let step = |u: usize| {
-        (0..q)
-            .map(|j| (z[u * q + j] - z[(u - 1) * q + j]).powi(2))
-            .sum::<f64>()
-            .sqrt()
-    };
+    let step = |u: usize| row_dist2(z, q, u, &z[(u - 1) * q..u * q]).sqrt();
     let peak = (t.saturating_sub(ARRIVAL_PEAK_STEPS).max(1)..=t)
         .map(step)
         .fold(0.0, f64::max);
@@ -1742,15 +1737,16 @@ fn pause_arrival(
     // With `smooth` > 1 the ball test sees each state as the mean of the
     // `smooth` states up to it (from `lo` on): the noise shrinks, a drift
     // does not.
-    let zs: Vec<f64> = if smooth > 1 {
+    let zs: std::borrow::Cow<'_, [f64]> = if smooth > 1 {
         (0..=t)
             .flat_map(|u| {
                 let a = (u + 1).saturating_sub(smooth).max(lo.min(u));
                 mean_rows(z, q, a..u + 1)
             })
-            .collect()
+            .collect::<Vec<f64>>()
+            .into()
     } else {
-        z[..(t + 1) * q].to_vec()
+        z.into()
     };
     let zst = &zs[t * q..(t + 1) * q];
     let near_s = |u: usize, rr: f64| row_dist2(&zs, q, u, zst) <= rr * rr;
@@ -2079,10 +2075,8 @@ mod tests {
     #[test]
     fn a_noisy_hold_widens_the_end_arrival() {
         // The radius widens to f hold deviations, never below r.
-        assert_eq!(
-            arrival_within(0.12, Some(0.1), Some(1.5)),
-            0.15000000000000002
-        );
+        // Tolerance 1e-12: 1.5 × 0.1 is not exact in binary.
+        assert!((arrival_within(0.12, Some(0.1), Some(1.5)) - 0.15).abs() < 1e-12);
         assert_eq!(arrival_within(0.12, Some(0.05), Some(1.5)), 0.12);
         assert_eq!(arrival_within(0.12, None, Some(1.5)), 0.12);
         assert_eq!(arrival_within(0.12, Some(0.1), None), 0.12);
