@@ -462,6 +462,22 @@ fn variant(name: &str) -> Option<SegmentParams> {
             dwell_max_trend_each: v[2..].parse().ok()?,
             ..d
         },
+        v if v.starts_with("turns") => SegmentParams {
+            merge_opposite_turns: Some(v[5..].parse().ok()?),
+            ..d
+        },
+        v if v.starts_with("uf") => SegmentParams {
+            merge_union_f: Some(v[2..].parse().ok()?),
+            ..d
+        },
+        "-tsd1d" => SegmentParams {
+            transition_prior_sd_1d: None,
+            ..d
+        },
+        v if v.starts_with("tsd1d") => SegmentParams {
+            transition_prior_sd_1d: Some(v[5..].parse().ok()?),
+            ..d
+        },
         v if v.starts_with("dt") => SegmentParams {
             dwell_max_trend: v[2..].parse().ok()?,
             ..d

@@ -164,6 +164,20 @@ pub struct SegmentParams {
     /// the union's residual sum of squares exceeds the two separate fits'
     /// by at most this fraction (`None`: no such test).
     pub merge_union: Option<f64>,
+    /// Also bound the union test's F statistic: the increase of the residual
+    /// sum of squares per parameter of one law, over the separate fits'
+    /// residual variance, `((S_u − S)/p) / (S/(N − 2p))` with `N` residuals
+    /// and `p = q(q + 1)` parameters. The ratio test alone ignores how many
+    /// steps the laws are fitted on; with many steps a small ratio is
+    /// already a different law. `None`: no such bound.
+    pub merge_union_f: Option<f64>,
+    /// Keep two clusters apart (for the disagreement and union tests; the
+    /// fixed-point test is unaffected) when their laws turn in opposite
+    /// senses, an S-curve: the turning parts `S = (J − Jᵀ)/2` of the laws'
+    /// Jacobians `J` have a cosine below −0.5 and each `‖S‖` is at least
+    /// this share of its `‖J‖` (Frobenius norms, standardized columns).
+    /// `None`: off.
+    pub merge_opposite_turns: Option<f64>,
     /// The noise scale of the merge test (`docs/SEGMENTATION.md`).
     pub merge_variance: MergeVariance,
     /// Steps on each side of a boundary on which the two laws are compared.
@@ -191,6 +205,11 @@ pub struct SegmentParams {
     /// Initialize the transition-state DP-GMM by leader clustering at this
     /// multiple of `transition_prior_sd` (`None`: k-means++ with `T` centres).
     pub transition_leader_init: Option<f64>,
+    /// `transition_prior_sd` when the clustering keeps a single column:
+    /// the sub-goals of a one-dimensional path lie on one line, closer
+    /// together in standardized units than those of a path in the plane.
+    /// `None`: `transition_prior_sd`.
+    pub transition_prior_sd_1d: Option<f64>,
     /// Time split of state clusters.
     pub time_split: TimeSplit,
     /// Pruning fraction ρ: keep a cluster holding transitions of at least
@@ -349,6 +368,8 @@ impl Default for SegmentParams {
             merge_threshold: 4.0,
             merge_leverage: true,
             merge_union: Some(0.5),
+            merge_union_f: None,
+            merge_opposite_turns: None,
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
             merge_fixed_point: Some(0.7),
@@ -358,6 +379,7 @@ impl Default for SegmentParams {
             transition_prior_sd: 0.5,
             transition_mean_precision: 1e-3,
             transition_leader_init: Some(1.0),
+            transition_prior_sd_1d: Some(0.3),
             time_split: TimeSplit::Revisit,
             prune: None,
             time_split_normalized: false,
@@ -414,6 +436,7 @@ impl SegmentParams {
             end_transitions: false,
             transition_covariance: CovarianceType::Full,
             transition_leader_init: None,
+            transition_prior_sd_1d: None,
             time_split: TimeSplit::Always,
             time_split_normalized: false,
             time_split_normalized_1d: false,
@@ -497,6 +520,20 @@ impl SegmentParams {
             return Err(SegmentError::param("merge_context", "must be at least 1"));
         }
         pos("transition_prior_sd", self.transition_prior_sd)?;
+        if let Some(f) = self.merge_union_f {
+            pos("merge_union_f", f)?;
+        }
+        if let Some(share) = self.merge_opposite_turns
+            && !(share.is_finite() && (0.0..=1.0).contains(&share))
+        {
+            return Err(SegmentError::param(
+                "merge_opposite_turns",
+                "must be a share in [0, 1]",
+            ));
+        }
+        if let Some(sd) = self.transition_prior_sd_1d {
+            pos("transition_prior_sd_1d", sd)?;
+        }
         pos("transition_mean_precision", self.transition_mean_precision)?;
         if let Some(r) = self.prune
             && !(r > 0.0 && r <= 1.0)

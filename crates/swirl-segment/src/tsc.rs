@@ -58,6 +58,15 @@ fn normalized_split(prm: &SegmentParams, kept: usize) -> bool {
     prm.time_split_normalized || (prm.time_split_normalized_1d && kept == 1)
 }
 
+/// The transition clustering's prior sub-goal deviation for `kept` columns
+/// (`transition_prior_sd_1d` when a single column is kept).
+fn transition_sd(prm: &SegmentParams, kept: usize) -> f64 {
+    match prm.transition_prior_sd_1d {
+        Some(sd) if kept == 1 => sd,
+        _ => prm.transition_prior_sd,
+    }
+}
+
 /// Whether a demonstration's end transition is its representative in the
 /// cluster that holds it: always with `end_representative`, and with
 /// `end_representative_1d` when the clustering keeps a single column.
@@ -149,6 +158,53 @@ const FIXED_POINT_RANGE: f64 = 3.0;
 /// the law must lead to the point (a circular arc's law turns around its
 /// centre instead).
 const FIXED_POINT_MIN_COSINE: f64 = 0.5;
+
+/// Two laws turn in opposite senses when the cosine of their turning parts
+/// is below this (`merge_opposite_turns`).
+const OPPOSITE_TURN_COSINE: f64 = -0.5;
+
+/// The turning part of the affine law `Δz = J z + b` fitted by
+/// [`affine_fit`] (`r = q`): the entries `S[j][i]`, `i < j`, of the
+/// antisymmetric part `S = (J − Jᵀ)/2` of its Jacobian, and the share
+/// `‖S‖ / ‖J‖` (Frobenius). `None` when `J` is zero or not finite.
+fn turning(beta: &[f64], q: usize) -> Option<(Vec<f64>, f64)> {
+    if beta.len() < (q + 1) * q {
+        return None;
+    }
+    // J[j][i] = β[i][j].
+    let jac = |j: usize, i: usize| beta[i * q + j];
+    let mut skew = Vec::with_capacity(q * q.saturating_sub(1) / 2);
+    let mut norm_j = 0.0;
+    for j in 0..q {
+        for i in 0..q {
+            norm_j += jac(j, i).powi(2);
+            if i < j {
+                skew.push(0.5 * (jac(j, i) - jac(i, j)));
+            }
+        }
+    }
+    // ‖S‖² counts each off-diagonal pair twice.
+    let norm_s = (2.0 * skew.iter().map(|v| v * v).sum::<f64>()).sqrt();
+    let norm_j = norm_j.sqrt();
+    if !(norm_j > 0.0 && norm_j.is_finite()) {
+        return None;
+    }
+    Some((skew, norm_s / norm_j))
+}
+
+/// Whether two laws turn in opposite senses, each turning for at least
+/// `share` of its Jacobian (`merge_opposite_turns`).
+fn opposite_turns(a: &[f64], b: &[f64], q: usize, share: f64) -> bool {
+    match (turning(a, q), turning(b, q)) {
+        (Some((sa, ra)), Some((sb, rb))) if ra >= share && rb >= share => {
+            let dot: f64 = sa.iter().zip(&sb).map(|(u, v)| u * v).sum();
+            let na = sa.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let nb = sb.iter().map(|v| v * v).sum::<f64>().sqrt();
+            na > 0.0 && nb > 0.0 && dot / (na * nb) < OPPOSITE_TURN_COSINE
+        }
+        _ => false,
+    }
+}
 
 /// The fixed point `z*` of the affine law `Δz = A z + b` fitted by
 /// [`affine_fit`] (`q × q` with `r = q`): the solution of `A z* = −b` by
@@ -863,7 +919,7 @@ impl TscSegmenter {
                     Some(prm.dof.value(qs).max(qs as f64 + 1.0)),
                     2,
                     if prm.standardize {
-                        Some(prm.transition_prior_sd.powi(2))
+                        Some(transition_sd(prm, q).powi(2))
                     } else {
                         None
                     },
@@ -1074,7 +1130,7 @@ impl TscSegmenter {
                     c
                 })
                 .collect();
-            let miss = 9.0 * qs.max(1) as f64 * prm.transition_prior_sd.powi(2);
+            let miss = 9.0 * qs.max(1) as f64 * transition_sd(prm, q).powi(2);
             for i in 0..n_demos {
                 // Candidates per region: this demonstration's members, by time.
                 let cands: Vec<Vec<(usize, usize, f64)>> = drafts
@@ -1442,6 +1498,12 @@ impl TscSegmenter {
                 if dis >= prm.merge_threshold {
                     continue;
                 }
+                if prm
+                    .merge_opposite_turns
+                    .is_some_and(|share| opposite_turns(&laws[&a].0, &laws[&b].0, q, share))
+                {
+                    continue;
+                }
                 if let Some(tau) = prm.merge_union {
                     // One law must explain both clusters' steps.
                     let (x, y) = collect(&[a, b]);
@@ -1449,6 +1511,14 @@ impl TscSegmenter {
                     let sep = laws[&a].1 + laws[&b].1;
                     if sse_u > (1.0 + tau) * sep {
                         continue;
+                    }
+                    if let Some(fmax) = prm.merge_union_f {
+                        let p = (q * (q + 1)) as f64;
+                        let df = (y.len() as f64 - 2.0 * p).max(1.0);
+                        let f = ((sse_u - sep).max(0.0) / p) / (sep / df).max(1e-300);
+                        if f > fmax {
+                            continue;
+                        }
                     }
                 }
                 if best.is_none_or(|(_, v)| dis < v) {
@@ -2252,6 +2322,76 @@ mod tests {
         assert_eq!(SegmentParams::default().arrival_slowdown_nd, None);
         assert_eq!(SegmentParams::default().arrival_slowdown_near, 2);
         assert_eq!(SegmentParams::plain().arrival_slowdown_nd, None);
+    }
+
+    #[test]
+    fn the_turning_part_of_a_law_is_its_antisymmetric_jacobian() {
+        // β rows: inputs z0, z1, constant; columns: Δz0, Δz1 (J[j][i] = β[i][j]).
+        // A pure rotation by ω: Δz0 = −ω z1, Δz1 = ω z0.
+        let w = 0.1;
+        let ccw = [0.0, w, -w, 0.0, 0.0, 0.0];
+        let (s, share) = turning(&ccw, 2).unwrap();
+        assert_eq!(s.len(), 1);
+        assert!((s[0] - w).abs() < 1e-12, "S[1][0] = {}", s[0]);
+        assert!((share - 1.0).abs() < 1e-12);
+        // A straight approach, Δz = −g (z − c): symmetric, no turning part.
+        let g = 0.3;
+        let approach = [-g, 0.0, 0.0, -g, 0.5, -0.2];
+        let (s, share) = turning(&approach, 2).unwrap();
+        assert_eq!(s, vec![0.0]);
+        assert_eq!(share, 0.0);
+        // Half rotation, half contraction: ‖S‖ = √2 ω, ‖J‖ = 2 ω.
+        let mixed = [-w, w, -w, -w, 0.0, 0.0];
+        let (_, share) = turning(&mixed, 2).unwrap();
+        assert!((share - 0.5f64.sqrt()).abs() < 1e-12);
+        assert!(turning(&[0.0; 6], 2).is_none());
+        assert!(turning(&[1.0], 2).is_none());
+        // One dimension: no turning part at all.
+        assert_eq!(turning(&[-0.2, 0.1], 1), Some((vec![], 0.0)));
+        // Opposite senses: an S-curve; the same sense: not.
+        let cw = [0.0, -w, w, 0.0, 1.0, 1.0];
+        assert!(opposite_turns(&ccw, &cw, 2, 0.5));
+        assert!(!opposite_turns(&ccw, &ccw, 2, 0.5));
+        assert!(!opposite_turns(&ccw, &approach, 2, 0.0));
+        // A turn below the share does not count.
+        assert!(!opposite_turns(&mixed, &cw, 2, 0.8));
+        assert!(opposite_turns(&mixed, &cw, 2, 0.7));
+    }
+
+    #[test]
+    fn the_one_dimensional_prior_applies_to_one_kept_column_only() {
+        let prm = SegmentParams::default();
+        assert_eq!(prm.transition_prior_sd_1d, Some(0.3));
+        assert_eq!(transition_sd(&prm, 1), 0.3);
+        assert_eq!(transition_sd(&prm, 2), prm.transition_prior_sd);
+        assert_eq!(transition_sd(&prm, 0), prm.transition_prior_sd);
+        let off = SegmentParams {
+            transition_prior_sd_1d: None,
+            ..prm
+        };
+        assert_eq!(transition_sd(&off, 1), off.transition_prior_sd);
+        assert_eq!(SegmentParams::plain().transition_prior_sd_1d, None);
+        for bad in [0.0, -0.1, f64::NAN] {
+            let p = SegmentParams {
+                transition_prior_sd_1d: Some(bad),
+                ..SegmentParams::default()
+            };
+            assert!(TscSegmenter::new(p).is_err(), "{bad}");
+        }
+        for bad in [-0.1, 1.5, f64::NAN] {
+            let p = SegmentParams {
+                merge_opposite_turns: Some(bad),
+                ..SegmentParams::default()
+            };
+            assert!(TscSegmenter::new(p).is_err(), "{bad}");
+        }
+        for bad in [0.0, -1.0] {
+            let p = SegmentParams {
+                merge_union_f: Some(bad),
+                ..SegmentParams::default()
+            };
+            assert!(TscSegmenter::new(p).is_err(), "{bad}");
+        }
     }
 
     #[test]
