@@ -470,6 +470,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_union_f: Some(v[2..].parse().ok()?),
             ..d
         },
+        "-slowrep1d" => SegmentParams {
+            slow_representative_1d: false,
+            ..d
+        },
         "-tsd1d" => SegmentParams {
             transition_prior_sd_1d: None,
             ..d

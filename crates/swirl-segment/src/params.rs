@@ -236,6 +236,13 @@ pub struct SegmentParams {
     pub end_representative: bool,
     /// `end_representative` when the clustering keeps a single column.
     pub end_representative_1d: bool,
+    /// When the clustering keeps a single column, each demonstration's
+    /// representative in a cluster is its member where it moves slowest
+    /// against its own recent speed (the slowdown test's step share; ties
+    /// to the member nearer the centre), not the member nearest the centre:
+    /// a one-dimensional position passes a sub-goal's value on the way to
+    /// others.
+    pub slow_representative_1d: bool,
     /// In one dimension (a single kept column), a region other than the
     /// last is left out when, at its representatives' times, the median step
     /// length is more than this share of the largest step over the
@@ -387,6 +394,7 @@ impl Default for SegmentParams {
             representative: true,
             end_representative: false,
             end_representative_1d: true,
+            slow_representative_1d: true,
             arrival_slowdown_1d: Some(0.2),
             arrival_slowdown_nd: None,
             arrival_slowdown_near: 2,
@@ -444,6 +452,7 @@ impl SegmentParams {
             representative: false,
             end_representative: false,
             end_representative_1d: false,
+            slow_representative_1d: false,
             arrival_slowdown_1d: None,
             arrival_slowdown_nd: None,
             pause_noise: None,

@@ -1054,10 +1054,29 @@ impl TscSegmenter {
                         .map(|(a, b)| (a - b).powi(2))
                         .sum()
                 };
+                let slow = prm.slow_representative_1d && q == 1;
+                let share = |k: usize| -> f64 {
+                    step_share(
+                        &cols.z[trans[k].demo],
+                        q,
+                        trans[k].t,
+                        prm.arrival_slowdown_near,
+                    )
+                    .unwrap_or(f64::INFINITY)
+                };
                 match reps[d] {
                     None => reps[d] = Some(m),
                     Some(o) => {
-                        if dist(m) < dist(o) {
+                        let better = if slow {
+                            match share(m).total_cmp(&share(o)) {
+                                std::cmp::Ordering::Less => true,
+                                std::cmp::Ordering::Greater => false,
+                                std::cmp::Ordering::Equal => dist(m) < dist(o),
+                            }
+                        } else {
+                            dist(m) < dist(o)
+                        };
+                        if better {
                             reps[d] = Some(m)
                         }
                     }

@@ -1,0 +1,42 @@
+//! The seventh round's one-dimensional changes on the development case they
+//! were made for (`d012` of `development_suite`: three demonstrations of a
+//! one-dimensional position through five sub-goals, with pauses, a noise and
+//! a constant column). Each change is switched off in turn to show what it
+//! does; the case is from the development half, never the held-out one.
+use swirl_core::{Demonstration, as_dyn};
+use swirl_segment::synthetic::{DEVELOPMENT_SUITE_SEED, development_suite, generate};
+use swirl_segment::{SegmentParams, TscSegmenter, score};
+
+fn run(params: SegmentParams) -> (usize, f64) {
+    let suite = development_suite(120, DEVELOPMENT_SUITE_SEED);
+    let case = &suite[12];
+    assert!(!case.held_out);
+    assert_eq!(case.spec.position_dims, 1);
+    let g = generate(&case.spec).unwrap();
+    let demos = as_dyn(&g.demos);
+    let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
+    s.check_against(&demos).unwrap();
+    let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
+    (s.len(), score::score(&s.transitions, &g.switches, &lens).f1)
+}
+
+#[test]
+fn one_dimensional_sub_goals_on_one_line_are_told_apart() {
+    let (k, f1) = run(SegmentParams::default());
+    assert_eq!(k, 5);
+    assert!(f1 > 0.9, "F1 {f1}");
+    // With the planar prior one state cluster takes in three sub-goals.
+    let (k, _) = run(SegmentParams {
+        transition_prior_sd_1d: None,
+        ..SegmentParams::default()
+    });
+    assert!(k < 5, "{k} regions");
+    // Without the slowest-member representative a pass through a sub-goal's
+    // value stands for two of the arrivals.
+    let (k, f1_centre) = run(SegmentParams {
+        slow_representative_1d: false,
+        ..SegmentParams::default()
+    });
+    assert_eq!(k, 5);
+    assert!(f1_centre < f1, "F1 {f1_centre} against {f1}");
+}
