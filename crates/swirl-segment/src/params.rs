@@ -171,6 +171,14 @@ pub struct SegmentParams {
     /// steps the laws are fitted on; with many steps a small ratio is
     /// already a different law. `None`: no such bound.
     pub merge_union_f: Option<f64>,
+    /// The union test's allowance beyond the noise floor: with `λ`, one law
+    /// explains both clusters when its residual sum of squares exceeds the
+    /// separate fits' `S` by at most `merge_union · max(S − λ N σ̂², 0.05 S)`,
+    /// `N` the residuals and `σ̂²` the per-step noise variance estimated from
+    /// second differences (`median((Δ²z)²) / (2 · 0.455)`). At high noise `S`
+    /// is mostly noise, and a plain ratio lets two different laws pass.
+    /// `None`: the plain ratio.
+    pub merge_union_noise: Option<f64>,
     /// Keep two clusters apart (for the disagreement and union tests; the
     /// fixed-point test is unaffected) when their laws turn in opposite
     /// senses, an S-curve: the turning parts `S = (J − Jᵀ)/2` of the laws'
@@ -376,6 +384,7 @@ impl Default for SegmentParams {
             merge_leverage: true,
             merge_union: Some(0.5),
             merge_union_f: None,
+            merge_union_noise: None,
             merge_opposite_turns: None,
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
@@ -529,6 +538,14 @@ impl SegmentParams {
             return Err(SegmentError::param("merge_context", "must be at least 1"));
         }
         pos("transition_prior_sd", self.transition_prior_sd)?;
+        if let Some(l) = self.merge_union_noise
+            && !(l.is_finite() && (0.0..=1.0).contains(&l))
+        {
+            return Err(SegmentError::param(
+                "merge_union_noise",
+                "must be a share in [0, 1]",
+            ));
+        }
         if let Some(f) = self.merge_union_f {
             pos("merge_union_f", f)?;
         }

@@ -159,6 +159,37 @@ const FIXED_POINT_RANGE: f64 = 3.0;
 /// centre instead).
 const FIXED_POINT_MIN_COSINE: f64 = 0.5;
 
+/// The union test's allowance keeps at least this share of the separate
+/// fits' residual sum of squares (`merge_union_noise`).
+const UNION_NOISE_FLOOR: f64 = 0.05;
+
+/// The median of a χ²₁ variable.
+const CHI2_1_MEDIAN: f64 = 0.454_936_423_119_572_8;
+
+/// A robust estimate of the per-step noise variance of the standardized
+/// kept columns `z` (one row of `q` per step, per demonstration): for a step
+/// noise `ε`, the second difference `Δ²z_t ≈ ε_t − ε_{t−1}` where the law
+/// changes slowly, of variance `2σ²`, so `σ̂² = median((Δ²z)²) / (2 ·
+/// 0.455)` over every demonstration and column. `0` without three steps.
+fn step_noise_variance(z: &[Vec<f64>], q: usize) -> f64 {
+    let mut d2: Vec<f64> = Vec::new();
+    for zd in z {
+        let n = zd.len().checked_div(q).unwrap_or(0);
+        for t in 1..n.saturating_sub(1) {
+            for j in 0..q {
+                let v = zd[(t + 1) * q + j] - 2.0 * zd[t * q + j] + zd[(t - 1) * q + j];
+                d2.push(v * v);
+            }
+        }
+    }
+    if d2.is_empty() {
+        return 0.0;
+    }
+    let mid = d2.len() / 2;
+    let (_, m, _) = d2.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    *m / (2.0 * CHI2_1_MEDIAN)
+}
+
 /// Two laws turn in opposite senses when the cosine of their turning parts
 /// is below this (`merge_opposite_turns`).
 const OPPOSITE_TURN_COSINE: f64 = -0.5;
@@ -1361,6 +1392,7 @@ impl TscSegmenter {
         // and refitted only when a merge changes the cluster.
         let mut laws = std::collections::BTreeMap::new();
         let mut initial_sigma2: Option<f64> = None;
+        let noise2 = prm.merge_union_noise.map(|_| step_noise_variance(z, q));
         loop {
             let mut ids: Vec<usize> = labels.iter().flatten().cloned().collect();
             ids.sort_unstable();
@@ -1528,7 +1560,13 @@ impl TscSegmenter {
                     let (x, y) = collect(&[a, b]);
                     let (_, sse_u, _) = affine_fit(&x, &y, q, q, 1e-6);
                     let sep = laws[&a].1 + laws[&b].1;
-                    if sse_u > (1.0 + tau) * sep {
+                    let base = match (prm.merge_union_noise, noise2) {
+                        (Some(l), Some(s2)) => {
+                            (sep - l * y.len() as f64 * s2).max(UNION_NOISE_FLOOR * sep)
+                        }
+                        _ => sep,
+                    };
+                    if sse_u > sep + tau * base {
                         continue;
                     }
                     if let Some(fmax) = prm.merge_union_f {
