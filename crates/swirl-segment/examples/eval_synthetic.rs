@@ -466,6 +466,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_opposite_turns: Some(v[5..].parse().ok()?),
             ..d
         },
+        v if v.starts_with("refine") => SegmentParams {
+            refine_boundaries: Some(v[6..].parse().ok()?),
+            ..d
+        },
         v if v.starts_with("un") => SegmentParams {
             merge_union_noise: Some(v[2..].parse().ok()?),
             ..d

@@ -199,6 +199,12 @@ pub struct SegmentParams {
     pub merge_fixed_point: Option<f64>,
     /// Runs shorter than this are absorbed into the preceding run (0: off).
     pub min_segment: usize,
+    /// Change-point refinement after merging: each boundary between two
+    /// window clusters in a demonstration moves by at most this many steps
+    /// (never past a neighbouring boundary) to where the summed squared
+    /// residuals of the steps before under the first cluster's law and after
+    /// under the second's are smallest. `None`: off.
+    pub refine_boundaries: Option<usize>,
     /// Count the last step of every demonstration as a transition.
     pub end_transitions: bool,
     /// Covariance shape of the transition-state clusters.
@@ -390,6 +396,7 @@ impl Default for SegmentParams {
             merge_context: 3,
             merge_fixed_point: Some(0.7),
             min_segment: 0,
+            refine_boundaries: None,
             end_transitions: true,
             transition_covariance: CovarianceType::Spherical,
             transition_prior_sd: 0.5,

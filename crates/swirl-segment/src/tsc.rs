@@ -888,6 +888,10 @@ impl TscSegmenter {
                 labels.iter_mut().for_each(|l| smooth(l));
             }
         }
+        if let (Some(m), true) = (prm.refine_boundaries, q > 0) {
+            let moved = self.refine_boundaries(&mut labels, &cols.z, q, m);
+            diag.insert("boundaries_moved".into(), json!(moved));
+        }
         if prm.min_segment > 1 {
             labels
                 .iter_mut()
@@ -1379,6 +1383,109 @@ impl TscSegmenter {
 
     /// Merge adjacent clusters whose affine laws `z_e − z_{e−1} = A z_{e−1} + b`
     /// agree on the states where their runs meet. Returns the number of merges.
+    /// Change-point refinement (`refine_boundaries`): refit each window
+    /// cluster's law, then move each boundary of each demonstration, left to
+    /// right, by at most `m` windows within its two runs to where the summed
+    /// squared residuals (first law before, second after) are smallest;
+    /// ties keep the boundary. Returns the number of boundaries moved.
+    fn refine_boundaries(
+        &self,
+        labels: &mut [Vec<usize>],
+        z: &[Vec<f64>],
+        q: usize,
+        m: usize,
+    ) -> usize {
+        let (left, right) = self.offsets();
+        // The step pair (e − 1, e) of window k, e = k + left + right.
+        let step = |d: usize, k: usize| -> Option<(&[f64], Vec<f64>)> {
+            let e = k + left + right;
+            (e >= 1 && (e + 1) * q <= z[d].len()).then(|| {
+                let x = &z[d][(e - 1) * q..e * q];
+                let y = (0..q).map(|j| z[d][e * q + j] - x[j]).collect();
+                (x, y)
+            })
+        };
+        let mut ids: Vec<usize> = labels.iter().flatten().cloned().collect();
+        ids.sort_unstable();
+        ids.dedup();
+        if ids.len() < 2 {
+            return 0;
+        }
+        let mut laws = std::collections::BTreeMap::new();
+        for &c in &ids {
+            let (mut x, mut y) = (Vec::new(), Vec::new());
+            for (d, l) in labels.iter().enumerate() {
+                for (k, &lab) in l.iter().enumerate() {
+                    if lab == c
+                        && let Some((xs, ys)) = step(d, k)
+                    {
+                        x.extend_from_slice(xs);
+                        y.extend(ys);
+                    }
+                }
+            }
+            laws.insert(c, affine_fit(&x, &y, q, q, 1e-6).0);
+        }
+        let mut pred = vec![0.0; q];
+        let mut moved = 0;
+        for (d, l) in labels.iter_mut().enumerate() {
+            let mut resid = |c: usize, k: usize| -> f64 {
+                match step(d, k) {
+                    Some((x, y)) => {
+                        affine_predict(&laws[&c], x, q, q, &mut pred);
+                        y.iter().zip(&pred).map(|(a, b)| (a - b).powi(2)).sum()
+                    }
+                    None => 0.0,
+                }
+            };
+            let mut k = 0;
+            while k + 1 < l.len() {
+                if l[k] == l[k + 1] {
+                    k += 1;
+                    continue;
+                }
+                // Runs [s, k] of label a and [k + 1, e] of label b.
+                let (a, b) = (l[k], l[k + 1]);
+                let mut s = k;
+                while s > 0 && l[s - 1] == a {
+                    s -= 1;
+                }
+                let mut e = k + 1;
+                while e + 1 < l.len() && l[e + 1] == b {
+                    e += 1;
+                }
+                let lo = s.max(k.saturating_sub(m));
+                let hi = (e - 1).min(k + m);
+                // cost(c) for a boundary after window c, over windows lo..=hi+1.
+                let ra: Vec<f64> = (lo..=hi + 1).map(|j| resid(a, j)).collect();
+                let rb: Vec<f64> = (lo..=hi + 1).map(|j| resid(b, j)).collect();
+                let cost = |c: usize| -> f64 {
+                    (lo..=hi + 1)
+                        .map(|j| if j <= c { ra[j - lo] } else { rb[j - lo] })
+                        .sum()
+                };
+                let mut best = (k, cost(k));
+                for c in lo..=hi {
+                    let v = cost(c);
+                    if v < best.1 {
+                        best = (c, v);
+                    }
+                }
+                if best.0 != k {
+                    moved += 1;
+                    for v in l.iter_mut().take(best.0 + 1).skip(s) {
+                        *v = a;
+                    }
+                    for v in l.iter_mut().take(e + 1).skip(best.0 + 1) {
+                        *v = b;
+                    }
+                }
+                k = best.0 + 1;
+            }
+        }
+        moved
+    }
+
     fn merge(&self, labels: &mut [Vec<usize>], z: &[Vec<f64>], q: usize) -> usize {
         let prm = &self.params;
         let (left, right) = self.offsets();
@@ -2379,6 +2486,92 @@ mod tests {
         assert_eq!(SegmentParams::default().arrival_slowdown_nd, None);
         assert_eq!(SegmentParams::default().arrival_slowdown_near, 2);
         assert_eq!(SegmentParams::plain().arrival_slowdown_nd, None);
+    }
+
+    #[test]
+    fn the_step_noise_variance_is_recovered_from_second_differences() {
+        // A random walk with a constant drift: Δ²z = ε_t − ε_{t−1}, so the
+        // estimate is σ² up to sampling error (20,000 differences per column:
+        // the median's relative error is about 2%; tolerance 8%).
+        let sigma: f64 = 0.05;
+        let mut rng = swirl_core::seed::rng(7);
+        let q = 2;
+        let z: Vec<Vec<f64>> = (0..2)
+            .map(|_| {
+                let mut x = [0.0, 0.0];
+                let mut out = Vec::new();
+                for _ in 0..10_000 {
+                    for (j, v) in x.iter_mut().enumerate() {
+                        let e: f64 =
+                            rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng);
+                        *v += 0.01 * (j as f64 + 1.0) + sigma * e;
+                    }
+                    out.extend_from_slice(&x);
+                }
+                out
+            })
+            .collect();
+        let s2 = step_noise_variance(&z, q);
+        assert!(
+            (s2 / sigma.powi(2) - 1.0).abs() < 0.08,
+            "{s2} against {}",
+            sigma.powi(2)
+        );
+        // A noiseless straight line has none; too few steps give 0.
+        let line: Vec<f64> = (0..20).flat_map(|t| [t as f64, -2.0 * t as f64]).collect();
+        assert_eq!(step_noise_variance(&[line], 2), 0.0);
+        assert_eq!(step_noise_variance(&[vec![1.0, 2.0, 3.0, 4.0]], 2), 0.0);
+    }
+
+    #[test]
+    fn a_boundary_moves_to_where_the_two_laws_fit_best() {
+        // One column: a decay towards 0 (Δz = −0.5 z), then from step 12 a
+        // constant climb (Δz = +0.3). Windows of 2 states ending at t.
+        let mut z = vec![8.0];
+        for t in 1..24 {
+            let prev: f64 = z[t - 1];
+            z.push(if t <= 12 {
+                prev - 0.5 * prev
+            } else {
+                prev + 0.3
+            });
+        }
+        let seg = TscSegmenter::new(SegmentParams {
+            window: 2,
+            ..SegmentParams::default()
+        })
+        .unwrap();
+        // 23 windows (k = 0..22, window k is the step pair (k, k + 1)).
+        // The true boundary is after window 11 (the last decay step 11 → 12).
+        // Put it three windows early, then three late, but keep six of each
+        // run on its own side so each law is fitted on its own steps.
+        for (given, want) in [(8usize, 11usize), (14, 11), (11, 11)] {
+            let mut labels = vec![
+                (0..23)
+                    .map(|k| if k <= given { 0 } else { 1 })
+                    .collect::<Vec<_>>(),
+            ];
+            // The fitted laws see the mislabelled steps too; with m = 4 the
+            // boundary reaches the true one.
+            let moved = seg.refine_boundaries(&mut labels, std::slice::from_ref(&z), 1, 4);
+            let b = labels[0].iter().position(|&c| c == 1).unwrap() - 1;
+            assert_eq!(b, want, "from {given}: {:?}", labels[0]);
+            assert_eq!(moved, usize::from(given != want));
+        }
+        // m = 1 moves it by one window at most.
+        let mut labels = vec![
+            (0..23)
+                .map(|k| if k <= 8 { 0 } else { 1 })
+                .collect::<Vec<_>>(),
+        ];
+        seg.refine_boundaries(&mut labels, std::slice::from_ref(&z), 1, 1);
+        assert_eq!(labels[0].iter().position(|&c| c == 1).unwrap() - 1, 9);
+        // One cluster only: nothing to move.
+        let mut one = vec![vec![3; 23]];
+        assert_eq!(
+            seg.refine_boundaries(&mut one, std::slice::from_ref(&z), 1, 4),
+            0
+        );
     }
 
     #[test]
