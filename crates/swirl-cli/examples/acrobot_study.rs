@@ -21,8 +21,9 @@
 //!    SWIRL-MF and SWIRL-MB as shipped, with hand-placed regions at the
 //!    authors' earlier sub-goal tip heights (0.7, 0.75, 0.8, then 1), and
 //!    with the torque noise at 0 and at 0.3 N·m, with the shaping
-//!    temperature at 100 and 10,000, and with the discount at 0.99 for every
-//!    method;
+//!    temperature at 100 and 10,000, with a stage-blind value function
+//!    (one weight block for every stage; `-- shared` prints this row
+//!    alone), and with the discount at 0.99 for every method;
 //! 4. plain Q-learning's mean success curve over 200,000 steps;
 //! 5. with `-- pump`: four hand-written energy-pumping controllers (torque
 //!    = ±sign of one joint velocity), their success rate and episode length
@@ -38,7 +39,7 @@ use swirl_core::{
 };
 use swirl_envs::DomainConfig;
 use swirl_policy::qlearn::potential;
-use swirl_policy::{QLearner, QParams, Representation, RewardMode};
+use swirl_policy::{QLearner, QParams, Representation, RewardMode, StageEncoding};
 use swirl_reward::{MaxEntLearner, MaxEntParams, QuadraticLearner, QuadraticParams};
 use swirl_segment::{SegmentParams, TscSegmenter};
 
@@ -124,7 +125,7 @@ fn run(
     rewards: Option<Arc<dyn RewardSeq>>,
     method: &str,
     budget: TrainBudget,
-    temperature: (f64, f64),
+    params: QParams,
 ) -> Vec<(f64, f64, f64, Vec<f64>)> {
     (0..SEEDS)
         .into_par_iter()
@@ -137,7 +138,7 @@ fn run(
                 budget,
                 seed: unit_seed(BASE_SEED, method, i, 0),
             };
-            let t = QLearner::new(q_params(temperature))
+            let t = QLearner::new(params.clone())
                 .learn(env.as_mut(), &task)
                 .expect("Q-learning runs");
             let succ = t.curve.points.iter().map(|p| p.success_rate).collect();
@@ -327,10 +328,53 @@ fn pump(c: &DomainConfig) {
     let b = TrainBudget::paper(STEPS);
     println!(
         "| pump demonstrations | {} | {} | {} | {} |",
-        cell(&run(c, &demos, None, "q-learning", b, (1.0, 0.9))),
-        cell(&run(c, &demos, Some(maxent), "maxent-irl", b, (1.0, 0.9))),
-        cell(&run(c, &demos, Some(mf), "swirl-mf", b, (1.0, 0.9))),
-        cell(&run(c, &demos, Some(mb), "swirl-mb", b, (1.0, 0.9))),
+        cell(&run(c, &demos, None, "q-learning", b, q_params((1.0, 0.9)))),
+        cell(&run(
+            c,
+            &demos,
+            Some(maxent),
+            "maxent-irl",
+            b,
+            q_params((1.0, 0.9))
+        )),
+        cell(&run(
+            c,
+            &demos,
+            Some(mf),
+            "swirl-mf",
+            b,
+            q_params((1.0, 0.9))
+        )),
+        cell(&run(
+            c,
+            &demos,
+            Some(mb),
+            "swirl-mb",
+            b,
+            q_params((1.0, 0.9))
+        )),
+    );
+}
+
+/// SWIRL's rewards with a stage-blind value function (one weight block for
+/// every stage, `StageEncoding::Shared`): what the per-stage blocks cost.
+fn shared_row(c: &DomainConfig, demos: &[Trajectory], r: &Rewards, b: TrainBudget) {
+    let mut p = q_params((1.0, 0.9));
+    if let Representation::Rbf(rbf) = &mut p.representation {
+        rbf.encoding = StageEncoding::Shared;
+    }
+    println!(
+        "| stage-blind value function (one weight block for every stage) | - | {} | {} | {} |",
+        cell(&run(
+            c,
+            demos,
+            Some(r.maxent.clone()),
+            "maxent-irl",
+            b,
+            p.clone()
+        )),
+        cell(&run(c, demos, Some(r.mf.clone()), "swirl-mf", b, p.clone())),
+        cell(&run(c, demos, Some(r.mb.clone()), "swirl-mb", b, p)),
     );
 }
 
@@ -340,6 +384,7 @@ fn main() {
         pump(&c);
         return;
     }
+    let only_shared = std::env::args().nth(1).as_deref() == Some("shared");
     let model = c.build_model().expect("model").expect("acrobot model");
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/demos/acrobot");
     let demos = swirl_core::io::read_demos(&[std::path::PathBuf::from(dir)]).expect("demos");
@@ -399,6 +444,10 @@ fn main() {
     scale("SWIRL-MF (tip heights)", hmf.as_ref(), &demos);
     println!("\n| row | Q-learning | MaxEnt-IRL | SWIRL-MF | SWIRL-MB |\n|---|---|---|---|---|");
     let b = TrainBudget::paper(STEPS);
+    if only_shared {
+        shared_row(&c, &demos, &shipped, b);
+        return;
+    }
     for (label, noise) in [
         ("shipped (noise 0.1)", 0.1),
         ("torque noise 0", 0.0),
@@ -408,14 +457,21 @@ fn main() {
         cn.set("noise", &format!("{noise}")).expect("noise");
         println!(
             "| {label} | {} | {} | {} | {} |",
-            cell(&run(&cn, &demos, None, "q-learning", b, (1.0, 0.9))),
+            cell(&run(
+                &cn,
+                &demos,
+                None,
+                "q-learning",
+                b,
+                q_params((1.0, 0.9))
+            )),
             cell(&run(
                 &cn,
                 &demos,
                 Some(shipped.maxent.clone()),
                 "maxent-irl",
                 b,
-                (1.0, 0.9)
+                q_params((1.0, 0.9))
             )),
             cell(&run(
                 &cn,
@@ -423,7 +479,7 @@ fn main() {
                 Some(shipped.mf.clone()),
                 "swirl-mf",
                 b,
-                (1.0, 0.9)
+                q_params((1.0, 0.9))
             )),
             cell(&run(
                 &cn,
@@ -431,7 +487,7 @@ fn main() {
                 Some(shipped.mb.clone()),
                 "swirl-mb",
                 b,
-                (1.0, 0.9)
+                q_params((1.0, 0.9))
             )),
         );
     }
@@ -443,7 +499,7 @@ fn main() {
             Some(hmf.clone()),
             "swirl-mf",
             b,
-            (1.0, 0.9)
+            q_params((1.0, 0.9))
         )),
         cell(&run(
             &c,
@@ -451,7 +507,7 @@ fn main() {
             Some(hmb.clone()),
             "swirl-mb",
             b,
-            (1.0, 0.9)
+            q_params((1.0, 0.9))
         )),
     );
     for t in [100.0, 10_000.0] {
@@ -463,7 +519,7 @@ fn main() {
                 Some(shipped.maxent.clone()),
                 "maxent-irl",
                 b,
-                (t, 0.9)
+                q_params((t, 0.9))
             )),
             cell(&run(
                 &c,
@@ -471,7 +527,7 @@ fn main() {
                 Some(shipped.mf.clone()),
                 "swirl-mf",
                 b,
-                (t, 0.9)
+                q_params((t, 0.9))
             )),
             cell(&run(
                 &c,
@@ -479,31 +535,46 @@ fn main() {
                 Some(shipped.mb.clone()),
                 "swirl-mb",
                 b,
-                (t, 0.9)
+                q_params((t, 0.9))
             )),
         );
     }
+    shared_row(&c, &demos, &shipped, b);
     let g = (1.0, 0.99);
     println!(
         "| discount 0.99 for every method (default 0.9) | {} | {} | {} | {} |",
-        cell(&run(&c, &demos, None, "q-learning", b, g)),
+        cell(&run(&c, &demos, None, "q-learning", b, q_params(g))),
         cell(&run(
             &c,
             &demos,
             Some(shipped.maxent.clone()),
             "maxent-irl",
             b,
-            g
+            q_params(g)
         )),
-        cell(&run(&c, &demos, Some(shipped.mf.clone()), "swirl-mf", b, g)),
-        cell(&run(&c, &demos, Some(shipped.mb.clone()), "swirl-mb", b, g)),
+        cell(&run(
+            &c,
+            &demos,
+            Some(shipped.mf.clone()),
+            "swirl-mf",
+            b,
+            q_params(g)
+        )),
+        cell(&run(
+            &c,
+            &demos,
+            Some(shipped.mb.clone()),
+            "swirl-mb",
+            b,
+            q_params(g)
+        )),
     );
     let long = TrainBudget {
         steps: 200_000,
         eval_every: 10_000,
         eval_episodes: 10,
     };
-    let q = run(&c, &demos, None, "q-learning", long, (1.0, 0.9));
+    let q = run(&c, &demos, None, "q-learning", long, q_params((1.0, 0.9)));
     let curve: Vec<String> = (0..20)
         .map(|k| {
             format!(

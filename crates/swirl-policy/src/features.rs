@@ -493,7 +493,7 @@ impl ValueRep for RbfRep {
     const NEEDS_DISCRETE: bool = false;
     fn n_features(&self) -> usize {
         match self.params.encoding {
-            StageEncoding::Concatenate => self.params.n_centres,
+            StageEncoding::Concatenate | StageEncoding::Shared => self.params.n_centres,
             StageEncoding::Blocks => self.params.n_centres * (self.k + 1),
         }
     }

@@ -42,6 +42,13 @@ pub enum StageEncoding {
     /// representation, so SWIRL and the baselines get the same resolution.
     #[default]
     Blocks,
+    /// One block of weights for every stage, `Q(s, v, a) = w_a · φ(s)`: the
+    /// value function ignores the stage (the stage still moves the reward
+    /// and the learning rate's clock). An ablation, to measure what the
+    /// per-stage blocks cost or buy; with it the policy is stationary, so a
+    /// task that needs different actions in one place before and after a
+    /// sub-goal cannot be learned.
+    Shared,
 }
 
 /// The learning-rate schedule.

@@ -7,7 +7,11 @@ use swirl_policy::{RbfParams, RbfRep, SparseFeatures, StageEncoding, ValueRep};
 #[test]
 fn grid_equals_scan_and_truncation_error_is_bounded() {
     let bounds = vec![(-1.5, 1.5), (-1.0, 1.0), (-3.2, 3.2), (-0.3, 0.3)];
-    for encoding in [StageEncoding::Concatenate, StageEncoding::Blocks] {
+    for encoding in [
+        StageEncoding::Concatenate,
+        StageEncoding::Blocks,
+        StageEncoding::Shared,
+    ] {
         for k in [0usize, 2] {
             let p = RbfParams {
                 encoding,
@@ -142,4 +146,41 @@ fn rbf_round_trips_through_json() {
     .unwrap();
     let back: RbfRep = serde_json::from_str(&serde_json::to_string(&rep).unwrap()).unwrap();
     assert_eq!(back, rep);
+}
+
+/// `Shared` ignores the stage: every stage gets the features of stage 0,
+/// which are `Blocks`' first block, over `n_centres` weights.
+#[test]
+fn shared_encoding_is_stage_blind() {
+    let bounds = vec![(-1.5, 1.5), (-1.0, 1.0)];
+    let rep = |encoding| {
+        RbfRep::new(
+            RbfParams {
+                encoding,
+                n_centres: 60,
+                ..RbfParams::default()
+            },
+            bounds.clone(),
+            3,
+            &mut seed::rng(11),
+        )
+        .unwrap()
+    };
+    let (shared, blocks) = (rep(StageEncoding::Shared), rep(StageEncoding::Blocks));
+    assert_eq!(shared.n_features(), 60);
+    assert_eq!(blocks.n_features(), 60 * 4);
+    let mut rng = seed::rng(12);
+    let (mut f, mut g) = (SparseFeatures::default(), SparseFeatures::default());
+    for _ in 0..100 {
+        let obs: Vec<f64> = bounds
+            .iter()
+            .map(|&(l, h)| rng.random_range(l..h))
+            .collect();
+        blocks.features(&obs, None, 0, &mut g).unwrap();
+        let first = g.to_dense(blocks.n_features())[..60].to_vec();
+        for stage in 0..=3 {
+            shared.features(&obs, None, stage, &mut f).unwrap();
+            assert_eq!(f.to_dense(60), first, "stage {stage}");
+        }
+    }
 }
