@@ -2,6 +2,7 @@
 //!
 //! ```text
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite [--dev | --held-out] [--brief] [VARIANT ...]
+//! cargo run --release -p swirl-segment --example eval_synthetic -- --noisy-suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --fixtures [--verbose] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --random N [--verbose] [VARIANT ...]
 //! ```
@@ -466,6 +467,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_opposite_turns: Some(v[5..].parse().ok()?),
             ..d
         },
+        v if v.starts_with("noisy") => {
+            let (r, w) = v[5..].split_once('w')?;
+            SegmentParams {
+                denoise_ratio: Some(r.parse().ok()?),
+                denoise_width: w.parse().ok()?,
+                ..d
+            }
+        }
         v if v.starts_with("refine") => SegmentParams {
             refine_boundaries: Some(v[6..].parse().ok()?),
             ..d
@@ -503,6 +512,7 @@ fn main() {
     let mut random = 40;
     let mut fixtures = false;
     let mut split = false;
+    let mut noisy = false;
     let mut halves = (true, true);
     let mut brief = false;
     let mut verbose = false;
@@ -515,6 +525,10 @@ fn main() {
                 random = args[i].parse().expect("--random N");
             }
             "--suite" => split = true,
+            "--noisy-suite" => {
+                split = true;
+                noisy = true;
+            }
             "--dev" => halves = (true, false),
             "--held-out" => halves = (false, true),
             "--brief" => brief = true,
@@ -588,7 +602,7 @@ fn main() {
         names.push("default".into());
     }
     if split {
-        run_split(&names, halves, brief, verbose);
+        run_split(&names, halves, brief, verbose, noisy);
         return;
     }
     let cases: Vec<(String, SyntheticSpec)> = if fixtures {
@@ -678,15 +692,28 @@ fn main() {
 }
 
 /// The development suite, both halves (or one), per variant.
-fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool) {
-    let suite = development_suite(SUITE_CASES, DEVELOPMENT_SUITE_SEED);
+fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool, noisy: bool) {
+    let suite = if noisy {
+        swirl_segment::synthetic::noisy_suite(
+            NOISY_SUITE_CASES,
+            swirl_segment::synthetic::NOISY_SUITE_SEED,
+        )
+    } else {
+        development_suite(SUITE_CASES, DEVELOPMENT_SUITE_SEED)
+    };
     let generated: Vec<_> = suite
         .iter()
         .map(|c| generate(&c.spec).expect("spec"))
         .collect();
     println!(
-        "development suite: {} cases, seed {DEVELOPMENT_SUITE_SEED}; development half = even indices, held-out half = odd",
-        suite.len()
+        "{} suite: {} cases, seed {}; development half = even indices, held-out half = odd",
+        if noisy { "noisy" } else { "development" },
+        suite.len(),
+        if noisy {
+            swirl_segment::synthetic::NOISY_SUITE_SEED
+        } else {
+            DEVELOPMENT_SUITE_SEED
+        }
     );
     for name in names {
         let params = variant(name).unwrap_or_else(|| panic!("unknown variant {name}"));
@@ -763,6 +790,7 @@ fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool)
 
 /// Cases of the development suite.
 const SUITE_CASES: usize = 120;
+const NOISY_SUITE_CASES: usize = 80;
 
 /// Diagnostic (`EVAL_DUMP=TAG`): per demonstration and region, the true and
 /// found times and, over the steps around them, the distance of each state

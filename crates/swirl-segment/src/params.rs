@@ -199,6 +199,16 @@ pub struct SegmentParams {
     pub merge_fixed_point: Option<f64>,
     /// Runs shorter than this are absorbed into the preceding run (0: off).
     pub min_segment: usize,
+    /// Smooth the standardized kept columns (a centred moving average of
+    /// `denoise_width` steps) for the window features and the merge's laws
+    /// when the demonstrations' noise ratio `√q σ̂ / median ‖Δz‖` exceeds
+    /// this (`σ̂²` the robust step-noise variance from second differences;
+    /// near 1 for pure noise, near 0 without noise). Every test of states,
+    /// dwells, pauses, regions and times keeps the states themselves.
+    /// `None`: never.
+    pub denoise_ratio: Option<f64>,
+    /// The moving average's width for `denoise_ratio` (odd, at least 3).
+    pub denoise_width: usize,
     /// Change-point refinement after merging: each boundary between two
     /// window clusters in a demonstration moves by at most this many steps
     /// (never past a neighbouring boundary) to where the summed squared
@@ -397,6 +407,8 @@ impl Default for SegmentParams {
             merge_fixed_point: Some(0.7),
             min_segment: 0,
             refine_boundaries: None,
+            denoise_ratio: None,
+            denoise_width: 5,
             end_transitions: true,
             transition_covariance: CovarianceType::Spherical,
             transition_prior_sd: 0.5,
@@ -552,6 +564,15 @@ impl SegmentParams {
                 "merge_union_noise",
                 "must be a share in [0, 1]",
             ));
+        }
+        if let Some(r) = self.denoise_ratio {
+            pos("denoise_ratio", r)?;
+            if self.denoise_width < 3 || self.denoise_width % 2 == 0 {
+                return Err(SegmentError::param(
+                    "denoise_width",
+                    "must be odd and at least 3",
+                ));
+            }
         }
         if let Some(f) = self.merge_union_f {
             pos("merge_union_f", f)?;

@@ -789,6 +789,23 @@ impl SuiteCase {
 /// the start, 10–30 steps at the end (still or converging), pauses at
 /// intermediate sub-goals, waypoint jitter.
 pub fn development_suite(n: usize, seed: u64) -> Vec<SuiteCase> {
+    suite(n, seed, 0.002, 12.5)
+}
+
+/// The seed of [`noisy_suite`].
+pub const NOISY_SUITE_SEED: u64 = 20_261_221;
+
+/// A second development suite at high noise: every case drawn exactly as in
+/// [`development_suite`], except the noise, log-uniform in `[0.025, 0.06]`
+/// (at 0.06 a step's noise is about twice a noiseless step, and a switch is
+/// still plain over 10–20 steps). Even indices are its development half,
+/// odd indices its held-out half.
+pub fn noisy_suite(n: usize, seed: u64) -> Vec<SuiteCase> {
+    suite(n, seed, 0.025, 2.4)
+}
+
+/// The suites' generator, with the noise log-uniform in `[lo, lo · ratio]`.
+fn suite(n: usize, seed: u64, lo: f64, ratio: f64) -> Vec<SuiteCase> {
     let mut rng = swirl_core::seed::rng(seed);
     (0..n)
         .map(|i| {
@@ -803,7 +820,7 @@ pub fn development_suite(n: usize, seed: u64) -> Vec<SuiteCase> {
                 4
             };
             let arc = position_dims >= 2 && rng.random::<f64>() < 0.3;
-            let noise = 0.002 * (12.5f64).powf(rng.random::<f64>());
+            let noise = lo * ratio.powf(rng.random::<f64>());
             let noise_columns = if rng.random::<f64>() < 0.35 {
                 rng.random_range(1..=2)
             } else {

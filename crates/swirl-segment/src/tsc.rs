@@ -166,6 +166,47 @@ const UNION_NOISE_FLOOR: f64 = 0.05;
 /// The median of a χ²₁ variable.
 const CHI2_1_MEDIAN: f64 = 0.454_936_423_119_572_8;
 
+/// The noise ratio `√q σ̂ / median ‖Δz‖` of the standardized kept columns
+/// `z` (per demonstration, `q` per step): `σ̂²` from [`step_noise_variance`],
+/// the median over every step of every demonstration. Near 1 when the steps
+/// are noise, near 0 without noise; 0 when nothing moves.
+fn noise_ratio(z: &[Vec<f64>], q: usize) -> f64 {
+    let mut steps: Vec<f64> = Vec::new();
+    for zd in z {
+        let n = zd.len().checked_div(q).unwrap_or(0);
+        for t in 1..n {
+            steps.push(row_dist2(zd, q, t, &zd[(t - 1) * q..t * q]).sqrt());
+        }
+    }
+    if steps.is_empty() {
+        return 0.0;
+    }
+    let mid = steps.len() / 2;
+    let (_, m, _) = steps.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    let m = *m;
+    if m > 0.0 {
+        (q as f64 * step_noise_variance(z, q)).sqrt() / m
+    } else {
+        0.0
+    }
+}
+
+/// A centred moving average of `width` steps of each of the `q` columns of
+/// `z` (one row of `q` per step); near the ends the window is cut to the
+/// steps that exist.
+fn moving_average(z: &[f64], q: usize, width: usize) -> Vec<f64> {
+    let n = z.len().checked_div(q).unwrap_or(0);
+    let h = width / 2;
+    let mut out = vec![0.0; z.len()];
+    for t in 0..n {
+        let (a, b) = (t.saturating_sub(h), (t + h).min(n - 1));
+        for j in 0..q {
+            out[t * q + j] = (a..=b).map(|u| z[u * q + j]).sum::<f64>() / (b + 1 - a) as f64;
+        }
+    }
+    out
+}
+
 /// A robust estimate of the per-step noise variance of the standardized
 /// kept columns `z` (one row of `q` per step, per demonstration): for a step
 /// noise `ε`, the second difference `Δ²z_t ≈ ε_t − ε_{t−1}` where the law
@@ -817,6 +858,28 @@ impl TscSegmenter {
             .collect();
         let mut diag = serde_json::Map::new();
 
+        // The series the window features and the merge's laws see: the
+        // kept columns, smoothed when they are noisy (`denoise_ratio`).
+        let zf: std::borrow::Cow<'_, [Vec<f64>]> = match prm.denoise_ratio {
+            Some(r0) if q > 0 => {
+                let rho = noise_ratio(&cols.z, q);
+                if rho > r0 {
+                    diag.insert(
+                        "denoised".into(),
+                        json!({"noise_ratio": rho, "width": prm.denoise_width}),
+                    );
+                    cols.z
+                        .iter()
+                        .map(|z| moving_average(z, q, prm.denoise_width))
+                        .collect::<Vec<_>>()
+                        .into()
+                } else {
+                    cols.z.as_slice().into()
+                }
+            }
+            _ => cols.z.as_slice().into(),
+        };
+
         // Per-demo window labels (window index i ↔ time t = i + left).
         let mut labels: Vec<Vec<usize>> = Vec::with_capacity(n_demos);
         if q == 0 {
@@ -827,7 +890,7 @@ impl TscSegmenter {
                 labels.push(vec![0; len - left - right]);
             }
         } else {
-            let (mut feats, mut fdim) = self.features(&cols.z, q, &lens);
+            let (mut feats, mut fdim) = self.features(&zf, q, &lens);
             if let Kernel::Rbf { gamma } = prm.kernel {
                 let e = kpca::embed(
                     &feats,
@@ -882,14 +945,14 @@ impl TscSegmenter {
             labels.iter_mut().for_each(|l| smooth(l));
         }
         if prm.merge && q > 0 {
-            let merges = self.merge(&mut labels, &cols.z, q);
+            let merges = self.merge(&mut labels, &zf, q);
             diag.insert("merges".into(), json!(merges));
             if prm.smooth_single_flips {
                 labels.iter_mut().for_each(|l| smooth(l));
             }
         }
         if let (Some(m), true) = (prm.refine_boundaries, q > 0) {
-            let moved = self.refine_boundaries(&mut labels, &cols.z, q, m);
+            let moved = self.refine_boundaries(&mut labels, &zf, q, m);
             diag.insert("boundaries_moved".into(), json!(moved));
         }
         if prm.min_segment > 1 {
