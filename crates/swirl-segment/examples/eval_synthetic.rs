@@ -467,6 +467,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_opposite_turns: Some(v[5..].parse().ok()?),
             ..d
         },
+        "-noisy" => SegmentParams {
+            denoise_ratio: None,
+            ..d
+        },
         v if v.starts_with("noisy") => {
             let (r, w) = v[5..].split_once('w')?;
             SegmentParams {
