@@ -3,6 +3,7 @@
 //! ```text
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --noisy-suite [--dev | --held-out] [--brief] [VARIANT ...]
+//! cargo run --release -p swirl-segment --example eval_synthetic -- --noise-probe [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --fixtures [--verbose] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --random N [--verbose] [VARIANT ...]
 //! ```
@@ -517,6 +518,7 @@ fn main() {
     let mut fixtures = false;
     let mut split = false;
     let mut noisy = false;
+    let mut probe = false;
     let mut halves = (true, true);
     let mut brief = false;
     let mut verbose = false;
@@ -529,6 +531,7 @@ fn main() {
                 random = args[i].parse().expect("--random N");
             }
             "--suite" => split = true,
+            "--noise-probe" => probe = true,
             "--noisy-suite" => {
                 split = true;
                 noisy = true;
@@ -604,6 +607,10 @@ fn main() {
     }
     if names.is_empty() {
         names.push("default".into());
+    }
+    if probe {
+        noise_probe(&names);
+        return;
     }
     if split {
         run_split(&names, halves, brief, verbose, noisy);
@@ -865,6 +872,45 @@ fn dump(demos: &[swirl_core::Trajectory], truth: &[Vec<usize>], found: &[Vec<usi
                 })
                 .collect();
             println!("      r{j} found {f}: {}", s.join(" "));
+        }
+    }
+}
+
+/// The noise probe that prompted the ninth round (docs/SEGMENTATION.md):
+/// 20 cases per row of 5 demonstrations, 3 sub-goals, two position columns
+/// and an end dwell of 10–30 steps (seeds 50,000–50,019), linear and arc
+/// dynamics at noise 0.01 / 0.03 / 0.04 / 0.06.
+fn noise_probe(names: &[String]) {
+    println!("| variant | dynamics | noise | mean F1 | right k |");
+    println!("|---|---|---|---|---|");
+    for name in names {
+        let params = variant(name).unwrap_or_else(|| panic!("unknown variant {name}"));
+        let seg = TscSegmenter::new(params).expect("params");
+        for dynamics in [Dynamics::Linear, Dynamics::Arc] {
+            for noise in [0.01, 0.03, 0.04, 0.06] {
+                let (mut f1, mut right, n) = (0.0, 0, 20u64);
+                for s in 0..n {
+                    let spec = SyntheticSpec {
+                        demos: 5,
+                        subgoals: 3,
+                        noise,
+                        dynamics,
+                        hold: 10,
+                        hold_spread: 20,
+                        seed: 50_000 + s,
+                        ..Default::default()
+                    };
+                    let g = generate(&spec).expect("spec");
+                    let r = seg.run(&as_dyn(&g.demos)).expect("segmentation");
+                    let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
+                    f1 += score::score(&r.transitions, &g.switches, &lens).f1;
+                    right += (r.len() == 3) as usize;
+                }
+                println!(
+                    "| {name} | {dynamics:?} | {noise} | {:.3} | {right}/{n} |",
+                    f1 / n as f64
+                );
+            }
         }
     }
 }

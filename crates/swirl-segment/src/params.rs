@@ -203,7 +203,8 @@ pub struct SegmentParams {
     /// `denoise_width` steps) for the window features and the merge's laws
     /// when the demonstrations' noise ratio `√q σ̂ / median ‖Δz‖` exceeds
     /// this (`σ̂²` the robust step-noise variance from second differences;
-    /// near 1 for pure noise, near 0 without noise). Every test of states,
+    /// 1.2–1.5 for pure noise, near 0 without noise). Lattice states (every
+    /// kept column integer-valued, as in a grid world) are never smoothed. Every test of states,
     /// dwells, pauses, regions and times keeps the states themselves.
     /// `None`: never.
     pub denoise_ratio: Option<f64>,
@@ -568,7 +569,7 @@ impl SegmentParams {
         }
         if let Some(r) = self.denoise_ratio {
             pos("denoise_ratio", r)?;
-            if self.denoise_width < 3 || self.denoise_width % 2 == 0 {
+            if self.denoise_width < 3 || self.denoise_width.is_multiple_of(2) {
                 return Err(SegmentError::param(
                     "denoise_width",
                     "must be odd and at least 3",

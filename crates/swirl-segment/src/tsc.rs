@@ -166,10 +166,23 @@ const UNION_NOISE_FLOOR: f64 = 0.05;
 /// The median of a χ²₁ variable.
 const CHI2_1_MEDIAN: f64 = 0.454_936_423_119_572_8;
 
+/// Whether every kept column of every demonstration is integer-valued
+/// (lattice states, such as a grid world's cells): a moving average of
+/// lattice moves is no denoising (`denoise_ratio`).
+fn on_lattice(demos: &[&dyn Demonstration], kept: &[usize]) -> bool {
+    demos.iter().all(|d| {
+        (0..d.len()).all(|t| {
+            let x = d.state(t);
+            kept.iter().all(|&j| (x[j] - x[j].round()).abs() <= 1e-9)
+        })
+    })
+}
+
 /// The noise ratio `√q σ̂ / median ‖Δz‖` of the standardized kept columns
 /// `z` (per demonstration, `q` per step): `σ̂²` from [`step_noise_variance`],
-/// the median over every step of every demonstration. Near 1 when the steps
-/// are noise, near 0 without noise; 0 when nothing moves.
+/// the median over every step of every demonstration. For steps that are
+/// pure noise it is `√q / median‖ε/σ‖` (1.48 in one column, 1.20 in two),
+/// near 0 without noise; 0 when nothing moves.
 fn noise_ratio(z: &[Vec<f64>], q: usize) -> f64 {
     let mut steps: Vec<f64> = Vec::new();
     for zd in z {
@@ -861,7 +874,7 @@ impl TscSegmenter {
         // The series the window features and the merge's laws see: the
         // kept columns, smoothed when they are noisy (`denoise_ratio`).
         let zf: std::borrow::Cow<'_, [Vec<f64>]> = match prm.denoise_ratio {
-            Some(r0) if q > 0 => {
+            Some(r0) if q > 0 && !on_lattice(demos, &cols.kept) => {
                 let rho = noise_ratio(&cols.z, q);
                 if rho > r0 {
                     diag.insert(
@@ -2552,6 +2565,58 @@ mod tests {
     }
 
     #[test]
+    fn the_moving_average_is_centred_and_cut_at_the_ends() {
+        // Two columns: t and t².
+        let z: Vec<f64> = (0..6).flat_map(|t| [t as f64, (t * t) as f64]).collect();
+        let m = moving_average(&z, 2, 3);
+        // Interior: the mean of t−1, t, t+1 (exact for a line; t² gains 2/3).
+        for t in 1..5 {
+            assert!((m[t * 2] - t as f64).abs() < 1e-12);
+            assert!((m[t * 2 + 1] - ((t * t) as f64 + 2.0 / 3.0)).abs() < 1e-12);
+        }
+        // Ends: the two steps that exist.
+        assert!((m[0] - 0.5).abs() < 1e-12 && (m[1] - 0.5).abs() < 1e-12);
+        assert!((m[10] - 4.5).abs() < 1e-12 && (m[11] - 20.5).abs() < 1e-12);
+        assert_eq!(moving_average(&[], 2, 3), Vec::<f64>::new());
+    }
+
+    #[test]
+    fn the_noise_ratio_tells_noise_from_motion() {
+        let mut rng = swirl_core::seed::rng(3);
+        let mut e =
+            || -> f64 { rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng) };
+        // A steady drift of 0.1 per step with noise 0.001, and a pure random
+        // walk: near 0, and σ / median|ε| = 1 / 0.674 = 1.48 in one column
+        // (a random walk's steps are the noise).
+        let (mut x, mut y) = (0.0, 0.0);
+        let mut smooth = Vec::new();
+        let mut walk = Vec::new();
+        for _ in 0..2000 {
+            x += 0.1 + 0.001 * e();
+            y += e();
+            smooth.push(x);
+            walk.push(y);
+        }
+        let low = noise_ratio(&[smooth], 1);
+        let high = noise_ratio(&[walk], 1);
+        assert!(low < 0.05, "{low}");
+        assert!((1.35..1.6).contains(&high), "{high}");
+        assert_eq!(noise_ratio(&[vec![1.0; 10]], 1), 0.0);
+    }
+
+    #[test]
+    fn lattice_states_are_recognised() {
+        let grid =
+            swirl_core::Trajectory::from_rows(2, vec![0.0, 1.0, 1.0, 1.0, 2.0, 1.0], None).unwrap();
+        let cont =
+            swirl_core::Trajectory::from_rows(2, vec![0.0, 1.0, 1.5, 1.0, 2.0, 1.0], None).unwrap();
+        assert!(on_lattice(&[&grid], &[0, 1]));
+        assert!(!on_lattice(&[&grid, &cont], &[0, 1]));
+        // Only the kept columns count.
+        assert!(on_lattice(&[&cont], &[1]));
+    }
+
+    #[test]
     fn the_step_noise_variance_is_recovered_from_second_differences() {
         // A random walk with a constant drift: Δ²z = ε_t − ε_{t−1}, so the
         // estimate is σ² up to sampling error (20,000 differences per column:
@@ -2705,6 +2770,23 @@ mod tests {
             };
             assert!(TscSegmenter::new(p).is_err(), "{bad}");
         }
+        for (ratio, width) in [(0.0, 3), (0.8, 1), (0.8, 4), (f64::NAN, 3)] {
+            let p = SegmentParams {
+                denoise_ratio: Some(ratio),
+                denoise_width: width,
+                ..SegmentParams::default()
+            };
+            assert!(TscSegmenter::new(p).is_err(), "{ratio}, {width}");
+        }
+        assert!(
+            TscSegmenter::new(SegmentParams {
+                denoise_ratio: None,
+                denoise_width: 4,
+                ..SegmentParams::default()
+            })
+            .is_ok(),
+            "the width is checked only when the smoothing is on"
+        );
     }
 
     #[test]
