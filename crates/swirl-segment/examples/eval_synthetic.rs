@@ -468,6 +468,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_opposite_turns: Some(v[5..].parse().ok()?),
             ..d
         },
+        v if v.starts_with("nprune") => SegmentParams {
+            denoise_prune: Some(v[6..].parse().ok()?),
+            ..d
+        },
         "-noisy" => SegmentParams {
             denoise_ratio: None,
             ..d

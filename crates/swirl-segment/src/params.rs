@@ -210,6 +210,10 @@ pub struct SegmentParams {
     pub denoise_ratio: Option<f64>,
     /// The moving average's width for `denoise_ratio` (odd, at least 3).
     pub denoise_width: usize,
+    /// The pruning fraction when the smoothing of `denoise_ratio` is on,
+    /// instead of `prune`'s rule: at high noise a sub-goal's transition is
+    /// detected in fewer of the demonstrations. `None`: `prune`'s rule.
+    pub denoise_prune: Option<f64>,
     /// Change-point refinement after merging: each boundary between two
     /// window clusters in a demonstration moves by at most this many steps
     /// (never past a neighbouring boundary) to where the summed squared
@@ -410,6 +414,7 @@ impl Default for SegmentParams {
             refine_boundaries: None,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
+            denoise_prune: None,
             end_transitions: true,
             transition_covariance: CovarianceType::Spherical,
             transition_prior_sd: 0.5,
@@ -566,6 +571,11 @@ impl SegmentParams {
                 "merge_union_noise",
                 "must be a share in [0, 1]",
             ));
+        }
+        if let Some(r) = self.denoise_prune
+            && !(r > 0.0 && r <= 1.0)
+        {
+            return Err(SegmentError::param("denoise_prune", "must be in (0, 1]"));
         }
         if let Some(r) = self.denoise_ratio {
             pos("denoise_ratio", r)?;

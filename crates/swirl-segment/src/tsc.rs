@@ -1005,7 +1005,14 @@ impl TscSegmenter {
                     .collect::<Vec<_>>()
             ),
         );
-        let (rho, need) = prm.prune_rule(n_demos);
+        let (rho, need) = match prm.denoise_prune {
+            Some(r) if matches!(zf, std::borrow::Cow::Owned(_)) => SegmentParams {
+                prune: Some(r),
+                ..prm.clone()
+            }
+            .prune_rule(n_demos),
+            _ => prm.prune_rule(n_demos),
+        };
         diag.insert("prune_fraction".into(), json!(rho));
         diag.insert("prune_min_demos".into(), json!(need));
 
@@ -2766,6 +2773,13 @@ mod tests {
         for bad in [0.0, -1.0] {
             let p = SegmentParams {
                 merge_union_f: Some(bad),
+                ..SegmentParams::default()
+            };
+            assert!(TscSegmenter::new(p).is_err(), "{bad}");
+        }
+        for bad in [0.0, 1.5, f64::NAN] {
+            let p = SegmentParams {
+                denoise_prune: Some(bad),
                 ..SegmentParams::default()
             };
             assert!(TscSegmenter::new(p).is_err(), "{bad}");
