@@ -468,6 +468,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_opposite_turns: Some(v[5..].parse().ok()?),
             ..d
         },
+        "-ndwell" => SegmentParams {
+            denoise_dwell: None,
+            ..d
+        },
+        v if v.starts_with("ndwell") => SegmentParams {
+            denoise_dwell: Some(v[6..].parse().ok()?),
+            ..d
+        },
         v if v.starts_with("nprune") => SegmentParams {
             denoise_prune: Some(v[6..].parse().ok()?),
             ..d

@@ -214,6 +214,12 @@ pub struct SegmentParams {
     /// instead of `prune`'s rule: at high noise a sub-goal's transition is
     /// detected in fewer of the demonstrations. `None`: `prune`'s rule.
     pub denoise_prune: Option<f64>,
+    /// When the demonstrations are noisy by `denoise_ratio`'s condition
+    /// (judged before any dwell is left out), the end-dwell test's spread
+    /// bound becomes `max(dwell_max_spread, c σ̂) √q`, `σ̂` the step-noise
+    /// deviation: a hold's own noise scatters wider than the fixed bound.
+    /// `None`: the fixed bound.
+    pub denoise_dwell: Option<f64>,
     /// Change-point refinement after merging: each boundary between two
     /// window clusters in a demonstration moves by at most this many steps
     /// (never past a neighbouring boundary) to where the summed squared
@@ -415,6 +421,7 @@ impl Default for SegmentParams {
             denoise_ratio: Some(0.8),
             denoise_width: 3,
             denoise_prune: None,
+            denoise_dwell: Some(6.0),
             end_transitions: true,
             transition_covariance: CovarianceType::Spherical,
             transition_prior_sd: 0.5,
@@ -490,6 +497,7 @@ impl SegmentParams {
             arrival_slowdown_1d: None,
             arrival_slowdown_nd: None,
             denoise_ratio: None,
+            denoise_dwell: None,
             pause_noise: None,
             own_transitions: false,
             entry_kept_columns: false,
@@ -571,6 +579,9 @@ impl SegmentParams {
                 "merge_union_noise",
                 "must be a share in [0, 1]",
             ));
+        }
+        if let Some(c) = self.denoise_dwell {
+            pos("denoise_dwell", c)?;
         }
         if let Some(r) = self.denoise_prune
             && !(r > 0.0 && r <= 1.0)

@@ -756,6 +756,20 @@ impl TscSegmenter {
         // them (the median stillness of their end states); each one's dwell
         // then extends by its own deviation.
         let n0 = prm.dwell_min_steps;
+        // At high noise the end-dwell spread bound follows the step noise
+        // (`denoise_dwell`), judged on the series before any dwell is left out.
+        let spread_bound = {
+            let fixed = prm.dwell_max_spread;
+            let noisy = match (prm.denoise_dwell, prm.denoise_ratio) {
+                (Some(c), Some(r0))
+                    if q > 0 && !on_lattice(demos, &cols.kept) && noise_ratio(&cols.z, q) > r0 =>
+                {
+                    Some(c * step_noise_variance(&cols.z, q).sqrt())
+                }
+                _ => None,
+            };
+            noisy.map_or(fixed, |v| v.max(fixed)) * (q as f64).sqrt()
+        };
         let decide = |at_end: bool| -> Vec<Option<f64>> {
             if !prm.trim_dwell || q == 0 {
                 return vec![None; n_demos];
@@ -803,7 +817,11 @@ impl TscSegmenter {
                         within_spread(
                             prm.dwell_radius * sd,
                             prm.dwell_radius * med_sd,
-                            prm.dwell_max_spread * (q as f64).sqrt(),
+                            if at_end {
+                                spread_bound
+                            } else {
+                                prm.dwell_max_spread * (q as f64).sqrt()
+                            },
                             each,
                         )
                     })

@@ -34,3 +34,45 @@ fn noisy_demonstrations_are_smoothed_and_keep_their_sub_goals() {
     assert!(k_off < 4, "{k_off} regions");
     assert!(f1_off < f1);
 }
+
+/// The noisy suite's `d058` (ten demonstrations, two sub-goals, noise 0.029,
+/// an end dwell): with the noise-scaled spread bound (`denoise_dwell`, the
+/// default) the end dwell is left out and the last times are arrivals;
+/// with the fixed bound every demonstration is kept whole and the last
+/// time is its last row.
+#[test]
+fn a_noisy_end_dwell_is_left_out() {
+    let suite = noisy_suite(80, NOISY_SUITE_SEED);
+    let case = &suite[58];
+    assert!(!case.held_out);
+    let g = generate(&case.spec).unwrap();
+    let demos = as_dyn(&g.demos);
+    let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
+    let kept_whole = |params: SegmentParams| -> (usize, f64) {
+        let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
+        let whole = s.diagnostics["kept_steps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(&lens)
+            .filter(|(k, len)| k[1].as_u64() == Some(**len as u64 - 1))
+            .count();
+        (whole, score::score(&s.transitions, &g.switches, &lens).f1)
+    };
+    let (whole, f1) = kept_whole(SegmentParams::default());
+    let (whole_off, f1_off) = kept_whole(SegmentParams {
+        denoise_dwell: None,
+        ..SegmentParams::default()
+    });
+    assert_eq!(
+        whole_off,
+        lens.len(),
+        "the fixed bound keeps every demonstration whole"
+    );
+    assert!(
+        whole < lens.len() / 2,
+        "{whole} of {} kept whole",
+        lens.len()
+    );
+    assert!(f1 > f1_off + 0.2, "F1 {f1} against {f1_off}");
+}
