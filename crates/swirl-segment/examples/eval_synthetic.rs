@@ -468,6 +468,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_opposite_turns: Some(v[5..].parse().ok()?),
             ..d
         },
+        "+ndwellstart" => SegmentParams {
+            denoise_dwell_start: true,
+            ..d
+        },
         "-ndwell" => SegmentParams {
             denoise_dwell: None,
             ..d

@@ -220,6 +220,8 @@ pub struct SegmentParams {
     /// deviation: a hold's own noise scatters wider than the fixed bound.
     /// `None`: the fixed bound.
     pub denoise_dwell: Option<f64>,
+    /// `denoise_dwell`'s bound for the dwell at the start too.
+    pub denoise_dwell_start: bool,
     /// Change-point refinement after merging: each boundary between two
     /// window clusters in a demonstration moves by at most this many steps
     /// (never past a neighbouring boundary) to where the summed squared
@@ -422,6 +424,7 @@ impl Default for SegmentParams {
             denoise_width: 3,
             denoise_prune: None,
             denoise_dwell: Some(6.0),
+            denoise_dwell_start: false,
             end_transitions: true,
             transition_covariance: CovarianceType::Spherical,
             transition_prior_sd: 0.5,

@@ -817,7 +817,7 @@ impl TscSegmenter {
                         within_spread(
                             prm.dwell_radius * sd,
                             prm.dwell_radius * med_sd,
-                            if at_end {
+                            if at_end || prm.denoise_dwell_start {
                                 spread_bound
                             } else {
                                 prm.dwell_max_spread * (q as f64).sqrt()
