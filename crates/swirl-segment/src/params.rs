@@ -222,6 +222,9 @@ pub struct SegmentParams {
     pub denoise_dwell: Option<f64>,
     /// `denoise_dwell`'s bound for the dwell at the start too.
     pub denoise_dwell_start: bool,
+    /// The merge's laws see the smoothed series too (`denoise_ratio`);
+    /// otherwise only the window features do.
+    pub denoise_merge: bool,
     /// Change-point refinement after merging: each boundary between two
     /// window clusters in a demonstration moves by at most this many steps
     /// (never past a neighbouring boundary) to where the summed squared
@@ -425,6 +428,7 @@ impl Default for SegmentParams {
             denoise_prune: None,
             denoise_dwell: Some(6.0),
             denoise_dwell_start: false,
+            denoise_merge: true,
             end_transitions: true,
             transition_covariance: CovarianceType::Spherical,
             transition_prior_sd: 0.5,

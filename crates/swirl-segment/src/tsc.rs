@@ -976,14 +976,23 @@ impl TscSegmenter {
             labels.iter_mut().for_each(|l| smooth(l));
         }
         if prm.merge && q > 0 {
-            let merges = self.merge(&mut labels, &zf, q);
+            let merges = self.merge(
+                &mut labels,
+                if prm.denoise_merge { &zf } else { &cols.z },
+                q,
+            );
             diag.insert("merges".into(), json!(merges));
             if prm.smooth_single_flips {
                 labels.iter_mut().for_each(|l| smooth(l));
             }
         }
         if let (Some(m), true) = (prm.refine_boundaries, q > 0) {
-            let moved = self.refine_boundaries(&mut labels, &zf, q, m);
+            let moved = self.refine_boundaries(
+                &mut labels,
+                if prm.denoise_merge { &zf } else { &cols.z },
+                q,
+                m,
+            );
             diag.insert("boundaries_moved".into(), json!(moved));
         }
         if prm.min_segment > 1 {
