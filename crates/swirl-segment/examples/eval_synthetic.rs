@@ -468,6 +468,11 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_opposite_turns: Some(v[5..].parse().ok()?),
             ..d
         },
+        v if v.starts_with("nmerge") => SegmentParams {
+            denoise_features: false,
+            denoise_width: v[6..].parse().ok()?,
+            ..d
+        },
         v if v.starts_with("nfeat") => SegmentParams {
             denoise_merge: false,
             denoise_width: v[5..].parse().ok()?,

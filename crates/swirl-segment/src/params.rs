@@ -225,6 +225,9 @@ pub struct SegmentParams {
     /// The merge's laws see the smoothed series too (`denoise_ratio`);
     /// otherwise only the window features do.
     pub denoise_merge: bool,
+    /// The window features see the smoothed series too (`denoise_ratio`);
+    /// otherwise only the merge's laws do.
+    pub denoise_features: bool,
     /// Change-point refinement after merging: each boundary between two
     /// window clusters in a demonstration moves by at most this many steps
     /// (never past a neighbouring boundary) to where the summed squared
@@ -429,6 +432,7 @@ impl Default for SegmentParams {
             denoise_dwell: Some(6.0),
             denoise_dwell_start: false,
             denoise_merge: true,
+            denoise_features: true,
             end_transitions: true,
             transition_covariance: CovarianceType::Spherical,
             transition_prior_sd: 0.5,

@@ -921,7 +921,8 @@ impl TscSegmenter {
                 labels.push(vec![0; len - left - right]);
             }
         } else {
-            let (mut feats, mut fdim) = self.features(&zf, q, &lens);
+            let (mut feats, mut fdim) =
+                self.features(if prm.denoise_features { &zf } else { &cols.z }, q, &lens);
             if let Kernel::Rbf { gamma } = prm.kernel {
                 let e = kpca::embed(
                     &feats,
