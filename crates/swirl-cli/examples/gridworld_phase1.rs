@@ -35,6 +35,14 @@ fn both_goals(demos: &[Trajectory], params: &SegmentParams, goals: [[f64; 2]; 2]
     (found, s.regions.len())
 }
 
+/// On how many sets both goals are found, and the mean number of regions.
+fn score(sets: &[Vec<Trajectory>], p: &SegmentParams, goals: [[f64; 2]; 2]) -> (usize, f64) {
+    let r: Vec<(bool, usize)> = sets.iter().map(|d| both_goals(d, p, goals)).collect();
+    let hits = r.iter().filter(|x| x.0).count();
+    let mean = r.iter().map(|x| x.1 as f64).sum::<f64>() / r.len() as f64;
+    (hits, mean)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.iter().any(|a| a == "--domain") {
@@ -102,12 +110,7 @@ fn main() {
                 merge_variance: mv,
                 ..SegmentParams::default()
             };
-            let score = |sets: &[Vec<Trajectory>]| {
-                let r: Vec<(bool, usize)> = sets.iter().map(|d| both_goals(d, &p, goals)).collect();
-                let hits = r.iter().filter(|x| x.0).count();
-                let mean = r.iter().map(|x| x.1 as f64).sum::<f64>() / r.len() as f64;
-                (hits, mean)
-            };
+            let score = |sets: &[Vec<Trajectory>]| score(sets, &p, goals);
             let (dh, dm) = score(&dev);
             let (hh, hm) = score(&held);
             let (ch, cn) = both_goals(&committed, &p, goals);
@@ -157,12 +160,7 @@ fn gridworld2() {
                 window: w,
                 ..SegmentParams::default()
             };
-            let score = |sets: &[Vec<Trajectory>]| {
-                let r: Vec<(bool, usize)> = sets.iter().map(|d| both_goals(d, &p, goals)).collect();
-                let hits = r.iter().filter(|x| x.0).count();
-                let mean = r.iter().map(|x| x.1 as f64).sum::<f64>() / r.len() as f64;
-                (hits, mean)
-            };
+            let score = |sets: &[Vec<Trajectory>]| score(sets, &p, goals);
             let (dh, dm) = score(&dev);
             let (hh, hm) = score(&held);
             let (ch, cn) = both_goals(&committed, &p, goals);
