@@ -468,6 +468,17 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_opposite_turns: Some(v[5..].parse().ok()?),
             ..d
         },
+        "-nwide" => SegmentParams {
+            denoise_wide: None,
+            ..d
+        },
+        v if v.starts_with("nwide") => {
+            let (r, w) = v[5..].split_once('w')?;
+            SegmentParams {
+                denoise_wide: Some((r.parse().ok()?, w.parse().ok()?)),
+                ..d
+            }
+        }
         v if v.starts_with("nmerge") => SegmentParams {
             denoise_features: false,
             denoise_width: v[6..].parse().ok()?,

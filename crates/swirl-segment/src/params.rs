@@ -210,6 +210,10 @@ pub struct SegmentParams {
     pub denoise_ratio: Option<f64>,
     /// The moving average's width for `denoise_ratio` (odd, at least 3).
     pub denoise_width: usize,
+    /// A wider average for the noisiest demonstrations: `(ρ₁, m₁)`, width
+    /// `m₁` instead of `denoise_width` when the noise ratio exceeds `ρ₁`.
+    /// `None`: one width.
+    pub denoise_wide: Option<(f64, usize)>,
     /// The pruning fraction when the smoothing of `denoise_ratio` is on,
     /// instead of `prune`'s rule: at high noise a sub-goal's transition is
     /// detected in fewer of the demonstrations. `None`: `prune`'s rule.
@@ -428,6 +432,7 @@ impl Default for SegmentParams {
             refine_boundaries: None,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
+            denoise_wide: Some((1.0, 7)),
             denoise_prune: None,
             denoise_dwell: Some(6.0),
             denoise_dwell_start: false,
@@ -590,6 +595,15 @@ impl SegmentParams {
                 "merge_union_noise",
                 "must be a share in [0, 1]",
             ));
+        }
+        if let Some((r, w)) = self.denoise_wide {
+            pos("denoise_wide", r)?;
+            if w < 3 || w.is_multiple_of(2) {
+                return Err(SegmentError::param(
+                    "denoise_wide",
+                    "its width must be odd and at least 3",
+                ));
+            }
         }
         if let Some(c) = self.denoise_dwell {
             pos("denoise_dwell", c)?;

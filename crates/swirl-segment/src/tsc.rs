@@ -895,13 +895,17 @@ impl TscSegmenter {
             Some(r0) if q > 0 && !on_lattice(demos, &cols.kept) => {
                 let rho = noise_ratio(&cols.z, q);
                 if rho > r0 {
+                    let width = match prm.denoise_wide {
+                        Some((r1, w1)) if rho > r1 => w1,
+                        _ => prm.denoise_width,
+                    };
                     diag.insert(
                         "denoised".into(),
-                        json!({"noise_ratio": rho, "width": prm.denoise_width}),
+                        json!({"noise_ratio": rho, "width": width}),
                     );
                     cols.z
                         .iter()
-                        .map(|z| moving_average(z, q, prm.denoise_width))
+                        .map(|z| moving_average(z, q, width))
                         .collect::<Vec<_>>()
                         .into()
                 } else {
@@ -2811,6 +2815,13 @@ mod tests {
                 ..SegmentParams::default()
             };
             assert!(TscSegmenter::new(p).is_err(), "{bad}");
+        }
+        for wide in [(0.0, 7), (1.0, 4), (1.0, 1)] {
+            let p = SegmentParams {
+                denoise_wide: Some(wide),
+                ..SegmentParams::default()
+            };
+            assert!(TscSegmenter::new(p).is_err(), "{wide:?}");
         }
         for (ratio, width) in [(0.0, 3), (0.8, 1), (0.8, 4), (f64::NAN, 3)] {
             let p = SegmentParams {
