@@ -184,6 +184,12 @@ fn on_lattice(demos: &[&dyn Demonstration], kept: &[usize]) -> bool {
 /// pure noise it is `√q / median‖ε/σ‖` (1.48 in one column, 1.20 in two),
 /// near 0 without noise; 0 when nothing moves.
 fn noise_ratio(z: &[Vec<f64>], q: usize) -> f64 {
+    noise_stats(z, q).0
+}
+
+/// [`noise_ratio`] and [`step_noise_variance`] of `z`, the variance computed
+/// once.
+fn noise_stats(z: &[Vec<f64>], q: usize) -> (f64, f64) {
     let mut steps: Vec<f64> = Vec::new();
     for zd in z {
         let n = zd.len().checked_div(q).unwrap_or(0);
@@ -191,17 +197,21 @@ fn noise_ratio(z: &[Vec<f64>], q: usize) -> f64 {
             steps.push(row_dist2(zd, q, t, &zd[(t - 1) * q..t * q]).sqrt());
         }
     }
+    let s2 = step_noise_variance(z, q);
     if steps.is_empty() {
-        return 0.0;
+        return (0.0, s2);
     }
     let mid = steps.len() / 2;
     let (_, m, _) = steps.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     let m = *m;
-    if m > 0.0 {
-        (q as f64 * step_noise_variance(z, q)).sqrt() / m
-    } else {
-        0.0
-    }
+    (
+        if m > 0.0 {
+            (q as f64 * s2).sqrt() / m
+        } else {
+            0.0
+        },
+        s2,
+    )
 }
 
 /// A centred moving average of `width` steps of each of the `q` columns of
@@ -758,13 +768,15 @@ impl TscSegmenter {
         let n0 = prm.dwell_min_steps;
         // At high noise the end-dwell spread bound follows the step noise
         // (`denoise_dwell`), judged on the series before any dwell is left out.
+        // Lattice states (grid cells) are never smoothed; leaving out a
+        // dwell only removes rows, so this is decided once, here.
+        let lattice = prm.denoise_ratio.is_some() && q > 0 && on_lattice(demos, &cols.kept);
         let spread_bound = {
             let fixed = prm.dwell_max_spread;
             let noisy = match (prm.denoise_dwell, prm.denoise_ratio) {
-                (Some(c), Some(r0))
-                    if q > 0 && !on_lattice(demos, &cols.kept) && noise_ratio(&cols.z, q) > r0 =>
-                {
-                    Some(c * step_noise_variance(&cols.z, q).sqrt())
+                (Some(c), Some(r0)) if q > 0 && !lattice => {
+                    let (rho, s2) = noise_stats(&cols.z, q);
+                    (rho > r0).then(|| c * s2.sqrt())
                 }
                 _ => None,
             };
@@ -892,7 +904,7 @@ impl TscSegmenter {
         // The series the window features and the merge's laws see: the
         // kept columns, smoothed when they are noisy (`denoise_ratio`).
         let zf: std::borrow::Cow<'_, [Vec<f64>]> = match prm.denoise_ratio {
-            Some(r0) if q > 0 && !on_lattice(demos, &cols.kept) => {
+            Some(r0) if q > 0 && !lattice => {
                 let rho = noise_ratio(&cols.z, q);
                 if rho > r0 {
                     let width = match prm.denoise_wide {
@@ -1037,8 +1049,9 @@ impl TscSegmenter {
                     .collect::<Vec<_>>()
             ),
         );
+        let denoised = matches!(zf, std::borrow::Cow::Owned(_));
         let (rho, need) = match prm.denoise_prune {
-            Some(r) if matches!(zf, std::borrow::Cow::Owned(_)) => SegmentParams {
+            Some(r) if denoised => SegmentParams {
                 prune: Some(r),
                 ..prm.clone()
             }
@@ -1188,6 +1201,7 @@ impl TscSegmenter {
             let mut reps: Vec<Option<usize>> = vec![None; n_demos];
             let is_end = |m: usize| trans[m].t + 1 == lens[trans[m].demo];
             let end_rep = end_representative(prm, q);
+            let slow = prm.slow_representative_1d && q == 1;
             for &m in &c {
                 let d = trans[m].demo;
                 if end_rep && reps[d].is_some_and(is_end) {
@@ -1204,7 +1218,6 @@ impl TscSegmenter {
                         .map(|(a, b)| (a - b).powi(2))
                         .sum()
                 };
-                let slow = prm.slow_representative_1d && q == 1;
                 let share = |k: usize| -> f64 {
                     step_share(
                         &cols.z[trans[k].demo],
@@ -1496,8 +1509,6 @@ impl TscSegmenter {
         })
     }
 
-    /// Merge adjacent clusters whose affine laws `z_e − z_{e−1} = A z_{e−1} + b`
-    /// agree on the states where their runs meet. Returns the number of merges.
     /// Change-point refinement (`refine_boundaries`): refit each window
     /// cluster's law, then move each boundary of each demonstration, left to
     /// right, by at most `m` windows within its two runs to where the summed
@@ -1528,17 +1539,7 @@ impl TscSegmenter {
         }
         let mut laws = std::collections::BTreeMap::new();
         for &c in &ids {
-            let (mut x, mut y) = (Vec::new(), Vec::new());
-            for (d, l) in labels.iter().enumerate() {
-                for (k, &lab) in l.iter().enumerate() {
-                    if lab == c
-                        && let Some((xs, ys)) = step(d, k)
-                    {
-                        x.extend_from_slice(xs);
-                        y.extend(ys);
-                    }
-                }
-            }
+            let (x, y) = cluster_steps(labels, z, q, left + right, &[c]);
             laws.insert(c, affine_fit(&x, &y, q, q, 1e-6).0);
         }
         let mut pred = vec![0.0; q];
@@ -1601,6 +1602,8 @@ impl TscSegmenter {
         moved
     }
 
+    /// Merge adjacent clusters whose affine laws `z_e − z_{e−1} = A z_{e−1} + b`
+    /// agree on the states where their runs meet. Returns the number of merges.
     fn merge(&self, labels: &mut [Vec<usize>], z: &[Vec<f64>], q: usize) -> usize {
         let prm = &self.params;
         let (left, right) = self.offsets();
@@ -1623,24 +1626,7 @@ impl TscSegmenter {
                 break;
             }
             // Fit a law per cluster.
-            let collect = |cs: &[usize]| -> (Vec<f64>, Vec<f64>) {
-                let mut x = Vec::new();
-                let mut y = Vec::new();
-                for (d, l) in labels.iter().enumerate() {
-                    for (k, &lab) in l.iter().enumerate() {
-                        if !cs.contains(&lab) {
-                            continue;
-                        }
-                        if let Some(e) = pair(k) {
-                            x.extend_from_slice(&z[d][(e - 1) * q..e * q]);
-                            for j in 0..q {
-                                y.push(z[d][e * q + j] - z[d][(e - 1) * q + j]);
-                            }
-                        }
-                    }
-                }
-                (x, y)
-            };
+            let collect = |cs: &[usize]| cluster_steps(labels, z, q, left + right, cs);
             for &c in &ids {
                 if laws.contains_key(&c) {
                     continue;
@@ -1836,6 +1822,30 @@ impl TscSegmenter {
         }
         merges
     }
+}
+
+/// The steps `(z_{e−1}, z_e − z_{e−1})` of every window in the clusters
+/// `cs` (window `k` of a demonstration ends at step `e = k + shift`), stacked
+/// row-major: the data an affine law of those clusters is fitted on.
+fn cluster_steps(
+    labels: &[Vec<usize>],
+    z: &[Vec<f64>],
+    q: usize,
+    shift: usize,
+    cs: &[usize],
+) -> (Vec<f64>, Vec<f64>) {
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    for (d, l) in labels.iter().enumerate() {
+        for (k, &lab) in l.iter().enumerate() {
+            let e = k + shift;
+            if !cs.contains(&lab) || e == 0 || (e + 1) * q > z[d].len() {
+                continue;
+            }
+            x.extend_from_slice(&z[d][(e - 1) * q..e * q]);
+            y.extend((0..q).map(|j| z[d][e * q + j] - z[d][(e - 1) * q + j]));
+        }
+    }
+    (x, y)
 }
 
 /// Steps before a region's time over which its largest step is taken
