@@ -86,7 +86,7 @@ pub fn run(args: Args) -> CliResult {
                 return Err("--seed only applies with --model (MaxEnt-IRL)".into());
             }
             let params: QuadraticParams = match (&args.params, &args.preset) {
-                (Some(p), _) => read_value(p)?,
+                (Some(p), _) => crate::read_params(p, QuadraticParams::validate)?,
                 (None, Some(name)) => swirl_lab::preset::Preset::load(name)?.quadratic,
                 (None, None) => QuadraticParams::default(),
             };
@@ -104,7 +104,9 @@ pub fn run(args: Args) -> CliResult {
                 .build_model()?
                 .ok_or_else(|| format!("domain `{name}` has no dynamics model for MaxEnt-IRL"))?;
             let mut params: MaxEntParams = match (&args.params, &args.preset) {
-                (Some(p), _) => read_value(p)?,
+                (Some(p), _) => crate::read_params(p, |v: &MaxEntParams| {
+                    MaxEntLearner::new(v.clone()).map(|_| ())
+                })?,
                 (None, Some(name)) => swirl_lab::preset::Preset::load(name)?.maxent,
                 (None, None) => MaxEntParams::default(),
             };

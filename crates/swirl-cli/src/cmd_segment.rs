@@ -103,7 +103,7 @@ fn parse_kernel(s: &str, gamma: Option<f64>) -> Result<Kernel, String> {
 /// The parameters the arguments describe, validated.
 fn params(a: &Args) -> Result<SegmentParams, Box<dyn std::error::Error>> {
     let mut p = match &a.params {
-        Some(path) => io::read_value::<SegmentParams>(path)?,
+        Some(path) => crate::read_params(path, SegmentParams::validate)?,
         None if a.plain => SegmentParams::plain(),
         None => match &a.preset {
             Some(name) => swirl_lab::preset::Preset::load(name)?.segment,

@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
-use swirl_core::io::{Format, atomic_write, read_demos_with, read_value, write_value};
+use swirl_core::io::{Format, atomic_write, read_demos_with, write_value};
 use swirl_core::{
     Demonstration, LearningCurve, PolicyTask, RewardSeq, Segmenter, TrainBudget, Trajectory, as_dyn,
 };
@@ -176,7 +176,7 @@ pub fn run(args: Args) -> CliResult {
                 None
             };
             let params: QParams = match &args.params {
-                Some(p) => read_value(p)?,
+                Some(p) => crate::read_params(p, QParams::validate)?,
                 None => preset.q_params(env.n_discrete_states().is_some()),
             };
             let train_refs = as_dyn(&train_demos);
@@ -194,7 +194,7 @@ pub fn run(args: Args) -> CliResult {
                 return Err("--method svm needs --demos (demonstrations with actions)".into());
             }
             let params: SvmParams = match &args.params {
-                Some(p) => read_value(p)?,
+                Some(p) => crate::read_params(p, SvmParams::validate)?,
                 None => preset.svm.clone(),
             };
             let task = PolicyTask {

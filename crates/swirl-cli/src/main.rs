@@ -16,6 +16,21 @@ mod experiment;
 /// Result of a subcommand.
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
+/// Read a `--params` file and check its values, naming the file in either
+/// error: a value the learner rejects is the file's fault as much as a
+/// syntax error is.
+fn read_params<T, E: std::fmt::Display>(
+    path: &std::path::Path,
+    check: impl FnOnce(&T) -> Result<(), E>,
+) -> Result<T, Box<dyn std::error::Error>>
+where
+    T: serde::de::DeserializeOwned,
+{
+    let v: T = swirl_core::io::read_value(path)?;
+    check(&v).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(v)
+}
+
 /// The demonstration read options of a `--column` flag.
 fn read_options(column: &Option<String>) -> swirl_core::io::ReadOptions {
     match column {

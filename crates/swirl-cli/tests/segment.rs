@@ -179,6 +179,15 @@ fn bad_parameters_and_formats() {
         &["--kernel", "poly"],
         &["--kernel"],
     );
+    // A value the parameters file gives and the segmenter rejects names the
+    // file and the field.
+    let params = write(&d, "p.ron", "(denoise_width: 4)");
+    fails(
+        &d,
+        std::slice::from_ref(&a),
+        &["--params", &params],
+        &["p.ron", "`denoise_width`"],
+    );
     let out = d.join("seg.txt");
     let (ok, _, err) = swirl(&["segment", &a, "--out", &p(&out)]);
     assert!(
