@@ -521,6 +521,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             refine_boundaries: Some(v[6..].parse().ok()?),
             ..d
         },
+        v if v.starts_with("ue") => SegmentParams {
+            merge_union_each: Some(v[2..].parse().ok()?),
+            ..d
+        },
         v if v.starts_with("un") => SegmentParams {
             merge_union_noise: Some(v[2..].parse().ok()?),
             ..d

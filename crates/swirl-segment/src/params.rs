@@ -186,6 +186,17 @@ pub struct SegmentParams {
     /// this share of its `‖J‖` (Frobenius norms, standardized columns).
     /// `None`: off.
     pub merge_opposite_turns: Option<f64>,
+    /// The union test also per demonstration, on the kept columns before
+    /// any smoothing: over the demonstrations with at least `2(q + 1)` steps
+    /// in each of the two clusters, each fits its own law to each cluster
+    /// and one to their union; the summed excess `X = (S_union − S_sep) /
+    /// σ̂²` (`σ̂²` the separate fits' residual variance) is about `χ²(ν)`,
+    /// `ν = m q (q + 1)`, when one law per demonstration explains both. With
+    /// `z`, the pair is kept apart when `X` exceeds the χ²(ν) quantile at
+    /// the normal deviate `z` (the fixed-point merge is unaffected). Pooled
+    /// over demonstrations, their own gains and rotations hide two laws
+    /// that meet smoothly (an S-curve). `None`: off.
+    pub merge_union_each: Option<f64>,
     /// The noise scale of the merge test (`docs/SEGMENTATION.md`).
     pub merge_variance: MergeVariance,
     /// Steps on each side of a boundary on which the two laws are compared.
@@ -425,6 +436,7 @@ impl Default for SegmentParams {
             merge_union_f: None,
             merge_union_noise: None,
             merge_opposite_turns: None,
+            merge_union_each: None,
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
             merge_fixed_point: Some(0.7),
@@ -624,6 +636,9 @@ impl SegmentParams {
         }
         if let Some(f) = self.merge_union_f {
             pos("merge_union_f", f)?;
+        }
+        if let Some(z) = self.merge_union_each {
+            pos("merge_union_each", z)?;
         }
         if let Some(share) = self.merge_opposite_turns
             && !(share.is_finite() && (0.0..=1.0).contains(&share))

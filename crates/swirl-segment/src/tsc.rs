@@ -996,6 +996,7 @@ impl TscSegmenter {
             let merges = self.merge(
                 &mut labels,
                 if prm.denoise_merge { &zf } else { &cols.z },
+                &cols.z,
                 q,
             );
             diag.insert("merges".into(), json!(merges));
@@ -1603,8 +1604,16 @@ impl TscSegmenter {
     }
 
     /// Merge adjacent clusters whose affine laws `z_e − z_{e−1} = A z_{e−1} + b`
-    /// agree on the states where their runs meet. Returns the number of merges.
-    fn merge(&self, labels: &mut [Vec<usize>], z: &[Vec<f64>], q: usize) -> usize {
+    /// agree on the states where their runs meet, their laws fitted on `z`
+    /// (`raw`: the kept columns before any smoothing, for the per-demonstration
+    /// union test). Returns the number of merges.
+    fn merge(
+        &self,
+        labels: &mut [Vec<usize>],
+        z: &[Vec<f64>],
+        raw: &[Vec<f64>],
+        q: usize,
+    ) -> usize {
         let prm = &self.params;
         let (left, right) = self.offsets();
         // Step index of window k: e = k + left + right (its last state), pairs (e−1, e).
@@ -1786,6 +1795,12 @@ impl TscSegmenter {
                         }
                     }
                 }
+                if prm
+                    .merge_union_each
+                    .is_some_and(|zq| union_each_apart(labels, raw, q, left + right, (a, b), zq))
+                {
+                    continue;
+                }
                 if best.is_none_or(|(_, v)| dis < v) {
                     best = Some(((a, b), dis));
                 }
@@ -1822,6 +1837,57 @@ impl TscSegmenter {
         }
         merges
     }
+}
+
+/// The χ²(ν) quantile at the normal deviate `z`, by the Wilson–Hilferty
+/// cube-root approximation (relative error below 1% from ν = 6 on, checked
+/// against tabulated quantiles in the tests).
+fn chi2_quantile(nu: f64, z: f64) -> f64 {
+    let h = 2.0 / (9.0 * nu);
+    nu * (1.0 - h + z * h.sqrt()).max(0.0).powi(3)
+}
+
+/// Whether one affine law per demonstration fails to explain the steps of
+/// the clusters `a` and `b` (`merge_union_each`): over the demonstrations
+/// with at least `2(q + 1)` steps in each, the summed excess of the union
+/// fits' residual sum of squares over the separate fits', in units of the
+/// separate fits' residual variance, against the χ²(`m q (q + 1)`)
+/// quantile at the normal deviate `zq`. `false` when no demonstration has
+/// enough steps in both.
+fn union_each_apart(
+    labels: &[Vec<usize>],
+    z: &[Vec<f64>],
+    q: usize,
+    shift: usize,
+    (a, b): (usize, usize),
+    zq: f64,
+) -> bool {
+    let min = 2 * (q + 1);
+    let (mut excess, mut sep, mut df, mut m) = (0.0, 0.0, 0usize, 0usize);
+    for (l, zd) in labels.iter().zip(z) {
+        let one = std::slice::from_ref(l);
+        let zd = std::slice::from_ref(zd);
+        let (xa, ya) = cluster_steps(one, zd, q, shift, &[a]);
+        let (xb, yb) = cluster_steps(one, zd, q, shift, &[b]);
+        let (na, nb) = (xa.len() / q, xb.len() / q);
+        if na < min || nb < min {
+            continue;
+        }
+        let (_, sa, _) = affine_fit(&xa, &ya, q, q, 1e-6);
+        let (_, sb, _) = affine_fit(&xb, &yb, q, q, 1e-6);
+        let xu = [xa, xb].concat();
+        let yu = [ya, yb].concat();
+        let (_, su, _) = affine_fit(&xu, &yu, q, q, 1e-6);
+        excess += (su - sa - sb).max(0.0);
+        sep += sa + sb;
+        df += q * (na + nb - 2 * (q + 1));
+        m += 1;
+    }
+    if m == 0 || df == 0 || sep <= 0.0 {
+        return false;
+    }
+    let x = excess / (sep / df as f64);
+    x > chi2_quantile((m * q * (q + 1)) as f64, zq)
 }
 
 /// The steps `(z_{e−1}, z_e − z_{e−1})` of every window in the clusters
