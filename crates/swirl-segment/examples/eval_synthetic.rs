@@ -493,6 +493,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             denoise_dwell_start: true,
             ..d
         },
+        "-ue" => SegmentParams {
+            merge_union_each: None,
+            ..d
+        },
         "-ndwell" => SegmentParams {
             denoise_dwell: None,
             ..d
@@ -519,6 +523,11 @@ fn variant(name: &str) -> Option<SegmentParams> {
         }
         v if v.starts_with("refine") => SegmentParams {
             refine_boundaries: Some(v[6..].parse().ok()?),
+            ..d
+        },
+        v if v.starts_with("uen") => SegmentParams {
+            merge_union_each: Some(v[3..].parse().ok()?),
+            merge_union_each_noisy: true,
             ..d
         },
         v if v.starts_with("ue") => SegmentParams {

@@ -197,6 +197,9 @@ pub struct SegmentParams {
     /// over demonstrations, their own gains and rotations hide two laws
     /// that meet smoothly (an S-curve). `None`: off.
     pub merge_union_each: Option<f64>,
+    /// Apply `merge_union_each` only when the demonstrations are noisy by
+    /// `denoise_ratio`'s condition (the smoothing is on).
+    pub merge_union_each_noisy: bool,
     /// The noise scale of the merge test (`docs/SEGMENTATION.md`).
     pub merge_variance: MergeVariance,
     /// Steps on each side of a boundary on which the two laws are compared.
@@ -436,7 +439,8 @@ impl Default for SegmentParams {
             merge_union_f: None,
             merge_union_noise: None,
             merge_opposite_turns: None,
-            merge_union_each: None,
+            merge_union_each: Some(8.0),
+            merge_union_each_noisy: true,
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
             merge_fixed_point: Some(0.7),

@@ -993,10 +993,14 @@ impl TscSegmenter {
             labels.iter_mut().for_each(|l| smooth(l));
         }
         if prm.merge && q > 0 {
+            let noisy = matches!(zf, std::borrow::Cow::Owned(_));
+            let each = prm
+                .merge_union_each
+                .filter(|_| noisy || !prm.merge_union_each_noisy);
             let merges = self.merge(
                 &mut labels,
                 if prm.denoise_merge { &zf } else { &cols.z },
-                &cols.z,
+                (&cols.z, each),
                 q,
             );
             diag.insert("merges".into(), json!(merges));
@@ -1606,12 +1610,13 @@ impl TscSegmenter {
     /// Merge adjacent clusters whose affine laws `z_e − z_{e−1} = A z_{e−1} + b`
     /// agree on the states where their runs meet, their laws fitted on `z`
     /// (`raw`: the kept columns before any smoothing, for the per-demonstration
-    /// union test). Returns the number of merges.
+    /// union test at the normal deviate `each`, `merge_union_each`). Returns
+    /// the number of merges.
     fn merge(
         &self,
         labels: &mut [Vec<usize>],
         z: &[Vec<f64>],
-        raw: &[Vec<f64>],
+        (raw, each): (&[Vec<f64>], Option<f64>),
         q: usize,
     ) -> usize {
         let prm = &self.params;
@@ -1795,9 +1800,7 @@ impl TscSegmenter {
                         }
                     }
                 }
-                if prm
-                    .merge_union_each
-                    .is_some_and(|zq| union_each_apart(labels, raw, q, left + right, (a, b), zq))
+                if each.is_some_and(|zq| union_each_apart(labels, raw, q, left + right, (a, b), zq))
                 {
                     continue;
                 }
@@ -2815,6 +2818,65 @@ mod tests {
             seg.refine_boundaries(&mut one, std::slice::from_ref(&z), 1, 4),
             0
         );
+    }
+
+    #[test]
+    fn the_chi2_quantile_matches_tables() {
+        // Tabulated χ² quantiles (ν, normal deviate of the level, value);
+        // Wilson–Hilferty is within 1% from ν = 6 on.
+        for (nu, z, want) in [
+            (6.0, 3.090_232, 22.458),
+            (10.0, 1.644_854, 18.307),
+            (20.0, 2.326_348, 37.566),
+            (60.0, 3.090_232, 99.607),
+        ] {
+            let got = super::chi2_quantile(nu, z);
+            assert!((got / want - 1.0).abs() < 0.01, "ν {nu}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn the_union_test_per_demonstration_tells_one_law_from_two() {
+        // Five demonstrations in the plane, each turning about the origin
+        // at its own rate (one law per demonstration, different across
+        // them), labelled in two halves. With `two`, the second half turns
+        // the other way: an S-curve, a second law in every demonstration.
+        let run = |two: bool, seed: u64| {
+            let mut rng = swirl_core::seed::rng(seed);
+            let mut noise = || -> f64 {
+                rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng)
+            };
+            let (mut zs, mut labels) = (Vec::new(), Vec::new());
+            for d in 0..5 {
+                let w0 = 0.08 + 0.02 * d as f64;
+                let (mut x, mut y) = (1.0, 0.0);
+                let mut z = vec![x, y];
+                for t in 1..60 {
+                    let w = if two && t > 30 { -w0 } else { w0 };
+                    let (c, s) = (w.cos(), w.sin());
+                    (x, y) = (
+                        c * x - s * y + 0.01 * noise(),
+                        s * x + c * y + 0.01 * noise(),
+                    );
+                    z.extend([x, y]);
+                }
+                zs.push(z);
+                // Window k (2 states) is the step pair (k, k + 1).
+                labels.push((0..59).map(|k| usize::from(k >= 30)).collect::<Vec<_>>());
+            }
+            super::union_each_apart(&labels, &zs, 2, 1, (0, 1), 4.0)
+        };
+        for seed in 0..10 {
+            assert!(
+                !run(false, seed),
+                "one law per demonstration split (seed {seed})"
+            );
+            assert!(run(true, seed), "two laws merged (seed {seed})");
+        }
+        // Too few steps in a cluster: no verdict, the pair is judged as before.
+        let z = vec![vec![0.0; 2 * 12]];
+        let labels = vec![(0..11).map(|k| usize::from(k >= 8)).collect::<Vec<_>>()];
+        assert!(!super::union_each_apart(&labels, &z, 2, 1, (0, 1), 4.0));
     }
 
     #[test]

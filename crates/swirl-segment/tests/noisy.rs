@@ -76,3 +76,32 @@ fn a_noisy_end_dwell_is_left_out() {
     );
     assert!(f1 > f1_off + 0.2, "F1 {f1} against {f1_off}");
 }
+
+/// The eleventh round's per-demonstration union test on the noisy suite's
+/// `d032` (twenty demonstrations along S-curve arcs, three sub-goals, noise
+/// 0.036): with it (the default) the three regions are found at their
+/// times; without it two arcs merge into one region.
+#[test]
+fn noisy_s_curves_keep_their_sub_goals_with_the_union_test_per_demonstration() {
+    let suite = noisy_suite(80, NOISY_SUITE_SEED);
+    let case = &suite[32];
+    assert!(!case.held_out);
+    let g = generate(&case.spec).unwrap();
+    let demos = as_dyn(&g.demos);
+    let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
+    let run = |params: SegmentParams| -> (usize, f64) {
+        let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
+        s.check_against(&demos).unwrap();
+        assert!(s.diagnostics.get("denoised").is_some());
+        (s.len(), score::score(&s.transitions, &g.switches, &lens).f1)
+    };
+    let (k, f1) = run(SegmentParams::default());
+    assert_eq!(k, 3);
+    assert!(f1 > 0.95, "F1 {f1}");
+    let (k_off, f1_off) = run(SegmentParams {
+        merge_union_each: None,
+        ..SegmentParams::default()
+    });
+    assert!(k_off < 3, "{k_off} regions");
+    assert!(f1_off < f1);
+}
