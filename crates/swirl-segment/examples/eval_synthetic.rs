@@ -493,6 +493,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             denoise_dwell_start: true,
             ..d
         },
+        "+nedge" => SegmentParams {
+            denoise_edges: swirl_segment::DenoiseEdges::Linear,
+            ..d
+        },
         "-ue" => SegmentParams {
             merge_union_each: None,
             ..d

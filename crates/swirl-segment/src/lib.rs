@@ -51,7 +51,8 @@ mod tsc;
 
 pub use error::SegmentError;
 pub use params::{
-    Dof, Kernel, MergeVariance, Representation, SegmentParams, TimeSplit, WindowAnchor,
+    DenoiseEdges, Dof, Kernel, MergeVariance, Representation, SegmentParams, TimeSplit,
+    WindowAnchor,
 };
 pub use tsc::{DroppedColumn, TscSegmenter};
 

@@ -72,6 +72,21 @@ pub enum MergeVariance {
     Smaller,
 }
 
+/// What the noise-gated moving average (`denoise_ratio`) is at the first
+/// and last `⌊w/2⌋` states of a demonstration, where a centred window of
+/// `w` states does not fit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DenoiseEdges {
+    /// The mean of the states that exist (the window cut): on a moving
+    /// demonstration it lags, and its steps shrink towards the ends.
+    #[default]
+    Cut,
+    /// The least-squares line through the first (last) `w` states,
+    /// evaluated there: a steady motion keeps its steps.
+    Linear,
+}
+
 /// The prior degrees of freedom `ν₀` of the window DP-GMM.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -224,6 +239,8 @@ pub struct SegmentParams {
     pub denoise_ratio: Option<f64>,
     /// The moving average's width for `denoise_ratio` (odd, at least 3).
     pub denoise_width: usize,
+    /// The moving average at the ends of each demonstration.
+    pub denoise_edges: DenoiseEdges,
     /// A wider average for the noisiest demonstrations: `(ρ₁, m₁)`, width
     /// `m₁` instead of `denoise_width` when the noise ratio exceeds `ρ₁`.
     /// `None`: one width.
@@ -448,6 +465,7 @@ impl Default for SegmentParams {
             refine_boundaries: None,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
+            denoise_edges: DenoiseEdges::Cut,
             denoise_wide: Some((1.0, 7)),
             denoise_prune: None,
             denoise_dwell: Some(6.0),

@@ -7,7 +7,7 @@ use crate::dpgmm::{CovarianceType, DpGmm, DpGmmParams};
 use crate::error::{Result, SegmentError};
 use crate::kpca;
 use crate::params::{
-    Kernel, MergeVariance, Representation, SegmentParams, TimeSplit, WindowAnchor,
+    DenoiseEdges, Kernel, MergeVariance, Representation, SegmentParams, TimeSplit, WindowAnchor,
 };
 
 /// Phase I: windows → (kernel PCA) → DP-GMM → transitions → state-then-time
@@ -216,12 +216,29 @@ fn noise_stats(z: &[Vec<f64>], q: usize) -> (f64, f64) {
 
 /// A centred moving average of `width` steps of each of the `q` columns of
 /// `z` (one row of `q` per step); near the ends the window is cut to the
-/// steps that exist.
-fn moving_average(z: &[f64], q: usize, width: usize) -> Vec<f64> {
+/// steps that exist, or with `edges` linear (and at least `width` steps)
+/// the first and last `width / 2` values are the least-squares line through
+/// the first (last) `width` states, evaluated there.
+fn moving_average(z: &[f64], q: usize, width: usize, edges: DenoiseEdges) -> Vec<f64> {
     let n = z.len().checked_div(q).unwrap_or(0);
     let h = width / 2;
     let mut out = vec![0.0; z.len()];
+    let linear = edges == DenoiseEdges::Linear && n >= width && h > 0;
     for t in 0..n {
+        if linear && (t < h || t + h >= n) {
+            // The line through `width` states from `a` on, at `t`.
+            let a = if t < h { 0 } else { n - width };
+            let c = (width - 1) as f64 / 2.0;
+            let sxx: f64 = (0..width).map(|u| (u as f64 - c).powi(2)).sum();
+            let x = (t - a) as f64 - c;
+            for j in 0..q {
+                let ys = (0..width).map(|u| z[(a + u) * q + j]);
+                let mean = ys.clone().sum::<f64>() / width as f64;
+                let slope = ys.enumerate().map(|(u, y)| (u as f64 - c) * y).sum::<f64>() / sxx;
+                out[t * q + j] = mean + slope * x;
+            }
+            continue;
+        }
         let (a, b) = (t.saturating_sub(h), (t + h).min(n - 1));
         for j in 0..q {
             out[t * q + j] = (a..=b).map(|u| z[u * q + j]).sum::<f64>() / (b + 1 - a) as f64;
@@ -917,7 +934,7 @@ impl TscSegmenter {
                     );
                     cols.z
                         .iter()
-                        .map(|z| moving_average(z, q, width))
+                        .map(|z| moving_average(z, q, width, prm.denoise_edges))
                         .collect::<Vec<_>>()
                         .into()
                 } else {
@@ -2686,7 +2703,7 @@ mod tests {
     fn the_moving_average_is_centred_and_cut_at_the_ends() {
         // Two columns: t and t².
         let z: Vec<f64> = (0..6).flat_map(|t| [t as f64, (t * t) as f64]).collect();
-        let m = moving_average(&z, 2, 3);
+        let m = moving_average(&z, 2, 3, DenoiseEdges::Cut);
         // Interior: the mean of t−1, t, t+1 (exact for a line; t² gains 2/3).
         for t in 1..5 {
             assert!((m[t * 2] - t as f64).abs() < 1e-12);
@@ -2695,7 +2712,39 @@ mod tests {
         // Ends: the two steps that exist.
         assert!((m[0] - 0.5).abs() < 1e-12 && (m[1] - 0.5).abs() < 1e-12);
         assert!((m[10] - 4.5).abs() < 1e-12 && (m[11] - 20.5).abs() < 1e-12);
-        assert_eq!(moving_average(&[], 2, 3), Vec::<f64>::new());
+        assert_eq!(
+            moving_average(&[], 2, 3, DenoiseEdges::Cut),
+            Vec::<f64>::new()
+        );
+    }
+
+    #[test]
+    fn linear_ends_keep_a_steady_motion_and_fit_a_line_elsewhere() {
+        // A line 1 + 2t and a parabola t², width 5 over 9 steps.
+        let z: Vec<f64> = (0..9)
+            .flat_map(|t| [1.0 + 2.0 * t as f64, (t * t) as f64])
+            .collect();
+        let m = moving_average(&z, 2, 5, DenoiseEdges::Linear);
+        let cut = moving_average(&z, 2, 5, DenoiseEdges::Cut);
+        for t in 0..9 {
+            // The line is reproduced at every step, the ends included.
+            assert!((m[t * 2] - (1.0 + 2.0 * t as f64)).abs() < 1e-12, "t {t}");
+        }
+        // The interior is the centred mean, as with the cut ends.
+        for t in 2..7 {
+            assert_eq!(m[t * 2 + 1], cut[t * 2 + 1]);
+        }
+        // At the first step the parabola's least-squares line over t = 0..4
+        // (slope 4, mean 6 at t = 2) gives 6 − 8 = −2; the cut mean 5/3.
+        assert!((m[1] + 2.0).abs() < 1e-12);
+        assert!((cut[1] - 5.0 / 3.0).abs() < 1e-12);
+        assert!((cut[0] - 3.0).abs() < 1e-12);
+        // Fewer steps than the width: the cut mean.
+        let short = &z[..6];
+        assert_eq!(
+            moving_average(short, 2, 5, DenoiseEdges::Linear),
+            moving_average(short, 2, 5, DenoiseEdges::Cut)
+        );
     }
 
     #[test]
