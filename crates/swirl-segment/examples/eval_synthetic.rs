@@ -794,7 +794,10 @@ fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool,
             for (c, case) in suite
                 .iter()
                 .zip(&generated)
-                .filter(|(c, _)| c.held_out == held)
+                .filter(|(c, _)| {
+                    c.held_out == held
+                        && std::env::var("EVAL_ONLY").ok().is_none_or(|v| c.tag().starts_with(&v))
+                })
             {
                 let demos = as_dyn(&case.demos);
                 let lens: Vec<usize> = case.demos.iter().map(|d| d.len()).collect();
