@@ -3,6 +3,7 @@
 //! ```text
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --noisy-suite [--dev | --held-out] [--brief] [VARIANT ...]
+//! cargo run --release -p swirl-segment --example eval_synthetic -- --minjerk-suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --noise-probe [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --fixtures [--verbose] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --random N [--verbose] [VARIANT ...]
@@ -571,7 +572,7 @@ fn main() {
     let mut random = 40;
     let mut fixtures = false;
     let mut split = false;
-    let mut noisy = false;
+    let mut which = Suite::Development;
     let mut probe = false;
     let mut halves = (true, true);
     let mut brief = false;
@@ -588,7 +589,11 @@ fn main() {
             "--noise-probe" => probe = true,
             "--noisy-suite" => {
                 split = true;
-                noisy = true;
+                which = Suite::Noisy;
+            }
+            "--minjerk-suite" => {
+                split = true;
+                which = Suite::MinJerk;
             }
             "--dev" => halves = (true, false),
             "--held-out" => halves = (false, true),
@@ -667,7 +672,7 @@ fn main() {
         return;
     }
     if split {
-        run_split(&names, halves, brief, verbose, noisy);
+        run_split(&names, halves, brief, verbose, which);
         return;
     }
     let cases: Vec<(String, SyntheticSpec)> = if fixtures {
@@ -756,15 +761,35 @@ fn main() {
     }
 }
 
-/// The development suite, both halves (or one), per variant.
-fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool, noisy: bool) {
-    let suite = if noisy {
-        swirl_segment::synthetic::noisy_suite(
-            NOISY_SUITE_CASES,
-            swirl_segment::synthetic::NOISY_SUITE_SEED,
-        )
-    } else {
-        development_suite(SUITE_CASES, DEVELOPMENT_SUITE_SEED)
+/// Which seeded suite `run_split` reads.
+#[derive(Clone, Copy, PartialEq)]
+enum Suite {
+    Development,
+    Noisy,
+    MinJerk,
+}
+
+/// A suite, both halves (or one), per variant.
+fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool, which: Suite) {
+    use swirl_segment::synthetic::{
+        MINJERK_SUITE_SEED, NOISY_SUITE_SEED, minjerk_suite, noisy_suite,
+    };
+    let (suite, label, seed) = match which {
+        Suite::Development => (
+            development_suite(SUITE_CASES, DEVELOPMENT_SUITE_SEED),
+            "development",
+            DEVELOPMENT_SUITE_SEED,
+        ),
+        Suite::Noisy => (
+            noisy_suite(NOISY_SUITE_CASES, NOISY_SUITE_SEED),
+            "noisy",
+            NOISY_SUITE_SEED,
+        ),
+        Suite::MinJerk => (
+            minjerk_suite(MINJERK_SUITE_CASES, MINJERK_SUITE_SEED),
+            "minimum-jerk",
+            MINJERK_SUITE_SEED,
+        ),
     };
     let generated: Vec<_> = suite
         .iter()
@@ -772,13 +797,9 @@ fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool,
         .collect();
     println!(
         "{} suite: {} cases, seed {}; development half = even indices, held-out half = odd",
-        if noisy { "noisy" } else { "development" },
+        label,
         suite.len(),
-        if noisy {
-            swirl_segment::synthetic::NOISY_SUITE_SEED
-        } else {
-            DEVELOPMENT_SUITE_SEED
-        }
+        seed
     );
     for name in names {
         let params = variant(name).unwrap_or_else(|| panic!("unknown variant {name}"));
@@ -791,14 +812,12 @@ fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool,
             let mut f1s = Vec::new();
             let mut right = 0;
             let mut secs = 0.0;
-            for (c, case) in suite
-                .iter()
-                .zip(&generated)
-                .filter(|(c, _)| {
-                    c.held_out == held
-                        && std::env::var("EVAL_ONLY").ok().is_none_or(|v| c.tag().starts_with(&v))
-                })
-            {
+            for (c, case) in suite.iter().zip(&generated).filter(|(c, _)| {
+                c.held_out == held
+                    && std::env::var("EVAL_ONLY")
+                        .ok()
+                        .is_none_or(|v| c.tag().starts_with(&v))
+            }) {
                 let demos = as_dyn(&case.demos);
                 let lens: Vec<usize> = case.demos.iter().map(|d| d.len()).collect();
                 let t0 = std::time::Instant::now();
@@ -859,6 +878,7 @@ fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool,
 /// Cases of the development suite.
 const SUITE_CASES: usize = 120;
 const NOISY_SUITE_CASES: usize = 80;
+const MINJERK_SUITE_CASES: usize = 80;
 
 /// Diagnostic (`EVAL_DUMP=TAG`): per demonstration and region, the true and
 /// found times and, over the steps around them, the distance of each state

@@ -20,6 +20,15 @@
 //! switch time, the last one is the arrival at the final waypoint, after
 //! which the demonstration holds for `hold` steps and ends.
 //!
+//! - [`Dynamics::MinJerk`]: in segment `i` the point follows a planned
+//!   minimum-jerk reach `a + (g_i − a)(10s³ − 15s⁴ + 6s⁵)` from where it is
+//!   to `g_i`, the path bowed sideways by `b_i sin²(πs)` in the plane of the
+//!   first two dimensions, a bell-shaped speed that is zero at both ends;
+//!   the state is the plan plus a tracking error `e_t = 0.6 e_{t−1} + σ ε_t`
+//!   (correlated, unlike the other families' process noise). The switch is
+//!   the first step within `radius` of `g_i`, as for linear feedback. This
+//!   family is not in the development suites; [`minjerk_suite`] uses it.
+//!
 //! Options add awkward columns: pure-noise columns (i.i.d. normal), constant
 //! columns, velocity columns (finite differences of the positions divided by
 //! `dt`), and a time warp (each demonstration runs at its own speed factor).
@@ -38,6 +47,9 @@ pub enum Dynamics {
     Linear,
     /// Constant-speed circular arcs between waypoints.
     Arc,
+    /// Minimum-jerk reaches between waypoints: from rest to rest along a
+    /// bowed path, with a correlated tracking error (`MinJerk` below).
+    MinJerk,
 }
 
 /// What to generate.
@@ -445,6 +457,52 @@ pub fn generate(spec: &SyntheticSpec) -> Result<SyntheticCase> {
                         states.push(x.clone());
                     }
                 }
+                Dynamics::MinJerk => {
+                    let a = x.clone();
+                    let len = (0..p)
+                        .map(|j| (g[j] - a[j]).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
+                        .max(1e-9);
+                    // The mean speed of an arc's step; the plan's duration.
+                    let mean =
+                        spec.gain * 0.35 * speed * demo_gain * (0.8 + 0.4 * gains[i] / spec.gain);
+                    let n0 = (len / mean).ceil().max(4.0);
+                    // The bow: sideways in the plane of dims (0, 1).
+                    let bow = if p >= 2 { 0.3 * bulges[i] * len } else { 0.0 };
+                    let perp = if p >= 2 {
+                        let l2 = ((g[0] - a[0]).powi(2) + (g[1] - a[1]).powi(2))
+                            .sqrt()
+                            .max(1e-9);
+                        [-(g[1] - a[1]) / l2, (g[0] - a[0]) / l2]
+                    } else {
+                        [0.0, 0.0]
+                    };
+                    let mut err: Vec<f64> = vec![0.0; p];
+                    let mut phase = 0.0f64;
+                    let mut extra = 0;
+                    loop {
+                        let dist = (0..p).map(|j| (g[j] - x[j]).powi(2)).sum::<f64>().sqrt();
+                        if dist < spec.radius || states.len() > cap || extra > 200 {
+                            break;
+                        }
+                        // The speed change applies from the fraction `1 − at` of the plan.
+                        let rate = if phase < 1.0 - at { 1.0 } else { change };
+                        if phase >= 1.0 {
+                            extra += 1;
+                        }
+                        phase = (phase + rate / n0).min(1.0);
+                        let sp = phase;
+                        let m = sp * sp * sp * (10.0 - 15.0 * sp + 6.0 * sp * sp);
+                        let side = bow * (std::f64::consts::PI * sp).sin().powi(2);
+                        for j in 0..p {
+                            err[j] = 0.6 * err[j] + spec.noise * normal(&mut rng);
+                            let lateral = if j < 2 { side * perp[j] } else { 0.0 };
+                            x[j] = a[j] + (g[j] - a[j]) * m + lateral + err[j];
+                        }
+                        states.push(x.clone());
+                    }
+                }
             }
             sw.push(states.len() - 1);
             if i + 1 < k
@@ -745,10 +803,10 @@ impl SuiteCase {
             "{}{:03}-{}{}x{}-{}d-s{:.3}",
             if self.held_out { "h" } else { "d" },
             self.index,
-            if s.dynamics == Dynamics::Arc {
-                "arc"
-            } else {
-                "lin"
+            match s.dynamics {
+                Dynamics::Arc => "arc",
+                Dynamics::Linear => "lin",
+                Dynamics::MinJerk => "mj",
             },
             s.demos,
             s.subgoals,
@@ -789,7 +847,7 @@ impl SuiteCase {
 /// the start, 10–30 steps at the end (still or converging), pauses at
 /// intermediate sub-goals, waypoint jitter.
 pub fn development_suite(n: usize, seed: u64) -> Vec<SuiteCase> {
-    suite(n, seed, 0.002, 12.5)
+    suite(n, seed, 0.002, 12.5, None)
 }
 
 /// The seed of [`noisy_suite`].
@@ -801,11 +859,26 @@ pub const NOISY_SUITE_SEED: u64 = 20_261_221;
 /// still plain over 10–20 steps). Even indices are its development half,
 /// odd indices its held-out half.
 pub fn noisy_suite(n: usize, seed: u64) -> Vec<SuiteCase> {
-    suite(n, seed, 0.025, 2.4)
+    suite(n, seed, 0.025, 2.4, None)
 }
 
-/// The suites' generator, with the noise log-uniform in `[lo, lo · ratio]`.
-fn suite(n: usize, seed: u64, lo: f64, ratio: f64) -> Vec<SuiteCase> {
+/// The seed of [`minjerk_suite`].
+pub const MINJERK_SUITE_SEED: u64 = 20_261_222;
+
+/// A third suite, of a family no default was chosen on: every case drawn
+/// as in [`development_suite`] (the same options, 3–20 demonstrations, 2–5
+/// sub-goals, 1–4 position dimensions), but every segment a minimum-jerk
+/// reach with a correlated tracking error ([`Dynamics::MinJerk`]), and the
+/// noise log-uniform in `[0.002, 0.03]`. Even indices are its development
+/// half, odd indices its held-out half.
+pub fn minjerk_suite(n: usize, seed: u64) -> Vec<SuiteCase> {
+    suite(n, seed, 0.002, 15.0, Some(Dynamics::MinJerk))
+}
+
+/// The suites' generator, with the noise log-uniform in `[lo, lo · ratio]`;
+/// `family` replaces the draw between linear feedback and arcs (which is
+/// still made, so the other draws do not move).
+fn suite(n: usize, seed: u64, lo: f64, ratio: f64, family: Option<Dynamics>) -> Vec<SuiteCase> {
     let mut rng = swirl_core::seed::rng(seed);
     (0..n)
         .map(|i| {
@@ -845,7 +918,7 @@ fn suite(n: usize, seed: u64, lo: f64, ratio: f64) -> Vec<SuiteCase> {
                 demos: [3, 4, 5, 6, 8, 10, 12, 15, 20][rng.random_range(0..9)],
                 subgoals: rng.random_range(2..=5),
                 position_dims,
-                dynamics: if arc { Dynamics::Arc } else { Dynamics::Linear },
+                dynamics: family.unwrap_or(if arc { Dynamics::Arc } else { Dynamics::Linear }),
                 noise,
                 noise_columns,
                 constant_columns,
@@ -881,7 +954,7 @@ mod tests {
 
     #[test]
     fn same_seed_same_case_and_switches_inside() {
-        for dynamics in [Dynamics::Linear, Dynamics::Arc] {
+        for dynamics in [Dynamics::Linear, Dynamics::Arc, Dynamics::MinJerk] {
             let spec = SyntheticSpec {
                 dynamics,
                 noise_columns: 1,
@@ -909,12 +982,42 @@ mod tests {
     }
 
     #[test]
-    fn linear_switches_are_where_the_waypoint_is_reached() {
+    fn linear_and_minimum_jerk_switches_are_where_the_waypoint_is_reached() {
+        for dynamics in [Dynamics::Linear, Dynamics::MinJerk] {
+            let spec = SyntheticSpec {
+                dynamics,
+                jitter: 0.0,
+                ..Default::default()
+            };
+            switches_at_the_waypoints(&spec);
+        }
+    }
+
+    #[test]
+    fn a_minimum_jerk_reach_starts_and_ends_slow() {
         let spec = SyntheticSpec {
+            dynamics: Dynamics::MinJerk,
+            noise: 0.0,
             jitter: 0.0,
             ..Default::default()
         };
         let c = generate(&spec).unwrap();
+        let d = &c.demos[0];
+        let step = |t: usize| {
+            let (a, b) = (d.state(t - 1), d.state(t));
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+        };
+        // The first segment: slow at its start, fastest in its middle.
+        let sw = c.switches[0][0];
+        let peak = (1..=sw).map(step).fold(0.0, f64::max);
+        assert!(step(1) < 0.1 * peak, "{} vs {peak}", step(1));
+        assert!(step(sw / 2) > 0.8 * peak);
+        // The next segment starts from rest too.
+        assert!(step(sw + 1) < 0.1 * peak);
+    }
+
+    fn switches_at_the_waypoints(spec: &SyntheticSpec) {
+        let c = generate(spec).unwrap();
         for (d, sw) in c.demos.iter().zip(&c.switches) {
             for (i, &t) in sw.iter().enumerate() {
                 let g = &c.waypoints[i * 2..i * 2 + 2];
@@ -925,6 +1028,26 @@ mod tests {
                 let dist = ((s[0] - g[0]).powi(2) + (s[1] - g[1]).powi(2)).sqrt();
                 assert!(dist >= spec.radius);
             }
+        }
+    }
+
+    #[test]
+    fn the_minimum_jerk_suite_is_seeded_and_split() {
+        let a = minjerk_suite(10, MINJERK_SUITE_SEED);
+        assert_eq!(a.len(), 10);
+        assert!(a.iter().all(|c| c.spec.dynamics == Dynamics::MinJerk));
+        assert!(a.iter().all(|c| c.held_out == (c.index % 2 == 1)));
+        assert!(a.iter().all(|c| (0.002..=0.03).contains(&c.spec.noise)));
+        let b = minjerk_suite(10, MINJERK_SUITE_SEED);
+        assert_eq!(a[3].spec, b[3].spec);
+        // The same draws as the development suite apart from the family
+        // and the noise.
+        let d = development_suite(10, MINJERK_SUITE_SEED);
+        assert_eq!(a[3].spec.demos, d[3].spec.demos);
+        assert_eq!(a[3].spec.subgoals, d[3].spec.subgoals);
+        for c in &a {
+            let g = generate(&c.spec).unwrap();
+            assert_eq!(g.switches.len(), c.spec.demos);
         }
     }
 }
