@@ -494,6 +494,15 @@ fn variant(name: &str) -> Option<SegmentParams> {
             denoise_dwell_start: true,
             ..d
         },
+        "+order2-mvinit" => SegmentParams {
+            merge_order: 2,
+            merge_variance: swirl_segment::MergeVariance::Initial,
+            ..d
+        },
+        "+order2" => SegmentParams {
+            merge_order: 2,
+            ..d
+        },
         "+nedge" => SegmentParams {
             denoise_edges: swirl_segment::DenoiseEdges::Linear,
             ..d

@@ -219,6 +219,11 @@ pub struct SegmentParams {
     pub merge_variance: MergeVariance,
     /// Steps on each side of a boundary on which the two laws are compared.
     pub merge_context: usize,
+    /// The order of the merge's laws: 1, `z_e − z_{e−1} = A z_{e−1} + b`;
+    /// 2, `z_e − z_{e−1} = A₁ z_{e−2} + A₂ z_{e−1} + b` (a reach from rest to
+    /// rest, whose step is a bell-shaped function of the position, follows
+    /// one such law; a first-order law is the case `A₁ = 0`).
+    pub merge_order: usize,
     /// Also merge two adjacent window clusters whose affine laws lead to one
     /// point: both fixed points exist, both laws' predicted steps at the
     /// meeting states point towards them (mean cosine at least 0.5), and
@@ -460,6 +465,7 @@ impl Default for SegmentParams {
             merge_union_each_noisy: true,
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
+            merge_order: 1,
             merge_fixed_point: Some(0.7),
             min_segment: 0,
             refine_boundaries: None,
@@ -618,6 +624,9 @@ impl SegmentParams {
             return Err(SegmentError::param("max_iter", "must be at least 1"));
         }
         pos("merge_threshold", self.merge_threshold)?;
+        if !(1..=2).contains(&self.merge_order) {
+            return Err(SegmentError::param("merge_order", "must be 1 or 2"));
+        }
         if self.merge_context == 0 {
             return Err(SegmentError::param("merge_context", "must be at least 1"));
         }

@@ -144,6 +144,24 @@ fn affine_fit(x: &[f64], y: &[f64], q: usize, r: usize, ridge: f64) -> (Vec<f64>
     (beta, sse, ch)
 }
 
+/// A law of order `order` (`β` of `(order q + 1) × q`, row-major, the
+/// regressor `(z_{e−order}, …, z_{e−1})`) as the first-order law with the
+/// same response to a state held still: its matrix blocks summed. For order
+/// 1, `β` itself.
+fn first_order(beta: &[f64], q: usize, order: usize) -> std::borrow::Cow<'_, [f64]> {
+    if order <= 1 {
+        return beta.into();
+    }
+    let mut out = vec![0.0; (q + 1) * q];
+    for i in 0..q {
+        for c in 0..q {
+            out[i * q + c] = (0..order).map(|o| beta[(o * q + i) * q + c]).sum();
+        }
+    }
+    out[q * q..].copy_from_slice(&beta[order * q * q..(order * q + 1) * q]);
+    out.into()
+}
+
 /// Relative pivot below which the matrix of a law counts as singular (the
 /// law has no fixed point).
 const FIXED_POINT_PIVOT: f64 = 1e-6;
@@ -1561,7 +1579,7 @@ impl TscSegmenter {
         }
         let mut laws = std::collections::BTreeMap::new();
         for &c in &ids {
-            let (x, y) = cluster_steps(labels, z, q, left + right, &[c]);
+            let (x, y) = cluster_steps(labels, z, q, left + right, &[c], 1);
             laws.insert(c, affine_fit(&x, &y, q, q, 1e-6).0);
         }
         let mut pred = vec![0.0; q];
@@ -1644,6 +1662,10 @@ impl TscSegmenter {
             if e >= 1 { Some(e) } else { None }
         };
         let mut merges = 0;
+        // The laws' order: their regressor has `qi` columns.
+        let order = prm.merge_order;
+        let qi = q * order;
+        let e_min = order;
         // A cluster's law depends only on its own steps, so it is fitted once
         // and refitted only when a merge changes the cluster.
         let mut laws = std::collections::BTreeMap::new();
@@ -1657,14 +1679,14 @@ impl TscSegmenter {
                 break;
             }
             // Fit a law per cluster.
-            let collect = |cs: &[usize]| cluster_steps(labels, z, q, left + right, cs);
+            let collect = |cs: &[usize]| cluster_steps(labels, z, q, left + right, cs, order);
             for &c in &ids {
                 if laws.contains_key(&c) {
                     continue;
                 }
                 let (x, y) = collect(&[c]);
-                let n = x.len() / q;
-                let (beta, sse, ch) = affine_fit(&x, &y, q, q, 1e-6);
+                let n = y.len() / q;
+                let (beta, sse, ch) = affine_fit(&x, &y, qi, q, 1e-6);
                 laws.insert(c, (beta, sse, n, ch));
             }
             // The noise scale of the clusters before any merge.
@@ -1683,7 +1705,7 @@ impl TscSegmenter {
             let fps: std::collections::BTreeMap<usize, Option<Vec<f64>>> =
                 if prm.merge_fixed_point.is_some() {
                     ids.iter()
-                        .map(|&c| (c, fixed_point(&laws[&c].0, q)))
+                        .map(|&c| (c, fixed_point(&first_order(&laws[&c].0, q, order), q)))
                         .collect()
                 } else {
                     Default::default()
@@ -1734,17 +1756,19 @@ impl TscSegmenter {
                     };
                     let entry = pairs.entry((a, b)).or_insert((0.0, 0));
                     for kk in lo..=hi {
-                        if let Some(e) = pair(kk) {
+                        if let Some(e) = pair(kk).filter(|&e| e >= e_min) {
+                            // The regressor, and the state the step starts from.
+                            let xi = &z[d][(e - order) * q..e * q];
                             let x = &z[d][(e - 1) * q..e * q];
-                            affine_predict(&la.0, x, q, q, &mut pa);
-                            affine_predict(&lb.0, x, q, q, &mut pb);
+                            affine_predict(&la.0, xi, qi, q, &mut pa);
+                            affine_predict(&lb.0, xi, qi, q, &mut pb);
                             let diff = pa
                                 .iter()
                                 .zip(&pb)
                                 .map(|(u, v)| (u - v).powi(2))
                                 .sum::<f64>();
                             let var = if prm.merge_leverage {
-                                1.0 + leverage(&la.3, x) + leverage(&lb.3, x)
+                                1.0 + leverage(&la.3, xi) + leverage(&lb.3, xi)
                             } else {
                                 1.0
                             };
@@ -1790,14 +1814,21 @@ impl TscSegmenter {
                 }
                 if prm
                     .merge_opposite_turns
-                    .is_some_and(|share| opposite_turns(&laws[&a].0, &laws[&b].0, q, share))
+                    .is_some_and(|share| {
+                        opposite_turns(
+                            &first_order(&laws[&a].0, q, order),
+                            &first_order(&laws[&b].0, q, order),
+                            q,
+                            share,
+                        )
+                    })
                 {
                     continue;
                 }
                 if let Some(tau) = prm.merge_union {
                     // One law must explain both clusters' steps.
                     let (x, y) = collect(&[a, b]);
-                    let (_, sse_u, _) = affine_fit(&x, &y, q, q, 1e-6);
+                    let (_, sse_u, _) = affine_fit(&x, &y, qi, q, 1e-6);
                     let sep = laws[&a].1 + laws[&b].1;
                     let base = match (prm.merge_union_noise, noise2) {
                         (Some(l), Some(s2)) => {
@@ -1809,7 +1840,7 @@ impl TscSegmenter {
                         continue;
                     }
                     if let Some(fmax) = prm.merge_union_f {
-                        let p = (q * (q + 1)) as f64;
+                        let p = (q * (qi + 1)) as f64;
                         let df = (y.len() as f64 - 2.0 * p).max(1.0);
                         let f = ((sse_u - sep).max(0.0) / p) / (sep / df).max(1e-300);
                         if f > fmax {
@@ -1817,7 +1848,9 @@ impl TscSegmenter {
                         }
                     }
                 }
-                if each.is_some_and(|zq| union_each_apart(labels, raw, q, left + right, (a, b), zq))
+                if each.is_some_and(|zq| {
+                    union_each_apart(labels, raw, q, left + right, (a, b), zq, order)
+                })
                 {
                     continue;
                 }
@@ -1881,53 +1914,58 @@ fn union_each_apart(
     shift: usize,
     (a, b): (usize, usize),
     zq: f64,
+    order: usize,
 ) -> bool {
-    let min = 2 * (q + 1);
+    let qi = q * order;
+    let min = 2 * (qi + 1);
     let (mut excess, mut sep, mut df, mut m) = (0.0, 0.0, 0usize, 0usize);
     for (l, zd) in labels.iter().zip(z) {
         let one = std::slice::from_ref(l);
         let zd = std::slice::from_ref(zd);
-        let (xa, ya) = cluster_steps(one, zd, q, shift, &[a]);
-        let (xb, yb) = cluster_steps(one, zd, q, shift, &[b]);
-        let (na, nb) = (xa.len() / q, xb.len() / q);
+        let (xa, ya) = cluster_steps(one, zd, q, shift, &[a], order);
+        let (xb, yb) = cluster_steps(one, zd, q, shift, &[b], order);
+        let (na, nb) = (ya.len() / q, yb.len() / q);
         if na < min || nb < min {
             continue;
         }
-        let (_, sa, _) = affine_fit(&xa, &ya, q, q, 1e-6);
-        let (_, sb, _) = affine_fit(&xb, &yb, q, q, 1e-6);
+        let (_, sa, _) = affine_fit(&xa, &ya, qi, q, 1e-6);
+        let (_, sb, _) = affine_fit(&xb, &yb, qi, q, 1e-6);
         let xu = [xa, xb].concat();
         let yu = [ya, yb].concat();
-        let (_, su, _) = affine_fit(&xu, &yu, q, q, 1e-6);
+        let (_, su, _) = affine_fit(&xu, &yu, qi, q, 1e-6);
         excess += (su - sa - sb).max(0.0);
         sep += sa + sb;
-        df += q * (na + nb - 2 * (q + 1));
+        df += q * (na + nb - 2 * (qi + 1));
         m += 1;
     }
     if m == 0 || df == 0 || sep <= 0.0 {
         return false;
     }
     let x = excess / (sep / df as f64);
-    x > chi2_quantile((m * q * (q + 1)) as f64, zq)
+    x > chi2_quantile((m * q * (qi + 1)) as f64, zq)
 }
 
 /// The steps `(z_{e−1}, z_e − z_{e−1})` of every window in the clusters
 /// `cs` (window `k` of a demonstration ends at step `e = k + shift`), stacked
-/// row-major: the data an affine law of those clusters is fitted on.
+/// row-major: the data an affine law of those clusters is fitted on. With
+/// `order` 2 the regressor is `(z_{e−2}, z_{e−1})` (`2q` columns) and steps
+/// with `e < 2` are left out.
 fn cluster_steps(
     labels: &[Vec<usize>],
     z: &[Vec<f64>],
     q: usize,
     shift: usize,
     cs: &[usize],
+    order: usize,
 ) -> (Vec<f64>, Vec<f64>) {
     let (mut x, mut y) = (Vec::new(), Vec::new());
     for (d, l) in labels.iter().enumerate() {
         for (k, &lab) in l.iter().enumerate() {
             let e = k + shift;
-            if !cs.contains(&lab) || e == 0 || (e + 1) * q > z[d].len() {
+            if !cs.contains(&lab) || e < order || (e + 1) * q > z[d].len() {
                 continue;
             }
-            x.extend_from_slice(&z[d][(e - 1) * q..e * q]);
+            x.extend_from_slice(&z[d][(e - order) * q..e * q]);
             y.extend((0..q).map(|j| z[d][e * q + j] - z[d][(e - 1) * q + j]));
         }
     }
@@ -2913,7 +2951,7 @@ mod tests {
                 // Window k (2 states) is the step pair (k, k + 1).
                 labels.push((0..59).map(|k| usize::from(k >= 30)).collect::<Vec<_>>());
             }
-            super::union_each_apart(&labels, &zs, 2, 1, (0, 1), 4.0)
+            super::union_each_apart(&labels, &zs, 2, 1, (0, 1), 4.0, 1)
         };
         for seed in 0..10 {
             assert!(
@@ -2925,7 +2963,7 @@ mod tests {
         // Too few steps in a cluster: no verdict, the pair is judged as before.
         let z = vec![vec![0.0; 2 * 12]];
         let labels = vec![(0..11).map(|k| usize::from(k >= 8)).collect::<Vec<_>>()];
-        assert!(!super::union_each_apart(&labels, &z, 2, 1, (0, 1), 4.0));
+        assert!(!super::union_each_apart(&labels, &z, 2, 1, (0, 1), 4.0, 1));
     }
 
     #[test]
