@@ -494,6 +494,13 @@ fn variant(name: &str) -> Option<SegmentParams> {
             denoise_dwell_start: true,
             ..d
         },
+        v if v.starts_with("pass") => {
+            let (c, sh) = v[4..].split_once('-')?;
+            SegmentParams {
+                merge_smooth_pass: Some((c.parse().ok()?, sh.parse().ok()?)),
+                ..d
+            }
+        }
         "+order2-mvinit" => SegmentParams {
             merge_order: 2,
             merge_variance: swirl_segment::MergeVariance::Initial,

@@ -224,6 +224,14 @@ pub struct SegmentParams {
     /// rest, whose step is a bell-shaped function of the position, follows
     /// one such law; a first-order law is the case `A₁ = 0`).
     pub merge_order: usize,
+    /// Merge two adjacent clusters (before the disagreement and union
+    /// tests) when, at two thirds or more of the places where one follows
+    /// the other, the demonstration neither turns (the cosine between its
+    /// net displacements over the `merge_context` steps before and after is
+    /// at least `c`) nor slows down (the smallest step within one step of
+    /// the boundary is at least `s` of the largest over the 30 steps
+    /// before): `Some((c, s))`. `None`: off.
+    pub merge_smooth_pass: Option<(f64, f64)>,
     /// Also merge two adjacent window clusters whose affine laws lead to one
     /// point: both fixed points exist, both laws' predicted steps at the
     /// meeting states point towards them (mean cosine at least 0.5), and
@@ -466,6 +474,7 @@ impl Default for SegmentParams {
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
             merge_order: 1,
+            merge_smooth_pass: None,
             merge_fixed_point: Some(0.7),
             min_segment: 0,
             refine_boundaries: None,
@@ -624,6 +633,14 @@ impl SegmentParams {
             return Err(SegmentError::param("max_iter", "must be at least 1"));
         }
         pos("merge_threshold", self.merge_threshold)?;
+        if let Some((c, sh)) = self.merge_smooth_pass
+            && !(c.is_finite() && (-1.0..=1.0).contains(&c) && sh.is_finite() && sh >= 0.0)
+        {
+            return Err(SegmentError::param(
+                "merge_smooth_pass",
+                "needs a cosine in [-1, 1] and a share >= 0",
+            ));
+        }
         if !(1..=2).contains(&self.merge_order) {
             return Err(SegmentError::param("merge_order", "must be 1 or 2"));
         }

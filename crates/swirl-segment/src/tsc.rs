@@ -1733,6 +1733,11 @@ impl TscSegmenter {
                     .sqrt()
             };
             let m = prm.merge_context;
+            // Per pair: the places where one cluster follows the other that
+            // the demonstration passes without turning or slowing down, and
+            // all such places (`merge_smooth_pass`).
+            let mut passes: std::collections::BTreeMap<(usize, usize), (usize, usize)> =
+                Default::default();
             let mut pa = vec![0.0; q];
             let mut pb = vec![0.0; q];
             for (d, l) in labels.iter().enumerate() {
@@ -1741,6 +1746,24 @@ impl TscSegmenter {
                         continue;
                     }
                     let (a, b) = (l[k].min(l[k + 1]), l[k].max(l[k + 1]));
+                    if let Some((cmin, smin)) = prm.merge_smooth_pass {
+                        let t = k + 1 + left + right;
+                        let zd = &z[d];
+                        let len = zd.len() / q;
+                        let e = passes.entry((a, b)).or_insert((0, 0));
+                        e.1 += 1;
+                        if t > m && t + m < len {
+                            let before: Vec<f64> =
+                                (0..q).map(|j| zd[(t - 1) * q + j] - zd[(t - 1 - m) * q + j]).collect();
+                            let after: Vec<f64> =
+                                (0..q).map(|j| zd[(t + m) * q + j] - zd[t * q + j]).collect();
+                            let turn = cosine(&before, &vec![0.0; q], &after);
+                            let share = step_share(zd, q, t, 1).unwrap_or(0.0);
+                            if turn >= cmin && share >= smin {
+                                e.0 += 1;
+                            }
+                        }
+                    }
                     let lo = (k + 1).saturating_sub(m);
                     let hi = (k + m).min(l.len() - 1);
                     let (la, lb) = (&laws[&a], &laws[&b]);
@@ -1803,7 +1826,11 @@ impl TscSegmenter {
                         _ => false,
                     }
                 });
-                if same_goal {
+                // A boundary passed without turning or slowing down.
+                let smooth = passes
+                    .get(&(a, b))
+                    .is_some_and(|&(p, n)| n > 0 && 3 * p >= 2 * n);
+                if same_goal || smooth {
                     if best.is_none_or(|(_, v)| dis < v) {
                         best = Some(((a, b), dis));
                     }
