@@ -495,9 +495,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
             ..d
         },
         v if v.starts_with("pass") => {
-            let (c, sh) = v[4..].split_once('-')?;
+            let (c, rest) = v[4..].split_once('-')?;
+            let (sh, f) = match rest.split_once("-f") {
+                Some((sh, f)) => (sh, Some(f.parse().ok()?)),
+                None => (rest, None),
+            };
             SegmentParams {
                 merge_smooth_pass: Some((c.parse().ok()?, sh.parse().ok()?)),
+                merge_smooth_pass_speed: f,
                 ..d
             }
         }

@@ -232,6 +232,11 @@ pub struct SegmentParams {
     /// the boundary is at least `s` of the largest over the 30 steps
     /// before): `Some((c, s))`. `None`: off.
     pub merge_smooth_pass: Option<(f64, f64)>,
+    /// With `merge_smooth_pass`, a place counts only when the speed also
+    /// changes there: the mean steps over the `merge_context` steps after
+    /// and before differ by at least this factor, either way (two arcs
+    /// meeting at an S-curve keep their speed). `None`: no such condition.
+    pub merge_smooth_pass_speed: Option<f64>,
     /// Also merge two adjacent window clusters whose affine laws lead to one
     /// point: both fixed points exist, both laws' predicted steps at the
     /// meeting states point towards them (mean cosine at least 0.5), and
@@ -475,6 +480,7 @@ impl Default for SegmentParams {
             merge_context: 3,
             merge_order: 1,
             merge_smooth_pass: None,
+            merge_smooth_pass_speed: None,
             merge_fixed_point: Some(0.7),
             min_segment: 0,
             refine_boundaries: None,
@@ -639,6 +645,14 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "merge_smooth_pass",
                 "needs a cosine in [-1, 1] and a share >= 0",
+            ));
+        }
+        if let Some(f) = self.merge_smooth_pass_speed
+            && !(f.is_finite() && f >= 1.0)
+        {
+            return Err(SegmentError::param(
+                "merge_smooth_pass_speed",
+                "must be a factor of at least 1",
             ));
         }
         if !(1..=2).contains(&self.merge_order) {

@@ -1759,7 +1759,17 @@ impl TscSegmenter {
                                 (0..q).map(|j| zd[(t + m) * q + j] - zd[t * q + j]).collect();
                             let turn = cosine(&before, &vec![0.0; q], &after);
                             let share = step_share(zd, q, t, 1).unwrap_or(0.0);
-                            if turn >= cmin && share >= smin {
+                            let speed = prm.merge_smooth_pass_speed.is_none_or(|f| {
+                                let mean = |r: std::ops::Range<usize>| {
+                                    let n = r.len().max(1) as f64;
+                                    r.map(|u| row_dist2(zd, q, u, &zd[(u - 1) * q..u * q]).sqrt())
+                                        .sum::<f64>()
+                                        / n
+                                };
+                                let (sb, sa) = (mean(t - m + 1..t + 1), mean(t + 1..t + m + 1));
+                                sb.max(sa) >= f * sb.min(sa)
+                            });
+                            if turn >= cmin && share >= smin && speed {
                                 e.0 += 1;
                             }
                         }
