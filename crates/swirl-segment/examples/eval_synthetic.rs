@@ -496,6 +496,14 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         v if v.starts_with("pass") => {
             let (c, rest) = v[4..].split_once('-')?;
+            let (rest, places) = match rest.split_once("-n") {
+                Some((r, n)) => (r, n.parse().ok()?),
+                None => (rest, 1),
+            };
+            let (rest, t) = match rest.split_once("-t") {
+                Some((r, t)) => (r, Some(t.parse().ok()?)),
+                None => (rest, None),
+            };
             let (sh, f) = match rest.split_once("-f") {
                 Some((sh, f)) => (sh, Some(f.parse().ok()?)),
                 None => (rest, None),
@@ -503,9 +511,15 @@ fn variant(name: &str) -> Option<SegmentParams> {
             SegmentParams {
                 merge_smooth_pass: Some((c.parse().ok()?, sh.parse().ok()?)),
                 merge_smooth_pass_speed: f,
+                merge_smooth_pass_turns: t,
+                merge_smooth_pass_places: places,
                 ..d
             }
         }
+        "-pass" => SegmentParams {
+            merge_smooth_pass: None,
+            ..d
+        },
         "+order2-mvinit" => SegmentParams {
             merge_order: 2,
             merge_variance: swirl_segment::MergeVariance::Initial,

@@ -237,6 +237,14 @@ pub struct SegmentParams {
     /// and before differ by at least this factor, either way (two arcs
     /// meeting at an S-curve keep their speed). `None`: no such condition.
     pub merge_smooth_pass_speed: Option<f64>,
+    /// With `merge_smooth_pass`: the test applies only when two or more
+    /// columns are kept, and a pair whose laws turn in opposite senses
+    /// (`merge_opposite_turns`' test at this share) is not merged by it.
+    /// `None`: neither condition.
+    pub merge_smooth_pass_turns: Option<f64>,
+    /// With `merge_smooth_pass`: the fewest places where one cluster follows
+    /// the other for the test to count (one place is one observation).
+    pub merge_smooth_pass_places: usize,
     /// Also merge two adjacent window clusters whose affine laws lead to one
     /// point: both fixed points exist, both laws' predicted steps at the
     /// meeting states point towards them (mean cosine at least 0.5), and
@@ -479,8 +487,10 @@ impl Default for SegmentParams {
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
             merge_order: 1,
-            merge_smooth_pass: None,
+            merge_smooth_pass: Some((0.9, 0.4)),
             merge_smooth_pass_speed: None,
+            merge_smooth_pass_turns: Some(0.5),
+            merge_smooth_pass_places: 2,
             merge_fixed_point: Some(0.7),
             min_segment: 0,
             refine_boundaries: None,
@@ -645,6 +655,14 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "merge_smooth_pass",
                 "needs a cosine in [-1, 1] and a share >= 0",
+            ));
+        }
+        if let Some(share) = self.merge_smooth_pass_turns
+            && !(share.is_finite() && (0.0..=1.0).contains(&share))
+        {
+            return Err(SegmentError::param(
+                "merge_smooth_pass_turns",
+                "must be a share in [0, 1]",
             ));
         }
         if let Some(f) = self.merge_smooth_pass_speed

@@ -1029,13 +1029,17 @@ impl TscSegmenter {
         }
         if prm.merge && q > 0 {
             let noisy = matches!(zf, std::borrow::Cow::Owned(_));
+            // Lattice states (grid cells) move a cell a step and turn by
+            // whole cells: the smooth-pass test does not apply to them.
+            let smooth_lattice = prm.merge_smooth_pass.is_some()
+                && (lattice || (prm.denoise_ratio.is_none() && on_lattice(demos, &cols.kept)));
             let each = prm
                 .merge_union_each
                 .filter(|_| noisy || !prm.merge_union_each_noisy);
             let merges = self.merge(
                 &mut labels,
                 if prm.denoise_merge { &zf } else { &cols.z },
-                (&cols.z, each),
+                (&cols.z, each, !smooth_lattice),
                 q,
             );
             diag.insert("merges".into(), json!(merges));
@@ -1651,7 +1655,7 @@ impl TscSegmenter {
         &self,
         labels: &mut [Vec<usize>],
         z: &[Vec<f64>],
-        (raw, each): (&[Vec<f64>], Option<f64>),
+        (raw, each, smooth_ok): (&[Vec<f64>], Option<f64>, bool),
         q: usize,
     ) -> usize {
         let prm = &self.params;
@@ -1746,17 +1750,19 @@ impl TscSegmenter {
                         continue;
                     }
                     let (a, b) = (l[k].min(l[k + 1]), l[k].max(l[k + 1]));
-                    if let Some((cmin, smin)) = prm.merge_smooth_pass {
+                    if let Some((cmin, smin)) = prm.merge_smooth_pass.filter(|_| smooth_ok) {
                         let t = k + 1 + left + right;
                         let zd = &z[d];
                         let len = zd.len() / q;
                         let e = passes.entry((a, b)).or_insert((0, 0));
                         e.1 += 1;
                         if t > m && t + m < len {
-                            let before: Vec<f64> =
-                                (0..q).map(|j| zd[(t - 1) * q + j] - zd[(t - 1 - m) * q + j]).collect();
-                            let after: Vec<f64> =
-                                (0..q).map(|j| zd[(t + m) * q + j] - zd[t * q + j]).collect();
+                            let before: Vec<f64> = (0..q)
+                                .map(|j| zd[(t - 1) * q + j] - zd[(t - 1 - m) * q + j])
+                                .collect();
+                            let after: Vec<f64> = (0..q)
+                                .map(|j| zd[(t + m) * q + j] - zd[t * q + j])
+                                .collect();
                             let turn = cosine(&before, &vec![0.0; q], &after);
                             let share = step_share(zd, q, t, 1).unwrap_or(0.0);
                             let speed = prm.merge_smooth_pass_speed.is_none_or(|f| {
@@ -1837,9 +1843,20 @@ impl TscSegmenter {
                     }
                 });
                 // A boundary passed without turning or slowing down.
-                let smooth = passes
-                    .get(&(a, b))
-                    .is_some_and(|&(p, n)| n > 0 && 3 * p >= 2 * n);
+                let smooth = passes.get(&(a, b)).is_some_and(|&(p, n)| {
+                    n >= prm.merge_smooth_pass_places.max(1) && 3 * p >= 2 * n
+                }) && prm.merge_smooth_pass_turns.is_none_or(|share| {
+                    q >= 2
+                        && !opposite_turns(
+                            &first_order(&laws[&a].0, q, order),
+                            &first_order(&laws[&b].0, q, order),
+                            q,
+                            share,
+                        )
+                });
+                if smooth && !same_goal && std::env::var_os("SWIRL_DEBUG_MERGE").is_some() {
+                    eprintln!("smooth pass {a}-{b} dis {dis:.2} {:?}", passes.get(&(a, b)));
+                }
                 if same_goal || smooth {
                     if best.is_none_or(|(_, v)| dis < v) {
                         best = Some(((a, b), dis));
@@ -1849,17 +1866,14 @@ impl TscSegmenter {
                 if dis >= prm.merge_threshold {
                     continue;
                 }
-                if prm
-                    .merge_opposite_turns
-                    .is_some_and(|share| {
-                        opposite_turns(
-                            &first_order(&laws[&a].0, q, order),
-                            &first_order(&laws[&b].0, q, order),
-                            q,
-                            share,
-                        )
-                    })
-                {
+                if prm.merge_opposite_turns.is_some_and(|share| {
+                    opposite_turns(
+                        &first_order(&laws[&a].0, q, order),
+                        &first_order(&laws[&b].0, q, order),
+                        q,
+                        share,
+                    )
+                }) {
                     continue;
                 }
                 if let Some(tau) = prm.merge_union {
@@ -1887,8 +1901,7 @@ impl TscSegmenter {
                 }
                 if each.is_some_and(|zq| {
                     union_each_apart(labels, raw, q, left + right, (a, b), zq, order)
-                })
-                {
+                }) {
                     continue;
                 }
                 if best.is_none_or(|(_, v)| dis < v) {
@@ -2891,6 +2904,55 @@ mod tests {
         let line: Vec<f64> = (0..20).flat_map(|t| [t as f64, -2.0 * t as f64]).collect();
         assert_eq!(step_noise_variance(&[line], 2), 0.0);
         assert_eq!(step_noise_variance(&[vec![1.0, 2.0, 3.0, 4.0]], 2), 0.0);
+    }
+
+    #[test]
+    fn a_boundary_passed_without_slowing_or_turning_is_merged() {
+        // Only the smooth-pass test may merge: the disagreement bound is
+        // tiny, the fixed-point merge and the union test are off.
+        let seg = TscSegmenter::new(SegmentParams {
+            window: 2,
+            merge_threshold: 1e-12,
+            merge_fixed_point: None,
+            merge_union: None,
+            merge_union_each: None,
+            ..SegmentParams::default()
+        })
+        .unwrap();
+        // 50 states; the second leg from state 25 on. `turn`: the second
+        // leg goes along y instead of x; the speed doubles either way.
+        let path = |turn: bool, shift: f64| -> Vec<f64> {
+            let mut z = vec![shift, 0.0];
+            for t in 1..50 {
+                let (x, y) = (z[2 * (t - 1)], z[2 * (t - 1) + 1]);
+                let (dx, dy) = match (t <= 25, turn) {
+                    (true, _) => (0.02, 0.0),
+                    (false, false) => (0.04, 0.0),
+                    (false, true) => (0.0, 0.04),
+                };
+                z.extend([x + dx, y + dy]);
+            }
+            z
+        };
+        // Window k is the step pair (k, k + 1); the boundary at step 25.
+        let labels0: Vec<usize> = (0..49).map(|k| usize::from(k >= 25)).collect();
+        let merges = |turn: bool, demos: usize| {
+            let z: Vec<Vec<f64>> = (0..demos).map(|d| path(turn, 0.1 * d as f64)).collect();
+            let mut labels = vec![labels0.clone(); demos];
+            seg.merge(&mut labels, &z, (&z, None, true), 2)
+        };
+        assert_eq!(
+            merges(false, 3),
+            1,
+            "a speed change on one line is one segment"
+        );
+        assert_eq!(merges(true, 3), 0, "a turn is a boundary");
+        // One place is one observation: not enough.
+        assert_eq!(merges(false, 1), 0);
+        // Off on lattice states (the caller says so).
+        let z: Vec<Vec<f64>> = (0..3).map(|d| path(false, 0.1 * d as f64)).collect();
+        let mut labels = vec![labels0.clone(); 3];
+        assert_eq!(seg.merge(&mut labels, &z, (&z, None, false), 2), 0);
     }
 
     #[test]

@@ -1,0 +1,55 @@
+//! The twelfth round's smooth-pass merge on development cases it was
+//! chosen on: a case of the minimum-jerk suite (`d070`: twelve
+//! demonstrations of two rest-to-rest reaches, noise 0.003) and the first
+//! suite's `d078` (a speed change inside an arc), with the test on (the
+//! default) and off.
+use swirl_core::{Demonstration, as_dyn};
+use swirl_segment::synthetic::{
+    DEVELOPMENT_SUITE_SEED, Dynamics, MINJERK_SUITE_SEED, SuiteCase, development_suite, generate,
+    minjerk_suite,
+};
+use swirl_segment::{SegmentParams, TscSegmenter, score};
+
+fn run(case: &SuiteCase, params: SegmentParams) -> (usize, f64) {
+    assert!(!case.held_out);
+    let g = generate(&case.spec).unwrap();
+    let demos = as_dyn(&g.demos);
+    let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
+    s.check_against(&demos).unwrap();
+    let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
+    (s.len(), score::score(&s.transitions, &g.switches, &lens).f1)
+}
+
+fn off() -> SegmentParams {
+    SegmentParams {
+        merge_smooth_pass: None,
+        ..SegmentParams::default()
+    }
+}
+
+#[test]
+fn a_reach_that_speeds_up_and_slows_down_is_one_segment() {
+    let suite = minjerk_suite(80, MINJERK_SUITE_SEED);
+    let case = &suite[70];
+    assert_eq!(case.spec.dynamics, Dynamics::MinJerk);
+    assert_eq!(case.spec.subgoals, 2);
+    let (k, f1) = run(case, SegmentParams::default());
+    assert_eq!(k, 2);
+    assert!(f1 > 0.95, "F1 {f1}");
+    let (k_off, f1_off) = run(case, off());
+    assert!(k_off > 3, "{k_off} regions");
+    assert!(f1_off < 0.5, "F1 {f1_off}");
+}
+
+#[test]
+fn a_speed_change_inside_an_arc_is_one_segment() {
+    let suite = development_suite(120, DEVELOPMENT_SUITE_SEED);
+    let case = &suite[78];
+    assert_eq!(case.spec.dynamics, Dynamics::Arc);
+    assert!(case.spec.speed_change > 0.0);
+    let (k, f1) = run(case, SegmentParams::default());
+    assert_eq!(k, case.spec.subgoals);
+    assert!(f1 > 0.99, "F1 {f1}");
+    let (k_off, _) = run(case, off());
+    assert_eq!(k_off, case.spec.subgoals + 1);
+}
