@@ -516,6 +516,17 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        v if v.starts_with("ramp") => {
+            let (f, n) = match v[4..].split_once("-d") {
+                Some((f, n)) => (f, n.parse().ok()?),
+                None => (&v[4..], 2),
+            };
+            SegmentParams {
+                arrival_ramp: Some(f.parse().ok()?),
+                arrival_ramp_steps: n,
+                ..d
+            }
+        }
         "-pass" => SegmentParams {
             merge_smooth_pass: None,
             ..d

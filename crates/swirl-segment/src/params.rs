@@ -224,6 +224,15 @@ pub struct SegmentParams {
     /// rest, whose step is a bell-shaped function of the position, follows
     /// one such law; a first-order law is the case `A₁ = 0`).
     pub merge_order: usize,
+    /// An arrival before a start from rest, for every region but the last:
+    /// when the steps just before a region's time shorten going back (at
+    /// most 15 steps, at least two) to a slowest one, and the step at the
+    /// time is at least `f` times that slowest, the time moves to the state
+    /// the demonstration started from (steps on the series the merge sees,
+    /// each the mean of the two ending there). `None`: off.
+    pub arrival_ramp: Option<f64>,
+    /// The fewest steps of descent `arrival_ramp` needs.
+    pub arrival_ramp_steps: usize,
     /// Merge two adjacent clusters (before the disagreement and union
     /// tests) when, at two thirds or more of the places where one follows
     /// the other, the demonstration neither turns (the cosine between its
@@ -487,6 +496,8 @@ impl Default for SegmentParams {
             merge_variance: MergeVariance::Pair,
             merge_context: 3,
             merge_order: 1,
+            arrival_ramp: None,
+            arrival_ramp_steps: 2,
             merge_smooth_pass: Some((0.9, 0.4)),
             merge_smooth_pass_speed: None,
             merge_smooth_pass_turns: Some(0.5),
@@ -670,6 +681,14 @@ impl SegmentParams {
         {
             return Err(SegmentError::param(
                 "merge_smooth_pass_speed",
+                "must be a factor of at least 1",
+            ));
+        }
+        if let Some(f) = self.arrival_ramp
+            && !(f.is_finite() && f >= 1.0)
+        {
+            return Err(SegmentError::param(
+                "arrival_ramp",
                 "must be a factor of at least 1",
             ));
         }

@@ -1505,6 +1505,14 @@ impl TscSegmenter {
                     }
                     _ => t,
                 };
+                // A start from rest just before this time: the state it
+                // started from.
+                let t = match prm.arrival_ramp {
+                    Some(f) if q > 0 && out.len() + 1 < drafts.len() => {
+                        ramp_start(&zf[i], q, t, after, (f, prm.arrival_ramp_steps.max(1)))
+                    }
+                    _ => t,
+                };
                 out.push(t);
                 prev = Some(t);
             }
@@ -2313,6 +2321,37 @@ fn pause_arrival(
         u -= 1;
     }
     (u..=t).find(|&v| within(v)).unwrap_or(t)
+}
+
+/// Steps walked back by [`ramp_start`] at most.
+const RAMP_LOOKBACK: usize = 15;
+
+/// The state a demonstration started from rest before step `t` of a
+/// row-major `T × q` series (`arrival_ramp`): walking back from `t` while
+/// the smoothed step (the mean of the two steps ending at a state) keeps
+/// shortening, at most [`RAMP_LOOKBACK`] steps and not before `lo`, to the
+/// slowest `u`; when that is at least `n` steps back and the smoothed step
+/// at `t` is at least `f` times the one at `u`, the state before the
+/// slower of the two steps at `u`; otherwise `t`.
+fn ramp_start(z: &[f64], q: usize, t: usize, lo: usize, (f, n): (f64, usize)) -> usize {
+    let len = z.len().checked_div(q).unwrap_or(0);
+    if t < 3 || t >= len {
+        return t;
+    }
+    let step = |u: usize| row_dist2(z, q, u, &z[(u - 1) * q..u * q]).sqrt();
+    let smooth = |u: usize| 0.5 * (step(u) + step(u - 1));
+    // The slowest state reached going back; `u − 2 ≥ lo` keeps the result
+    // at or after `lo`.
+    let floor = (lo + 2).max(2);
+    let mut u = t;
+    while u > floor && t - u < RAMP_LOOKBACK && smooth(u - 1) < smooth(u) {
+        u -= 1;
+    }
+    if t - u >= n && smooth(t) >= f * smooth(u) {
+        if step(u - 1) < step(u) { u - 2 } else { u - 1 }
+    } else {
+        t
+    }
 }
 
 /// The arrival at the dwell at the end of a row-major `T × q` series: walking
