@@ -4,11 +4,13 @@ use swirl_core::{Demonstration, Trajectory, TransitionRegion, as_dyn};
 use swirl_segment::synthetic::{Dynamics, SyntheticSpec, generate};
 use swirl_segment::{SegmentParams, TscSegmenter};
 
-fn case(seed: u64, demos: usize, subgoals: usize, arc: bool, extra: bool) -> Vec<Trajectory> {
+/// A seeded case; `family` 0 is linear feedback, 1 arcs, 2 minimum-jerk
+/// reaches.
+fn case(seed: u64, demos: usize, subgoals: usize, family: usize, extra: bool) -> Vec<Trajectory> {
     generate(&SyntheticSpec {
         demos,
         subgoals,
-        dynamics: if arc { Dynamics::Arc } else { Dynamics::Linear },
+        dynamics: [Dynamics::Linear, Dynamics::Arc, Dynamics::MinJerk][family % 3],
         noise_columns: extra as usize,
         constant_columns: extra as usize,
         time_warp: 0.3,
@@ -51,16 +53,16 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
     #[test]
-    fn same_seed_same_output(seed in 0u64..1000, n in 2usize..6, k in 2usize..4, arc in any::<bool>(), extra in any::<bool>()) {
-        let demos = case(seed, n, k, arc, extra);
+    fn same_seed_same_output(seed in 0u64..1000, n in 2usize..6, k in 2usize..4, family in 0usize..3, extra in any::<bool>()) {
+        let demos = case(seed, n, k, family, extra);
         let a = seg(seed).run(&as_dyn(&demos)).unwrap();
         let b = seg(seed).run(&as_dyn(&demos)).unwrap();
         prop_assert_eq!(a, b);
     }
 
     #[test]
-    fn transitions_inside_ordered_and_regions_ordered(seed in 0u64..1000, n in 1usize..6, k in 1usize..5, arc in any::<bool>(), extra in any::<bool>()) {
-        let demos = case(seed, n, k, arc, extra);
+    fn transitions_inside_ordered_and_regions_ordered(seed in 0u64..1000, n in 1usize..6, k in 1usize..5, family in 0usize..3, extra in any::<bool>()) {
+        let demos = case(seed, n, k, family, extra);
         let s = seg(seed).run(&as_dyn(&demos)).unwrap();
         s.check_against(&as_dyn(&demos)).unwrap();
         prop_assert!(!s.regions.is_empty());
@@ -79,8 +81,8 @@ proptest! {
     }
 
     #[test]
-    fn permuting_demos_permutes_transitions(seed in 0u64..1000, n in 2usize..6, k in 2usize..4, arc in any::<bool>(), rot in 1usize..5) {
-        let demos = case(seed, n, k, arc, false);
+    fn permuting_demos_permutes_transitions(seed in 0u64..1000, n in 2usize..6, k in 2usize..4, family in 0usize..3, rot in 1usize..5) {
+        let demos = case(seed, n, k, family, false);
         let a = seg(seed).run(&as_dyn(&demos)).unwrap();
         let r = rot % n;
         let mut perm: Vec<usize> = (0..n).collect();
@@ -96,7 +98,7 @@ proptest! {
 
     #[test]
     fn scaling_a_feature_changes_nothing_but_its_units(seed in 0u64..1000, n in 2usize..6, k in 2usize..4, col in 0usize..3, exp in -6i32..7) {
-        let demos = case(seed, n, k, false, true);
+        let demos = case(seed, n, k, 0, true);
         let factor = 2f64.powi(exp);
         let p = demos[0].dim();
         let col = col % p;
@@ -129,7 +131,7 @@ proptest! {
 
 #[test]
 fn single_demo_and_very_different_lengths_work() {
-    let one = case(3, 1, 3, false, false);
+    let one = case(3, 1, 3, 0, false);
     let s = seg(0).run(&as_dyn(&one)).unwrap();
     assert_eq!(s.len(), 3, "{:?}", s.transitions);
     let demos = generate(&SyntheticSpec {
@@ -156,7 +158,7 @@ fn single_demo_and_very_different_lengths_work() {
 
 #[test]
 fn constant_columns_are_left_out_with_a_warning() {
-    let demos = case(5, 4, 3, false, true);
+    let demos = case(5, 4, 3, 0, true);
     let s = seg(0).run(&as_dyn(&demos)).unwrap();
     let w = s.diagnostics["warnings"].as_array().unwrap();
     assert!(
@@ -198,11 +200,11 @@ proptest! {
         seed in 0u64..1000,
         n in 2usize..6,
         k in 2usize..5,
-        arc in any::<bool>(),
+        family in 0usize..3,
         extra in any::<bool>(),
         dwell in proptest::collection::vec((0usize..=30, 0usize..=30), 6),
     ) {
-        let demos = case(seed, n, k, arc, extra);
+        let demos = case(seed, n, k, family, extra);
         let base = seg(seed).run(&as_dyn(&demos)).unwrap();
         let at_end: Vec<Trajectory> = demos
             .iter()
