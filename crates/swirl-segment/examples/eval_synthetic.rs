@@ -517,13 +517,18 @@ fn variant(name: &str) -> Option<SegmentParams> {
             }
         }
         v if v.starts_with("ramp") => {
-            let (f, n) = match v[4..].split_once("-d") {
+            let (rest, stop) = match v[4..].split_once("-s") {
+                Some((r, s)) => (r, Some(s.parse().ok()?)),
+                None => (&v[4..], None),
+            };
+            let (f, n) = match rest.split_once("-d") {
                 Some((f, n)) => (f, n.parse().ok()?),
-                None => (&v[4..], 2),
+                None => (rest, 2),
             };
             SegmentParams {
                 arrival_ramp: Some(f.parse().ok()?),
                 arrival_ramp_steps: n,
+                arrival_ramp_stop: stop,
                 ..d
             }
         }

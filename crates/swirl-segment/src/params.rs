@@ -233,6 +233,10 @@ pub struct SegmentParams {
     pub arrival_ramp: Option<f64>,
     /// The fewest steps of descent `arrival_ramp` needs.
     pub arrival_ramp_steps: usize,
+    /// With `arrival_ramp`: the smoothed step at the slowest state is at
+    /// most this share of the largest step over the 30 steps before it (the
+    /// demonstration nearly stopped there). `None`: no such condition.
+    pub arrival_ramp_stop: Option<f64>,
     /// Merge two adjacent clusters (before the disagreement and union
     /// tests) when, at two thirds or more of the places where one follows
     /// the other, the demonstration neither turns (the cosine between its
@@ -498,6 +502,7 @@ impl Default for SegmentParams {
             merge_order: 1,
             arrival_ramp: None,
             arrival_ramp_steps: 2,
+            arrival_ramp_stop: None,
             merge_smooth_pass: Some((0.9, 0.4)),
             merge_smooth_pass_speed: None,
             merge_smooth_pass_turns: Some(0.5),

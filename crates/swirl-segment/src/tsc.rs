@@ -1509,7 +1509,13 @@ impl TscSegmenter {
                 // started from.
                 let t = match prm.arrival_ramp {
                     Some(f) if q > 0 && out.len() + 1 < drafts.len() => {
-                        ramp_start(&zf[i], q, t, after, (f, prm.arrival_ramp_steps.max(1)))
+                        ramp_start(
+                            &zf[i],
+                            q,
+                            t,
+                            after,
+                            (f, prm.arrival_ramp_steps.max(1), prm.arrival_ramp_stop),
+                        )
                     }
                     _ => t,
                 };
@@ -2332,8 +2338,16 @@ const RAMP_LOOKBACK: usize = 15;
 /// shortening, at most [`RAMP_LOOKBACK`] steps and not before `lo`, to the
 /// slowest `u`; when that is at least `n` steps back and the smoothed step
 /// at `t` is at least `f` times the one at `u`, the state before the
-/// slower of the two steps at `u`; otherwise `t`.
-fn ramp_start(z: &[f64], q: usize, t: usize, lo: usize, (f, n): (f64, usize)) -> usize {
+/// slower of the two steps at `u`; otherwise `t`. With `stop = Some(ρ)` the
+/// smoothed step at `u` must also be at most `ρ` of the largest step over
+/// the [`ARRIVAL_PEAK_STEPS`] steps before `u`.
+fn ramp_start(
+    z: &[f64],
+    q: usize,
+    t: usize,
+    lo: usize,
+    (f, n, stop): (f64, usize, Option<f64>),
+) -> usize {
     let len = z.len().checked_div(q).unwrap_or(0);
     if t < 3 || t >= len {
         return t;
@@ -2347,7 +2361,13 @@ fn ramp_start(z: &[f64], q: usize, t: usize, lo: usize, (f, n): (f64, usize)) ->
     while u > floor && t - u < RAMP_LOOKBACK && smooth(u - 1) < smooth(u) {
         u -= 1;
     }
-    if t - u >= n && smooth(t) >= f * smooth(u) {
+    let stopped = stop.is_none_or(|rho| {
+        let peak = (u.saturating_sub(ARRIVAL_PEAK_STEPS).max(1)..=u)
+            .map(step)
+            .fold(0.0, f64::max);
+        smooth(u) <= rho * peak
+    });
+    if t - u >= n && smooth(t) >= f * smooth(u) && stopped {
         if step(u - 1) < step(u) { u - 2 } else { u - 1 }
     } else {
         t
