@@ -1508,15 +1508,13 @@ impl TscSegmenter {
                 // A start from rest just before this time: the state it
                 // started from.
                 let t = match prm.arrival_ramp {
-                    Some(f) if q > 0 && out.len() + 1 < drafts.len() => {
-                        ramp_start(
-                            &zf[i],
-                            q,
-                            t,
-                            after,
-                            (f, prm.arrival_ramp_steps.max(1), prm.arrival_ramp_stop),
-                        )
-                    }
+                    Some(f) if q > 0 && out.len() + 1 < drafts.len() => ramp_start(
+                        &zf[i],
+                        q,
+                        t,
+                        after,
+                        (f, prm.arrival_ramp_steps.max(1), prm.arrival_ramp_stop),
+                    ),
                     _ => t,
                 };
                 out.push(t);
@@ -1661,7 +1659,10 @@ impl TscSegmenter {
     }
 
     /// Merge adjacent clusters whose affine laws `z_e − z_{e−1} = A z_{e−1} + b`
-    /// agree on the states where their runs meet, their laws fitted on `z`
+    /// agree on the states where their runs meet, whose laws lead to one
+    /// point, or (`smooth_ok`, `merge_smooth_pass`) where the demonstrations
+    /// pass from one to the other without turning or slowing down; laws
+    /// fitted on `z`
     /// (`raw`: the kept columns before any smoothing, for the per-demonstration
     /// union test at the normal deviate `each`, `merge_union_each`). Returns
     /// the number of merges.
@@ -1764,35 +1765,19 @@ impl TscSegmenter {
                         continue;
                     }
                     let (a, b) = (l[k].min(l[k + 1]), l[k].max(l[k + 1]));
-                    if let Some((cmin, smin)) = prm.merge_smooth_pass.filter(|_| smooth_ok) {
+                    if let Some(limits) = prm.merge_smooth_pass.filter(|_| smooth_ok) {
+                        // The first step of the second cluster's run.
                         let t = k + 1 + left + right;
-                        let zd = &z[d];
-                        let len = zd.len() / q;
                         let e = passes.entry((a, b)).or_insert((0, 0));
                         e.1 += 1;
-                        if t > m && t + m < len {
-                            let before: Vec<f64> = (0..q)
-                                .map(|j| zd[(t - 1) * q + j] - zd[(t - 1 - m) * q + j])
-                                .collect();
-                            let after: Vec<f64> = (0..q)
-                                .map(|j| zd[(t + m) * q + j] - zd[t * q + j])
-                                .collect();
-                            let turn = cosine(&before, &vec![0.0; q], &after);
-                            let share = step_share(zd, q, t, 1).unwrap_or(0.0);
-                            let speed = prm.merge_smooth_pass_speed.is_none_or(|f| {
-                                let mean = |r: std::ops::Range<usize>| {
-                                    let n = r.len().max(1) as f64;
-                                    r.map(|u| row_dist2(zd, q, u, &zd[(u - 1) * q..u * q]).sqrt())
-                                        .sum::<f64>()
-                                        / n
-                                };
-                                let (sb, sa) = (mean(t - m + 1..t + 1), mean(t + 1..t + m + 1));
-                                sb.max(sa) >= f * sb.min(sa)
-                            });
-                            if turn >= cmin && share >= smin && speed {
-                                e.0 += 1;
-                            }
-                        }
+                        e.0 += usize::from(passes_smoothly(
+                            &z[d],
+                            q,
+                            t,
+                            m,
+                            limits,
+                            prm.merge_smooth_pass_speed,
+                        ));
                     }
                     let lo = (k + 1).saturating_sub(m);
                     let hi = (k + m).min(l.len() - 1);
@@ -1956,6 +1941,53 @@ impl TscSegmenter {
     }
 }
 
+/// Whether a row-major `T × q` series passes step `t` without turning or
+/// slowing down (`merge_smooth_pass`): the cosine between its net
+/// displacements over the `m` steps before and after `t` is at least `c`,
+/// and the smallest step within one step of `t` is at least `s` of the
+/// largest over the [`ARRIVAL_PEAK_STEPS`] steps before (`step_share`);
+/// with `speed = Some(f)` the mean steps over the `m` steps up to `t` and
+/// after it also differ by at least the factor `f`. `false` when `t` is
+/// within `m` steps of an end.
+fn passes_smoothly(
+    z: &[f64],
+    q: usize,
+    t: usize,
+    m: usize,
+    (c, s): (f64, f64),
+    speed: Option<f64>,
+) -> bool {
+    let len = z.len().checked_div(q).unwrap_or(0);
+    if t <= m || t + m >= len {
+        return false;
+    }
+    let (mut dot, mut nb, mut na) = (0.0, 0.0, 0.0);
+    for j in 0..q {
+        let before = z[(t - 1) * q + j] - z[(t - 1 - m) * q + j];
+        let after = z[(t + m) * q + j] - z[t * q + j];
+        dot += before * after;
+        nb += before * before;
+        na += after * after;
+    }
+    let turn = if nb > 0.0 && na > 0.0 {
+        dot / (nb * na).sqrt()
+    } else {
+        0.0
+    };
+    let share = step_share(z, q, t, 1).unwrap_or(0.0);
+    let changes = speed.is_none_or(|f| {
+        let mean = |r: std::ops::Range<usize>| {
+            let n = r.len().max(1) as f64;
+            r.map(|u| row_dist2(z, q, u, &z[(u - 1) * q..u * q]).sqrt())
+                .sum::<f64>()
+                / n
+        };
+        let (sb, sa) = (mean(t + 1 - m..t + 1), mean(t + 1..t + m + 1));
+        sb.max(sa) >= f * sb.min(sa)
+    });
+    turn >= c && share >= s && changes
+}
+
 /// The χ²(ν) quantile at the normal deviate `z`, by the Wilson–Hilferty
 /// cube-root approximation (relative error below 1% from ν = 6 on, checked
 /// against tabulated quantiles in the tests).
@@ -1966,11 +1998,11 @@ fn chi2_quantile(nu: f64, z: f64) -> f64 {
 
 /// Whether one affine law per demonstration fails to explain the steps of
 /// the clusters `a` and `b` (`merge_union_each`): over the demonstrations
-/// with at least `2(q + 1)` steps in each, the summed excess of the union
-/// fits' residual sum of squares over the separate fits', in units of the
-/// separate fits' residual variance, against the χ²(`m q (q + 1)`)
-/// quantile at the normal deviate `zq`. `false` when no demonstration has
-/// enough steps in both.
+/// with at least `2(p + 1)` steps in each (`p = order · q` regressors), the
+/// summed excess of the union fits' residual sum of squares over the
+/// separate fits', in units of the separate fits' residual variance,
+/// against the χ²(`m q (p + 1)`) quantile at the normal deviate `zq`.
+/// `false` when no demonstration has enough steps in both.
 fn union_each_apart(
     labels: &[Vec<usize>],
     z: &[Vec<f64>],
@@ -2963,6 +2995,38 @@ mod tests {
         let line: Vec<f64> = (0..20).flat_map(|t| [t as f64, -2.0 * t as f64]).collect();
         assert_eq!(step_noise_variance(&[line], 2), 0.0);
         assert_eq!(step_noise_variance(&[vec![1.0, 2.0, 3.0, 4.0]], 2), 0.0);
+    }
+
+    #[test]
+    fn a_smooth_pass_neither_turns_nor_slows_down() {
+        // 2-D series of 20 states built from per-step displacements.
+        let series = |steps: &dyn Fn(usize) -> [f64; 2]| -> Vec<f64> {
+            let mut z = vec![0.0, 0.0];
+            for t in 1..20 {
+                let d = steps(t);
+                let (x, y) = (z[2 * (t - 1)], z[2 * (t - 1) + 1]);
+                z.extend([x + d[0], y + d[1]]);
+            }
+            z
+        };
+        let lim = (0.9, 0.4);
+        // Straight at constant speed: a pass, but not with a speed change asked for.
+        let line = series(&|_| [0.1, 0.0]);
+        assert!(passes_smoothly(&line, 2, 10, 3, lim, None));
+        assert!(!passes_smoothly(&line, 2, 10, 3, lim, Some(1.2)));
+        // Speeding up ×2 at step 11 on the same line: a pass, with or without it.
+        let faster = series(&|t| [if t > 10 { 0.2 } else { 0.1 }, 0.0]);
+        assert!(passes_smoothly(&faster, 2, 10, 3, lim, None));
+        assert!(passes_smoothly(&faster, 2, 10, 3, lim, Some(1.2)));
+        // A right angle at step 10: a turn.
+        let corner = series(&|t| if t > 10 { [0.0, 0.1] } else { [0.1, 0.0] });
+        assert!(!passes_smoothly(&corner, 2, 10, 3, lim, None));
+        // Nearly stopping at step 10 (step share 0.05): an arrival.
+        let stop = series(&|t| [if t == 10 { 0.005 } else { 0.1 }, 0.0]);
+        assert!(!passes_smoothly(&stop, 2, 10, 3, lim, None));
+        // Within `m` steps of an end: no verdict.
+        assert!(!passes_smoothly(&line, 2, 3, 3, lim, None));
+        assert!(!passes_smoothly(&line, 2, 17, 3, lim, None));
     }
 
     #[test]
