@@ -110,6 +110,39 @@ pub fn render(config: &DomainConfig, demos: &[Trajectory], regions: &[EllipsoidR
             _ => auto_frame(demos, ax, ay),
         },
     };
+    let caption = format!(
+        "{}: {} trajectories, {} regions",
+        config.name(),
+        demos.len(),
+        regions.len()
+    );
+    finish(body, &frame, demos, regions, (ax, ay), &caption)
+}
+
+/// Draw demonstrations and regions on two of their columns (`ax`, `ay`),
+/// on a plain frame fitted to the demonstrations, with a caption below:
+/// for data that belong to no domain, such as the synthetic suites.
+pub fn render_plane(
+    demos: &[Trajectory],
+    regions: &[EllipsoidRegion],
+    (ax, ay): (usize, usize),
+    caption: &str,
+) -> String {
+    let frame = auto_frame(demos, ax, ay);
+    finish(String::new(), &frame, demos, regions, (ax, ay), caption)
+}
+
+/// The demonstrations (a polyline each, a dot at the start), the regions
+/// (the shadow ellipse of each, numbered in order) and the caption, over
+/// `body` (the domain's map) on `frame`.
+fn finish(
+    mut body: String,
+    frame: &Frame,
+    demos: &[Trajectory],
+    regions: &[EllipsoidRegion],
+    (ax, ay): (usize, usize),
+    caption: &str,
+) -> String {
     for (i, d) in demos.iter().enumerate() {
         if d.dim() <= ax.max(ay) || d.is_empty() {
             continue;
@@ -179,14 +212,19 @@ pub fn render(config: &DomainConfig, demos: &[Trajectory], regions: &[EllipsoidR
     s.push_str(&body);
     let _ = writeln!(
         s,
-        r#"<text x="20" y="{:.0}" font-size="14" font-family="sans-serif">{}: {} trajectories, {} regions</text>"#,
+        r#"<text x="20" y="{:.0}" font-size="14" font-family="sans-serif">{}</text>"#,
         frame.h + 45.0,
-        config.name(),
-        demos.len(),
-        regions.len()
+        xml_text(caption)
     );
     s.push_str("</svg>\n");
     s
+}
+
+/// `text` with the XML special characters escaped.
+fn xml_text(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 fn draw_grid(s: &mut String, m: &GridMap) -> Frame {
@@ -353,6 +391,24 @@ mod tests {
             assert!(svg.contains("<polygon") && svg.contains("ρ1"), "{n}");
             assert!(!svg.contains("NaN"), "{n}");
         }
+    }
+
+    #[test]
+    fn a_plane_drawing_has_every_demo_and_region_and_an_escaped_caption() {
+        let demo = |shift: f64| {
+            let data: Vec<f64> = (0..10)
+                .flat_map(|t| [t as f64 + shift, 0.5 * t as f64])
+                .collect();
+            Trajectory::from_rows(2, data, None).unwrap()
+        };
+        let demos = [demo(0.0), demo(0.3), demo(0.6)];
+        let r = EllipsoidRegion::new(vec![4.0, 2.0], vec![0.1, 0.0, 0.0, 0.1], [0.0, 9.0], None)
+            .unwrap();
+        let svg = render_plane(&demos, &[r.clone(), r], (0, 1), "a < b & c");
+        assert_eq!(svg.matches("<polyline").count(), 3);
+        assert_eq!(svg.matches("<polygon").count(), 2);
+        assert!(svg.contains("a &lt; b &amp; c"));
+        assert!(svg.trim_end().ends_with("</svg>"));
     }
 
     #[test]
