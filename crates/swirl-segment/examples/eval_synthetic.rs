@@ -532,6 +532,13 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        v if v.starts_with("stop") => {
+            let (sh, c) = v[4..].split_once('-')?;
+            SegmentParams {
+                merge_stop_turn: Some((sh.parse().ok()?, c.parse().ok()?)),
+                ..d
+            }
+        }
         "-pass" => SegmentParams {
             merge_smooth_pass: None,
             ..d

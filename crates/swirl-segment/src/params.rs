@@ -258,6 +258,13 @@ pub struct SegmentParams {
     /// With `merge_smooth_pass`: the fewest places where one cluster follows
     /// the other for the test to count (one place is one observation).
     pub merge_smooth_pass_places: usize,
+    /// Keep two adjacent clusters apart (for the disagreement and union
+    /// tests) when, at two thirds or more of the places (at least two)
+    /// where one follows the other, the demonstration nearly stops (step
+    /// share at most `s`) and turns (displacement cosine at most `c`):
+    /// `Some((s, c))`. Not on lattice states or a single kept column.
+    /// `None`: off.
+    pub merge_stop_turn: Option<(f64, f64)>,
     /// Also merge two adjacent window clusters whose affine laws lead to one
     /// point: both fixed points exist, both laws' predicted steps at the
     /// meeting states point towards them (mean cosine at least 0.5), and
@@ -507,6 +514,7 @@ impl Default for SegmentParams {
             merge_smooth_pass_speed: None,
             merge_smooth_pass_turns: Some(0.5),
             merge_smooth_pass_places: 2,
+            merge_stop_turn: None,
             merge_fixed_point: Some(0.7),
             min_segment: 0,
             refine_boundaries: None,
@@ -671,6 +679,14 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "merge_smooth_pass",
                 "needs a cosine in [-1, 1] and a share >= 0",
+            ));
+        }
+        if let Some((sh, c)) = self.merge_stop_turn
+            && !(sh.is_finite() && sh >= 0.0 && c.is_finite() && (-1.0..=1.0).contains(&c))
+        {
+            return Err(SegmentError::param(
+                "merge_stop_turn",
+                "needs a share >= 0 and a cosine in [-1, 1]",
             ));
         }
         if let Some(share) = self.merge_smooth_pass_turns

@@ -1757,6 +1757,10 @@ impl TscSegmenter {
             // all such places (`merge_smooth_pass`).
             let mut passes: std::collections::BTreeMap<(usize, usize), (usize, usize)> =
                 Default::default();
+            // Per pair: the places where the demonstration nearly stops and
+            // turns, and all places (`merge_stop_turn`).
+            let mut stops: std::collections::BTreeMap<(usize, usize), (usize, usize)> =
+                Default::default();
             let mut pa = vec![0.0; q];
             let mut pb = vec![0.0; q];
             for (d, l) in labels.iter().enumerate() {
@@ -1765,6 +1769,16 @@ impl TscSegmenter {
                         continue;
                     }
                     let (a, b) = (l[k].min(l[k + 1]), l[k].max(l[k + 1]));
+                    if let Some((smax, cmax)) = prm.merge_stop_turn.filter(|_| smooth_ok && q >= 2)
+                    {
+                        let t = k + 1 + left + right;
+                        let e = stops.entry((a, b)).or_insert((0, 0));
+                        e.1 += 1;
+                        e.0 += usize::from(
+                            turn_and_share(&z[d], q, t, m)
+                                .is_some_and(|(turn, share)| share <= smax && turn <= cmax),
+                        );
+                    }
                     if let Some(limits) = prm.merge_smooth_pass.filter(|_| smooth_ok) {
                         // The first step of the second cluster's run.
                         let t = k + 1 + left + right;
@@ -1865,6 +1879,13 @@ impl TscSegmenter {
                 if dis >= prm.merge_threshold {
                     continue;
                 }
+                // Where the demonstrations stop and turn: a sub-goal.
+                if stops
+                    .get(&(a, b))
+                    .is_some_and(|&(p, n)| n >= 2 && 3 * p >= 2 * n)
+                {
+                    continue;
+                }
                 if prm.merge_opposite_turns.is_some_and(|share| {
                     opposite_turns(
                         &first_order(&laws[&a].0, q, order),
@@ -1957,9 +1978,30 @@ fn passes_smoothly(
     (c, s): (f64, f64),
     speed: Option<f64>,
 ) -> bool {
+    let Some((turn, share)) = turn_and_share(z, q, t, m) else {
+        return false;
+    };
+    let changes = speed.is_none_or(|f| {
+        let mean = |r: std::ops::Range<usize>| {
+            let n = r.len().max(1) as f64;
+            r.map(|u| row_dist2(z, q, u, &z[(u - 1) * q..u * q]).sqrt())
+                .sum::<f64>()
+                / n
+        };
+        let (sb, sa) = (mean(t + 1 - m..t + 1), mean(t + 1..t + m + 1));
+        sb.max(sa) >= f * sb.min(sa)
+    });
+    turn >= c && share >= s && changes
+}
+
+/// At step `t` of a row-major `T × q` series: the cosine between the net
+/// displacements over the `m` steps before and after `t` (0 when one is
+/// zero), and the step share within one step of `t` (`step_share`, 0 when
+/// undefined). `None` within `m` steps of an end.
+fn turn_and_share(z: &[f64], q: usize, t: usize, m: usize) -> Option<(f64, f64)> {
     let len = z.len().checked_div(q).unwrap_or(0);
     if t <= m || t + m >= len {
-        return false;
+        return None;
     }
     let (mut dot, mut nb, mut na) = (0.0, 0.0, 0.0);
     for j in 0..q {
@@ -1974,18 +2016,7 @@ fn passes_smoothly(
     } else {
         0.0
     };
-    let share = step_share(z, q, t, 1).unwrap_or(0.0);
-    let changes = speed.is_none_or(|f| {
-        let mean = |r: std::ops::Range<usize>| {
-            let n = r.len().max(1) as f64;
-            r.map(|u| row_dist2(z, q, u, &z[(u - 1) * q..u * q]).sqrt())
-                .sum::<f64>()
-                / n
-        };
-        let (sb, sa) = (mean(t + 1 - m..t + 1), mean(t + 1..t + m + 1));
-        sb.max(sa) >= f * sb.min(sa)
-    });
-    turn >= c && share >= s && changes
+    Some((turn, step_share(z, q, t, 1).unwrap_or(0.0)))
 }
 
 /// The χ²(ν) quantile at the normal deviate `z`, by the Wilson–Hilferty
