@@ -237,6 +237,10 @@ pub struct SegmentParams {
     /// most this share of the largest step over the 30 steps before it (the
     /// demonstration nearly stopped there). `None`: no such condition.
     pub arrival_ramp_stop: Option<f64>,
+    /// With `arrival_ramp`: the smoothed step at the time is at least this
+    /// share of the largest step over the 30 steps before the slowest state
+    /// (the ramp climbs back to a real speed). `None`: no such condition.
+    pub arrival_ramp_climb: Option<f64>,
     /// Merge two adjacent clusters (before the disagreement and union
     /// tests) when, at two thirds or more of the places where one follows
     /// the other, the demonstration neither turns (the cosine between its
@@ -510,6 +514,7 @@ impl Default for SegmentParams {
             arrival_ramp: None,
             arrival_ramp_steps: 2,
             arrival_ramp_stop: None,
+            arrival_ramp_climb: None,
             merge_smooth_pass: Some((0.9, 0.4)),
             merge_smooth_pass_speed: None,
             merge_smooth_pass_turns: Some(0.5),
