@@ -517,9 +517,17 @@ fn variant(name: &str) -> Option<SegmentParams> {
             }
         }
         v if v.starts_with("ramp") => {
-            let (rest, stop) = match v[4..].split_once("-s") {
-                Some((r, s)) => (r, Some(s.parse().ok()?)),
+            let (v, inside) = match v.strip_suffix("-in") {
+                Some(r) => (r, true),
+                None => (v, false),
+            };
+            let (rest, climb) = match v[4..].split_once("-c") {
+                Some((r, c)) => (r, Some(c.parse().ok()?)),
                 None => (&v[4..], None),
+            };
+            let (rest, stop) = match rest.split_once("-s") {
+                Some((r, s)) => (r, Some(s.parse().ok()?)),
+                None => (rest, None),
             };
             let (f, n) = match rest.split_once("-d") {
                 Some((f, n)) => (f, n.parse().ok()?),
@@ -529,6 +537,8 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 arrival_ramp: Some(f.parse().ok()?),
                 arrival_ramp_steps: n,
                 arrival_ramp_stop: stop,
+                arrival_ramp_climb: climb,
+                arrival_ramp_inside: inside,
                 ..d
             }
         }

@@ -241,6 +241,9 @@ pub struct SegmentParams {
     /// share of the largest step over the 30 steps before the slowest state
     /// (the ramp climbs back to a real speed). `None`: no such condition.
     pub arrival_ramp_climb: Option<f64>,
+    /// With `arrival_ramp`: a moved time is kept only when its state lies
+    /// inside the region's ellipsoid (a time is a step inside its region).
+    pub arrival_ramp_inside: bool,
     /// Merge two adjacent clusters (before the disagreement and union
     /// tests) when, at two thirds or more of the places where one follows
     /// the other, the demonstration neither turns (the cosine between its
@@ -515,6 +518,7 @@ impl Default for SegmentParams {
             arrival_ramp_steps: 2,
             arrival_ramp_stop: None,
             arrival_ramp_climb: None,
+            arrival_ramp_inside: false,
             merge_smooth_pass: Some((0.9, 0.4)),
             merge_smooth_pass_speed: None,
             merge_smooth_pass_turns: Some(0.5),

@@ -1508,13 +1508,26 @@ impl TscSegmenter {
                 // A start from rest just before this time: the state it
                 // started from.
                 let t = match prm.arrival_ramp {
-                    Some(f) if q > 0 && out.len() + 1 < drafts.len() => ramp_start(
-                        &zf[i],
-                        q,
-                        t,
-                        after,
-                        (f, prm.arrival_ramp_steps.max(1), prm.arrival_ramp_stop),
-                    ),
+                    Some(f) if q > 0 && out.len() + 1 < drafts.len() => {
+                        let moved = ramp_start(
+                            &zf[i],
+                            q,
+                            t,
+                            after,
+                            (
+                                f,
+                                prm.arrival_ramp_steps.max(1),
+                                prm.arrival_ramp_stop,
+                                prm.arrival_ramp_climb,
+                            ),
+                        );
+                        // Never out of the region (`arrival_ramp_inside`).
+                        if moved == t || !prm.arrival_ramp_inside || reg.contains(&sub(moved)) {
+                            moved
+                        } else {
+                            t
+                        }
+                    }
                     _ => t,
                 };
                 out.push(t);
@@ -2403,13 +2416,14 @@ const RAMP_LOOKBACK: usize = 15;
 /// at `t` is at least `f` times the one at `u`, the state before the
 /// slower of the two steps at `u`; otherwise `t`. With `stop = Some(ρ)` the
 /// smoothed step at `u` must also be at most `ρ` of the largest step over
-/// the [`ARRIVAL_PEAK_STEPS`] steps before `u`.
+/// the [`ARRIVAL_PEAK_STEPS`] steps before `u`; with `climb = Some(γ)` the
+/// smoothed step at `t` at least `γ` of that largest step.
 fn ramp_start(
     z: &[f64],
     q: usize,
     t: usize,
     lo: usize,
-    (f, n, stop): (f64, usize, Option<f64>),
+    (f, n, stop, climb): (f64, usize, Option<f64>, Option<f64>),
 ) -> usize {
     let len = z.len().checked_div(q).unwrap_or(0);
     if t < 3 || t >= len {
@@ -2424,13 +2438,12 @@ fn ramp_start(
     while u > floor && t - u < RAMP_LOOKBACK && smooth(u - 1) < smooth(u) {
         u -= 1;
     }
-    let stopped = stop.is_none_or(|rho| {
-        let peak = (u.saturating_sub(ARRIVAL_PEAK_STEPS).max(1)..=u)
-            .map(step)
-            .fold(0.0, f64::max);
-        smooth(u) <= rho * peak
-    });
-    if t - u >= n && smooth(t) >= f * smooth(u) && stopped {
+    let peak = (u.saturating_sub(ARRIVAL_PEAK_STEPS).max(1)..=u)
+        .map(step)
+        .fold(0.0, f64::max);
+    let stopped = stop.is_none_or(|rho| smooth(u) <= rho * peak);
+    let climbs = climb.is_none_or(|g| smooth(t) >= g * peak);
+    if t - u >= n && smooth(t) >= f * smooth(u) && stopped && climbs {
         if step(u - 1) < step(u) { u - 2 } else { u - 1 }
     } else {
         t
