@@ -598,6 +598,11 @@ fn variant(name: &str) -> Option<SegmentParams> {
             refine_boundaries: Some(v[6..].parse().ok()?),
             ..d
         },
+        v if v.starts_with("uea") => SegmentParams {
+            merge_union_each: Some(v[3..].parse().ok()?),
+            merge_union_each_noisy: false,
+            ..d
+        },
         v if v.starts_with("uen") => SegmentParams {
             merge_union_each: Some(v[3..].parse().ok()?),
             merge_union_each_noisy: true,
