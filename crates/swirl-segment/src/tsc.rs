@@ -2034,7 +2034,10 @@ fn turn_and_share(z: &[f64], q: usize, t: usize, m: usize) -> Option<(f64, f64)>
 
 /// The χ²(ν) quantile at the normal deviate `z`, by the Wilson–Hilferty
 /// cube-root approximation (relative error below 1% from ν = 6 on, checked
-/// against tabulated quantiles in the tests).
+/// against tabulated quantiles and `swirl_core::stats::chi2_quantile` in the
+/// tests). The exact quantile takes a probability, and the deviate 8 of
+/// `merge_union_each` is a tail of 6·10⁻¹⁶, beyond what `1 − p` resolves in
+/// double precision.
 fn chi2_quantile(nu: f64, z: f64) -> f64 {
     let h = 2.0 / (9.0 * nu);
     nu * (1.0 - h + z * h.sqrt()).max(0.0).powi(3)
@@ -3185,6 +3188,18 @@ mod tests {
         ] {
             let got = super::chi2_quantile(nu, z);
             assert!((got / want - 1.0).abs() < 0.01, "ν {nu}: {got} vs {want}");
+        }
+        // Against the exact quantile of swirl-core, at the levels 0.99 and
+        // 0.999, over the degrees of freedom the test meets.
+        for k in [6usize, 12, 20, 60, 200, 1000] {
+            for (z, p) in [(2.326_348, 0.99), (3.090_232, 0.999)] {
+                let exact = swirl_core::stats::chi2_quantile(p, k);
+                let got = super::chi2_quantile(k as f64, z);
+                assert!(
+                    (got / exact - 1.0).abs() < 0.01,
+                    "k {k}, p {p}: {got} vs {exact}"
+                );
+            }
         }
     }
 
