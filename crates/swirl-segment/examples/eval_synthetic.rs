@@ -342,6 +342,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             pause_min_steps: None,
             ..d
         },
+        "-pramp" => SegmentParams {
+            pause_after_ramp: None,
+            ..d
+        },
         v if v.starts_with("pm") => SegmentParams {
             pause_min_steps: Some(v[2..].parse().ok()?),
             ..d
@@ -513,6 +517,25 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 merge_smooth_pass_speed: f,
                 merge_smooth_pass_turns: t,
                 merge_smooth_pass_places: places,
+                ..d
+            }
+        }
+        v if v.starts_with("pramp") => {
+            let (v, noisy) = match v.strip_suffix("-q") {
+                Some(r) => (r, false),
+                None => (v, true),
+            };
+            let (f, start) = match v[5..].split_once("-s") {
+                Some((f, sc)) => {
+                    let (s, c) = sc.split_once("-c")?;
+                    (f, Some((s.parse().ok()?, c.parse().ok()?)))
+                }
+                None => (&v[5..], None),
+            };
+            SegmentParams {
+                pause_after_ramp: Some(f.parse().ok()?),
+                pause_after_ramp_start: start,
+                pause_after_ramp_noisy: noisy,
                 ..d
             }
         }

@@ -244,6 +244,21 @@ pub struct SegmentParams {
     /// With `arrival_ramp`: a moved time is kept only when its state lies
     /// inside the region's ellipsoid (a time is a step inside its region).
     pub arrival_ramp_inside: bool,
+    /// A pause before a start from rest, for every region but the last:
+    /// when the pause test leaves a time where it was, the ramp walk of
+    /// `arrival_ramp` (factor `f`, at least two steps of descent) gives the
+    /// state the demonstration started from, and the pause test is run
+    /// again there; the time moves only when that test finds a pause.
+    /// `None`: off.
+    pub pause_after_ramp: Option<f64>,
+    /// With `pause_after_ramp`: the ramp walk's stop and climb conditions
+    /// `(ρ, γ)` of `arrival_ramp_stop` and `arrival_ramp_climb` (a start
+    /// from rest nearly stops and climbs back to a real speed; noise at
+    /// the end of an approach does neither). `None`: no such conditions.
+    pub pause_after_ramp_start: Option<(f64, f64)>,
+    /// With `pause_after_ramp`: also when the demonstrations are noisy
+    /// (the smoothing of `denoise_ratio` on); `false`: only when it is off.
+    pub pause_after_ramp_noisy: bool,
     /// Merge two adjacent clusters (before the disagreement and union
     /// tests) when, at two thirds or more of the places where one follows
     /// the other, the demonstration neither turns (the cosine between its
@@ -519,6 +534,9 @@ impl Default for SegmentParams {
             arrival_ramp_stop: None,
             arrival_ramp_climb: None,
             arrival_ramp_inside: false,
+            pause_after_ramp: Some(3.0),
+            pause_after_ramp_start: Some((0.25, 0.3)),
+            pause_after_ramp_noisy: false,
             merge_smooth_pass: Some((0.9, 0.4)),
             merge_smooth_pass_speed: None,
             merge_smooth_pass_turns: Some(0.5),
@@ -613,6 +631,7 @@ impl SegmentParams {
             denoise_ratio: None,
             denoise_dwell: None,
             pause_noise: None,
+            pause_after_ramp: None,
             own_transitions: false,
             entry_kept_columns: false,
             ordered_representatives: false,
@@ -720,6 +739,22 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "arrival_ramp",
                 "must be a factor of at least 1",
+            ));
+        }
+        if let Some(f) = self.pause_after_ramp
+            && !(f.is_finite() && f >= 1.0)
+        {
+            return Err(SegmentError::param(
+                "pause_after_ramp",
+                "must be a factor of at least 1",
+            ));
+        }
+        if let Some((rho, gamma)) = self.pause_after_ramp_start
+            && !(rho.is_finite() && rho > 0.0 && gamma.is_finite() && gamma > 0.0)
+        {
+            return Err(SegmentError::param(
+                "pause_after_ramp_start",
+                "both shares must be positive",
             ));
         }
         if !(1..=2).contains(&self.merge_order) {
@@ -889,6 +924,20 @@ mod tests {
             .validate()
             .is_err()
         );
+        let e = SegmentParams {
+            pause_after_ramp: Some(0.5),
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("`pause_after_ramp`"), "{e}");
+        let e = SegmentParams {
+            pause_after_ramp_start: Some((0.25, f64::NAN)),
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("`pause_after_ramp_start`"), "{e}");
     }
 
     #[test]

@@ -1492,16 +1492,34 @@ impl TscSegmenter {
                 // first step near where the demonstration held.
                 let t = match (prm.pause_min_steps, prm.arrival_radius) {
                     (Some(m), Some(r)) if q > 0 && t + 1 < len && out.len() + 1 < drafts.len() => {
-                        pause_arrival(
-                            &cols.z[i],
-                            q,
-                            t,
-                            after,
-                            r,
-                            m,
-                            prm.pause_noise,
-                            prm.pause_smooth,
-                        )
+                        let pause = |at: usize| {
+                            pause_arrival(
+                                &cols.z[i],
+                                q,
+                                at,
+                                after,
+                                r,
+                                m,
+                                prm.pause_noise,
+                                prm.pause_smooth,
+                            )
+                        };
+                        let moved = pause(t);
+                        // A pause before a start from rest: the test again
+                        // at the state the demonstration started from.
+                        match prm.pause_after_ramp {
+                            Some(f)
+                                if moved == t
+                                    && (prm.pause_after_ramp_noisy
+                                        || !matches!(zf, std::borrow::Cow::Owned(_))) =>
+                            {
+                                let (stop, climb) = prm
+                                    .pause_after_ramp_start
+                                    .map_or((None, None), |(rho, gamma)| (Some(rho), Some(gamma)));
+                                pause_before_start(&zf[i], q, t, after, pause, (f, stop, climb))
+                            }
+                            _ => moved,
+                        }
                     }
                     _ => t,
                 };
@@ -2408,6 +2426,29 @@ fn pause_arrival(
     (u..=t).find(|&v| within(v)).unwrap_or(t)
 }
 
+/// A pause before a start from rest (`pause_after_ramp`): the state `u` a
+/// demonstration started from before step `t` ([`ramp_start`] on the
+/// row-major `T × q` series `zs`, factor `f`, at least two steps of descent,
+/// the optional stop and climb shares), and the pause test `pause` run
+/// there. The pause's arrival when that test finds one (a step before
+/// `u`); otherwise `t`: a start from rest without a pause before it moves
+/// nothing.
+fn pause_before_start(
+    zs: &[f64],
+    q: usize,
+    t: usize,
+    lo: usize,
+    pause: impl Fn(usize) -> usize,
+    (f, stop, climb): (f64, Option<f64>, Option<f64>),
+) -> usize {
+    let u = ramp_start(zs, q, t, lo, (f, 2, stop, climb));
+    if u >= t {
+        return t;
+    }
+    let v = pause(u);
+    if v < u { v } else { t }
+}
+
 /// Steps walked back by [`ramp_start`] at most.
 const RAMP_LOOKBACK: usize = 15;
 
@@ -2880,6 +2921,41 @@ mod tests {
         // Bad input leaves the time alone.
         assert_eq!(pause_arrival(&line, 1, 40, 0, 0.12, 10, None, 0), 40);
         assert_eq!(pause_arrival(&line, 0, 5, 0, 0.12, 10, None, 0), 5);
+    }
+
+    #[test]
+    fn a_pause_before_a_start_from_rest_reports_the_arrival() {
+        // 1-d: approach 1 → 0 halving every step (steps 0..=11), a pause
+        // at 0 for 12 steps (12..=23), then a start from rest whose steps
+        // grow 0.002, 0.008, 0.03, 0.06, 0.1, 0.15, 0.2 (24..=30).
+        let approach: Vec<f64> = (0..12).map(|u| 0.5f64.powi(u)).collect();
+        let pause: Vec<f64> = (0..12).map(|u| 1e-3 * (u % 2) as f64).collect();
+        let ramp = [0.002, 0.01, 0.04, 0.1, 0.2, 0.35, 0.55];
+        let z: Vec<f64> = [&approach[..], &pause, &ramp].concat();
+        let test = |u: usize| pause_arrival(&z, 1, u, 0, 0.12, 10, None, 0);
+        let start = (3.0, Some(0.25), Some(0.3));
+        // Seven steps up the ramp the pause test alone sees no pause.
+        assert_eq!(test(30), 30);
+        // From where the demonstration started, it finds the pause and its
+        // arrival, the first state within 0.12 of it (2⁻⁴, step 4).
+        assert_eq!(pause_before_start(&z, 1, 30, 0, test, start), 4);
+        // Never before `lo`.
+        let from8 = |u: usize| pause_arrival(&z, 1, u, 8, 0.12, 10, None, 0);
+        assert_eq!(pause_before_start(&z, 1, 30, 8, from8, start), 8);
+        // A start from rest straight after the approach: no pause, no move.
+        let z2: Vec<f64> = [&approach[..], &ramp].concat();
+        let test2 = |u: usize| pause_arrival(&z2, 1, u, 0, 0.12, 10, None, 0);
+        assert_eq!(pause_before_start(&z2, 1, 18, 0, test2, start), 18);
+        // A ramp that does not climb back to a real speed (its last step
+        // 0.03 against the approach's 0.5): no move.
+        let slow: Vec<f64> = [&approach[..], &pause, &[0.002, 0.01, 0.04][..]].concat();
+        let test3 = |u: usize| pause_arrival(&slow, 1, u, 0, 0.12, 10, None, 0);
+        assert_eq!(pause_before_start(&slow, 1, 26, 0, test3, start), 26);
+        // Without the climb condition the same ramp does lead back to it.
+        assert_eq!(
+            pause_before_start(&slow, 1, 26, 0, test3, (3.0, None, None)),
+            4
+        );
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! chosen on: a case of the minimum-jerk suite (`d070`: twelve
 //! demonstrations of two rest-to-rest reaches, noise 0.003) and the first
 //! suite's `d078` (a speed change inside an arc), with the test on (the
-//! default) and off.
+//! default) and off; and the sixteenth round's pause test after a start
+//! from rest on the minimum-jerk cases `d022` and `d054`.
 use swirl_core::{Demonstration, as_dyn};
 use swirl_segment::synthetic::{
     DEVELOPMENT_SUITE_SEED, Dynamics, MINJERK_SUITE_SEED, SuiteCase, development_suite, generate,
@@ -52,4 +53,26 @@ fn a_speed_change_inside_an_arc_is_one_segment() {
     assert!(f1 > 0.99, "F1 {f1}");
     let (k_off, _) = run(case, off());
     assert_eq!(k_off, case.spec.subgoals + 1);
+}
+
+#[test]
+fn a_pause_before_a_start_from_rest_is_the_arrival() {
+    let suite = minjerk_suite(80, MINJERK_SUITE_SEED);
+    let no_ramp = SegmentParams {
+        pause_after_ramp: None,
+        ..SegmentParams::default()
+    };
+    for (index, before, after) in [(22, 0.80, 0.86), (54, 0.50, 0.62)] {
+        let case = &suite[index];
+        assert!(case.spec.pause_probability > 0.0);
+        let (k, f1) = run(case, SegmentParams::default());
+        let (k_off, f1_off) = run(case, no_ramp.clone());
+        assert_eq!(k, case.spec.subgoals);
+        assert_eq!(k_off, k);
+        assert!(f1 > after, "d{index:03}: F1 {f1}");
+        assert!(
+            f1_off < before + 0.01,
+            "d{index:03}: F1 {f1_off} without the test"
+        );
+    }
 }
