@@ -520,6 +520,17 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        v if v.starts_with("stopt") => {
+            let (r, t) = match v[5..].split_once("-t") {
+                Some((r, t)) => (r, Some(t.parse().ok()?)),
+                None => (&v[5..], None),
+            };
+            SegmentParams {
+                stop_transitions: Some(r.parse().ok()?),
+                stop_transitions_turn: t,
+                ..d
+            }
+        }
         v if v.starts_with("pramp") => {
             let (v, noisy) = match v.strip_suffix("-q") {
                 Some(r) => (r, false),

@@ -259,6 +259,16 @@ pub struct SegmentParams {
     /// With `pause_after_ramp`: also when the demonstrations are noisy
     /// (the smoothing of `denoise_ratio` on); `false`: only when it is off.
     pub pause_after_ramp_noisy: bool,
+    /// A full stop between two motions inside a run of one window cluster
+    /// is a transition too: the slowest step of the run (mean of three step
+    /// lengths, at least 5 steps from its ends) when it is at most `ρ` of
+    /// the largest step before it and of the largest after it (one per
+    /// run; not on lattice states). `None`: off.
+    pub stop_transitions: Option<f64>,
+    /// With `stop_transitions`: the cosine between the net displacements
+    /// over the 5 steps before and after a stop is at most this (the
+    /// demonstration turns there). `None`: no such condition.
+    pub stop_transitions_turn: Option<f64>,
     /// Merge two adjacent clusters (before the disagreement and union
     /// tests) when, at two thirds or more of the places where one follows
     /// the other, the demonstration neither turns (the cosine between its
@@ -537,6 +547,8 @@ impl Default for SegmentParams {
             pause_after_ramp: Some(3.0),
             pause_after_ramp_start: Some((0.25, 0.3)),
             pause_after_ramp_noisy: false,
+            stop_transitions: None,
+            stop_transitions_turn: None,
             merge_smooth_pass: Some((0.9, 0.4)),
             merge_smooth_pass_speed: None,
             merge_smooth_pass_turns: Some(0.5),
@@ -757,6 +769,11 @@ impl SegmentParams {
                 "both shares must be positive",
             ));
         }
+        if let Some(rho) = self.stop_transitions
+            && !(rho.is_finite() && rho > 0.0 && rho < 1.0)
+        {
+            return Err(SegmentError::param("stop_transitions", "must be in (0, 1)"));
+        }
         if !(1..=2).contains(&self.merge_order) {
             return Err(SegmentError::param("merge_order", "must be 1 or 2"));
         }
@@ -938,6 +955,13 @@ mod tests {
         .validate()
         .unwrap_err();
         assert!(e.to_string().contains("`pause_after_ramp_start`"), "{e}");
+        let e = SegmentParams {
+            stop_transitions: Some(1.0),
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("`stop_transitions`"), "{e}");
     }
 
     #[test]

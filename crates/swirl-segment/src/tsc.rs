@@ -1068,22 +1068,47 @@ impl TscSegmenter {
 
         // Transitions.
         let mut trans: Vec<Transition> = Vec::new();
+        let mut stops_added = 0usize;
+        let stop_rho = prm.stop_transitions.filter(|_| {
+            q > 0 && !lattice && !(prm.denoise_ratio.is_none() && on_lattice(demos, &cols.kept))
+        });
         for (i, l) in labels.iter().enumerate() {
             let len = lens[i];
+            let mut ts: Vec<usize> = Vec::new();
             for k in 1..l.len().saturating_sub(1) {
                 if l[k] != l[k + 1] {
                     let t = k + left;
                     if t + 1 < len {
-                        trans.push(Transition { demo: i, t });
+                        ts.push(t);
                     }
                 }
             }
+            // A full stop between two motions inside a run
+            // (`stop_transitions`).
+            if let Some(rho) = stop_rho {
+                let mut bounds = vec![left];
+                bounds.extend(ts.iter().copied());
+                bounds.push(len - 1);
+                let stops: Vec<usize> = bounds
+                    .windows(2)
+                    .filter_map(|w| {
+                        full_stop(&zf[i], q, w[0], w[1], rho, prm.stop_transitions_turn)
+                    })
+                    .collect();
+                stops_added += stops.len();
+                ts.extend(stops);
+                ts.sort_unstable();
+            }
+            trans.extend(ts.into_iter().map(|t| Transition { demo: i, t }));
             if prm.end_transitions {
                 trans.push(Transition {
                     demo: i,
                     t: len - 1,
                 });
             }
+        }
+        if prm.stop_transitions.is_some() {
+            diag.insert("stop_transitions".into(), json!(stops_added));
         }
         diag.insert(
             "transitions_detected".into(),
@@ -2449,6 +2474,43 @@ fn pause_before_start(
     if v < u { v } else { t }
 }
 
+/// Steps a full stop keeps from either end of its run ([`full_stop`]).
+const STOP_MARGIN: usize = 5;
+
+/// A full stop between two motions inside the run of steps `a..=b` of a
+/// row-major `T × q` series (`stop_transitions`): the step `u`, at least
+/// [`STOP_MARGIN`] steps from both ends, where the mean of the three step
+/// lengths around it is smallest (the first such), when that mean is at
+/// most `rho` times the largest step of the run before `u` and at most
+/// `rho` times the largest after it, and, with `turn = Some(c)`, when the
+/// cosine between the net displacements over the [`STOP_MARGIN`] steps
+/// before and after `u` is at most `c`; otherwise `None`.
+fn full_stop(
+    z: &[f64],
+    q: usize,
+    a: usize,
+    b: usize,
+    rho: f64,
+    turn: Option<f64>,
+) -> Option<usize> {
+    let len = z.len().checked_div(q)?;
+    let b = b.min(len.checked_sub(1)?);
+    let lo = (a + STOP_MARGIN).max(2);
+    let hi = b.checked_sub(STOP_MARGIN)?.min(len.checked_sub(2)?);
+    if lo > hi {
+        return None;
+    }
+    let step = |u: usize| row_dist2(z, q, u, &z[(u - 1) * q..u * q]).sqrt();
+    let mean3 = |u: usize| (step(u - 1) + step(u) + step(u + 1)) / 3.0;
+    let u = (lo..=hi).min_by(|&x, &y| mean3(x).total_cmp(&mean3(y)))?;
+    let before = (a.max(1)..=u).map(step).fold(0.0, f64::max);
+    let after = (u + 1..=b).map(step).fold(0.0, f64::max);
+    let m = mean3(u);
+    let turns =
+        turn.is_none_or(|c| turn_and_share(z, q, u, STOP_MARGIN).is_some_and(|(cos, _)| cos <= c));
+    (m <= rho * before && m <= rho * after && turns).then_some(u)
+}
+
 /// Steps walked back by [`ramp_start`] at most.
 const RAMP_LOOKBACK: usize = 15;
 
@@ -2956,6 +3018,36 @@ mod tests {
             pause_before_start(&slow, 1, 26, 0, test3, (3.0, None, None)),
             4
         );
+    }
+
+    #[test]
+    fn a_full_stop_between_two_motions_is_found_and_a_steady_motion_has_none() {
+        // 1-d: a bell-shaped reach 0 → 1 (steps 0..=20), then back to 0
+        // (21..=40): the slowest step is the turn at 20.
+        let bell = |s: f64| s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+        let mut z: Vec<f64> = (0..=20).map(|u| bell(u as f64 / 20.0)).collect();
+        z.extend((1..=20).map(|u| 1.0 - bell(u as f64 / 20.0)));
+        assert_eq!(full_stop(&z, 1, 0, 40, 0.25, None), Some(20));
+        // A reversal is a turn of cosine −1.
+        assert_eq!(full_stop(&z, 1, 0, 40, 0.25, Some(0.5)), Some(20));
+        // One reach alone slows down at both ends, with no motion beyond:
+        // none; nor in a run too short for the margins.
+        assert_eq!(full_stop(&z, 1, 0, 20, 0.25, None), None);
+        assert_eq!(full_stop(&z, 1, 0, 8, 0.25, None), None);
+        // A steady motion: none.
+        let line: Vec<f64> = (0..40).map(|u| 0.05 * u as f64).collect();
+        assert_eq!(full_stop(&line, 1, 0, 39, 0.25, None), None);
+        // Slowing down to 0.1 and speeding up along the same line (a
+        // speed change, not a sub-goal): a stop at ρ = 0.25, none with the
+        // turn condition.
+        let mut v = 0.0;
+        let mut slow = vec![0.0];
+        for u in 1..40 {
+            v += if u < 20 { 0.5f64.powi(u / 4) } else { 0.5 };
+            slow.push(v);
+        }
+        assert!(full_stop(&slow, 1, 0, 39, 0.25, None).is_some());
+        assert_eq!(full_stop(&slow, 1, 0, 39, 0.25, Some(0.5)), None);
     }
 
     #[test]
