@@ -520,6 +520,22 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        v if v.starts_with("esm") => {
+            let (v, radius_states) = match v.strip_suffix("-r") {
+                Some(r) => (r, true),
+                None => (v, false),
+            };
+            let (w, time_only) = match v[3..].strip_suffix("-t") {
+                Some(w) => (w, true),
+                None => (&v[3..], false),
+            };
+            SegmentParams {
+                end_arrival_smooth: Some(w.parse().ok()?),
+                end_arrival_smooth_time_only: time_only,
+                end_arrival_smooth_radius_states: radius_states,
+                ..d
+            }
+        }
         v if v.starts_with("stopt") => {
             let (r, t) = match v[5..].split_once("-t") {
                 Some((r, t)) => (r, Some(t.parse().ok()?)),

@@ -269,6 +269,19 @@ pub struct SegmentParams {
     /// over the 5 steps before and after a stop is at most this (the
     /// demonstration turns there). `None`: no such condition.
     pub stop_transitions_turn: Option<f64>,
+    /// When the demonstrations are noisy by `denoise_ratio`'s condition
+    /// (judged before any dwell is left out), the end arrival of each
+    /// demonstration that dwells at its end sees the centred moving average
+    /// of this many states, the hold's deviation measured on them too.
+    /// `None`: the states.
+    pub end_arrival_smooth: Option<usize>,
+    /// With `end_arrival_smooth`: the smoothed end arrival replaces the last
+    /// region's time only (when after the previous one); the kept span the
+    /// clustering sees stays as it is.
+    pub end_arrival_smooth_time_only: bool,
+    /// With `end_arrival_smooth`: the arrival radius widens to the hold's
+    /// deviation on the states, not on the smoothed states.
+    pub end_arrival_smooth_radius_states: bool,
     /// Merge two adjacent clusters (before the disagreement and union
     /// tests) when, at two thirds or more of the places where one follows
     /// the other, the demonstration neither turns (the cosine between its
@@ -549,6 +562,9 @@ impl Default for SegmentParams {
             pause_after_ramp_noisy: false,
             stop_transitions: None,
             stop_transitions_turn: None,
+            end_arrival_smooth: None,
+            end_arrival_smooth_time_only: false,
+            end_arrival_smooth_radius_states: false,
             merge_smooth_pass: Some((0.9, 0.4)),
             merge_smooth_pass_speed: None,
             merge_smooth_pass_turns: Some(0.5),

@@ -882,26 +882,67 @@ impl TscSegmenter {
             vec![None; n_demos]
         };
         let ends = decide(true);
+        // The end arrival of noisy demonstrations on smoothed states
+        // (`end_arrival_smooth`), judged before any dwell is left out.
+        let end_smooth = match (prm.end_arrival_smooth, prm.denoise_ratio) {
+            (Some(w), Some(r0)) if q > 0 && !lattice && w > 1 => {
+                (noise_ratio(&cols.z, q) > r0).then_some(w)
+            }
+            _ => None,
+        };
+        let time_only = prm.end_arrival_smooth_time_only;
+        let mut end_times: Vec<Option<usize>> = vec![None; n_demos];
         let trims: Vec<(usize, usize)> = cols
             .z
             .iter()
             .enumerate()
             .map(|(i, z)| {
                 if q > 0 {
-                    dwell_bounds(
-                        z,
-                        q,
-                        min_len,
-                        prm.dwell_radius,
-                        starts[i],
-                        ends[i],
-                        prm.arrival_radius.map(|r| {
-                            (
-                                arrival_within(r, ends[i], prm.arrival_noise),
-                                prm.dwell_min_steps,
-                            )
-                        }),
-                    )
+                    // `end`: the hold's deviation for the still run; `hold`:
+                    // the one the arrival radius widens to.
+                    let bounds_with = |z: &[f64], end: Option<f64>, hold: Option<f64>| {
+                        dwell_bounds(
+                            z,
+                            q,
+                            min_len,
+                            prm.dwell_radius,
+                            starts[i],
+                            end,
+                            prm.arrival_radius.map(|r| {
+                                (
+                                    arrival_within(r, hold, prm.arrival_noise),
+                                    prm.dwell_min_steps,
+                                )
+                            }),
+                        )
+                    };
+                    let bounds = |z: &[f64], end: Option<f64>| bounds_with(z, end, end);
+                    match (end_smooth, ends[i]) {
+                        (Some(w), Some(_)) => {
+                            let zs = moving_average(z, q, w, DenoiseEdges::Cut);
+                            // The hold's deviation on the smoothed states.
+                            let sd = end_stats(&zs, q, n0, min_len, true).map(|s| s.1);
+                            let (a, _) = bounds(z, ends[i]);
+                            let sd = sd.or(ends[i]);
+                            let hold = if prm.end_arrival_smooth_radius_states {
+                                ends[i]
+                            } else {
+                                sd
+                            };
+                            let (_, b) = bounds_with(&zs, sd, hold);
+                            if time_only {
+                                // Only the last time moves (step 16).
+                                let kept = bounds(z, ends[i]);
+                                end_times[i] = b.checked_sub(kept.0);
+                                kept
+                            } else if b + 1 >= a + min_len {
+                                (a, b)
+                            } else {
+                                bounds(z, ends[i])
+                            }
+                        }
+                        _ => bounds(z, ends[i]),
+                    }
                 } else {
                     (0, lens0[i] - 1)
                 }
@@ -1571,6 +1612,12 @@ impl TscSegmenter {
                             t
                         }
                     }
+                    _ => t,
+                };
+                // The smoothed end arrival as the last time
+                // (`end_arrival_smooth_time_only`).
+                let t = match end_times[i] {
+                    Some(e) if out.len() + 1 == drafts.len() && e >= after => e,
                     _ => t,
                 };
                 out.push(t);
