@@ -105,3 +105,38 @@ fn noisy_s_curves_keep_their_sub_goals_with_the_union_test_per_demonstration() {
     assert!(k_off < 3, "{k_off} regions");
     assert!(f1_off < f1);
 }
+
+/// The eighteenth round's smoothed end arrival on the last time alone
+/// (`end_arrival_smooth_time_only`, off by default) on the noisy suite's
+/// `d008`: the regions and every time but the last are the default's, and
+/// the last times move where a slow approach hides in the noise (its
+/// demonstration 1 ends its kept span at 150 for the truth 217).
+#[test]
+fn the_smoothed_end_arrival_moves_the_last_times_only() {
+    let suite = noisy_suite(80, NOISY_SUITE_SEED);
+    let case = &suite[8];
+    assert!(!case.held_out);
+    let g = generate(&case.spec).unwrap();
+    let demos = as_dyn(&g.demos);
+    let seg = |p: SegmentParams| TscSegmenter::new(p).unwrap().run(&demos).unwrap();
+    let base = seg(SegmentParams::default());
+    let moved = seg(SegmentParams {
+        end_arrival_smooth: Some(5),
+        end_arrival_smooth_time_only: true,
+        ..SegmentParams::default()
+    });
+    moved.check_against(&demos).unwrap();
+    assert_eq!(moved.regions, base.regions);
+    let k = base.len();
+    assert_eq!(moved.len(), k);
+    let mut changed = 0;
+    for (a, b) in base.transitions.iter().zip(&moved.transitions) {
+        assert_eq!(a[..k - 1], b[..k - 1]);
+        assert!(b[k - 1] >= b[k - 2]);
+        changed += usize::from(a[k - 1] != b[k - 1]);
+    }
+    assert!(changed > 0);
+    // Demonstration 1's last time moves towards its truth.
+    assert!(moved.transitions[1][k - 1] > base.transitions[1][k - 1]);
+    assert!(moved.transitions[1][k - 1] <= g.switches[1][k - 1]);
+}
