@@ -547,6 +547,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        v if v.starts_with("prn") => SegmentParams {
+            pause_after_ramp_noise: Some(v[3..].parse().ok()?),
+            ..d
+        },
         v if v.starts_with("pramp") => {
             let (v, noisy) = match v.strip_suffix("-q") {
                 Some(r) => (r, false),

@@ -259,6 +259,10 @@ pub struct SegmentParams {
     /// With `pause_after_ramp`: also when the demonstrations are noisy
     /// (the smoothing of `denoise_ratio` on); `false`: only when it is off.
     pub pause_after_ramp_noisy: bool,
+    /// With `pause_after_ramp`: the re-test widens the pause test's radii
+    /// to this many median steps, with a winding run required (as
+    /// `pause_noise` does, for the re-test only). `None`: `pause_noise`.
+    pub pause_after_ramp_noise: Option<f64>,
     /// A full stop between two motions inside a run of one window cluster
     /// is a transition too: the slowest step of the run (mean of three step
     /// lengths, at least 5 steps from its ends) when it is at most `ρ` of
@@ -560,6 +564,7 @@ impl Default for SegmentParams {
             pause_after_ramp: Some(3.0),
             pause_after_ramp_start: Some((0.25, 0.3)),
             pause_after_ramp_noisy: false,
+            pause_after_ramp_noise: None,
             stop_transitions: None,
             stop_transitions_turn: None,
             end_arrival_smooth: None,
@@ -776,6 +781,9 @@ impl SegmentParams {
                 "pause_after_ramp",
                 "must be a factor of at least 1",
             ));
+        }
+        if let Some(f) = self.pause_after_ramp_noise {
+            pos("pause_after_ramp_noise", f)?;
         }
         if let Some((rho, gamma)) = self.pause_after_ramp_start
             && !(rho.is_finite() && rho > 0.0 && gamma.is_finite() && gamma > 0.0)

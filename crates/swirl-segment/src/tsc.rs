@@ -1582,7 +1582,21 @@ impl TscSegmenter {
                                 let (stop, climb) = prm
                                     .pause_after_ramp_start
                                     .map_or((None, None), |(rho, gamma)| (Some(rho), Some(gamma)));
-                                pause_before_start(&zf[i], q, t, after, pause, (f, stop, climb))
+                                // The re-test's ball widened with the noise
+                                // (`pause_after_ramp_noise`).
+                                let retest = |at: usize| {
+                                    pause_arrival(
+                                        &cols.z[i],
+                                        q,
+                                        at,
+                                        after,
+                                        r,
+                                        m,
+                                        prm.pause_after_ramp_noise.or(prm.pause_noise),
+                                        prm.pause_smooth,
+                                    )
+                                };
+                                pause_before_start(&zf[i], q, t, after, retest, (f, stop, climb))
                             }
                             _ => moved,
                         }
