@@ -537,6 +537,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
             }
         }
         v if v.starts_with("stopt") => {
+            let (v, span) = match v.split_once("-m") {
+                Some((v, m)) => (v, m.parse().ok()?),
+                None => (v, 5),
+            };
             let (r, t) = match v[5..].split_once("-t") {
                 Some((r, t)) => (r, Some(t.parse().ok()?)),
                 None => (&v[5..], None),
@@ -544,6 +548,7 @@ fn variant(name: &str) -> Option<SegmentParams> {
             SegmentParams {
                 stop_transitions: Some(r.parse().ok()?),
                 stop_transitions_turn: t,
+                stop_transitions_turn_steps: span,
                 ..d
             }
         }

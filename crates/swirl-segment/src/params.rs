@@ -273,6 +273,9 @@ pub struct SegmentParams {
     /// over the 5 steps before and after a stop is at most this (the
     /// demonstration turns there). `None`: no such condition.
     pub stop_transitions_turn: Option<f64>,
+    /// With `stop_transitions_turn`: the net displacements span this many
+    /// steps each side (at least 5, cut at the run's ends).
+    pub stop_transitions_turn_steps: usize,
     /// When the demonstrations are noisy by `denoise_ratio`'s condition
     /// (judged before any dwell is left out), the end arrival of each
     /// demonstration that dwells at its end sees the centred moving average
@@ -567,6 +570,7 @@ impl Default for SegmentParams {
             pause_after_ramp_noise: None,
             stop_transitions: None,
             stop_transitions_turn: None,
+            stop_transitions_turn_steps: 5,
             end_arrival_smooth: None,
             end_arrival_smooth_time_only: false,
             end_arrival_smooth_radius_states: false,

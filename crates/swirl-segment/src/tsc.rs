@@ -1133,7 +1133,15 @@ impl TscSegmenter {
                 let stops: Vec<usize> = bounds
                     .windows(2)
                     .filter_map(|w| {
-                        full_stop(&zf[i], q, w[0], w[1], rho, prm.stop_transitions_turn)
+                        full_stop(
+                            &zf[i],
+                            q,
+                            w[0],
+                            w[1],
+                            rho,
+                            prm.stop_transitions_turn
+                                .map(|c| (c, prm.stop_transitions_turn_steps)),
+                        )
                     })
                     .collect();
                 stops_added += stops.len();
@@ -2543,16 +2551,17 @@ const STOP_MARGIN: usize = 5;
 /// [`STOP_MARGIN`] steps from both ends, where the mean of the three step
 /// lengths around it is smallest (the first such), when that mean is at
 /// most `rho` times the largest step of the run before `u` and at most
-/// `rho` times the largest after it, and, with `turn = Some(c)`, when the
-/// cosine between the net displacements over the [`STOP_MARGIN`] steps
-/// before and after `u` is at most `c`; otherwise `None`.
+/// `rho` times the largest after it, and, with `turn = Some((c, m))`, when
+/// the cosine between the net displacements over the `m` steps before and
+/// after `u` (at least [`STOP_MARGIN`], cut at the run's ends) is at most
+/// `c`; otherwise `None`.
 fn full_stop(
     z: &[f64],
     q: usize,
     a: usize,
     b: usize,
     rho: f64,
-    turn: Option<f64>,
+    turn: Option<(f64, usize)>,
 ) -> Option<usize> {
     let len = z.len().checked_div(q)?;
     let b = b.min(len.checked_sub(1)?);
@@ -2567,8 +2576,24 @@ fn full_stop(
     let before = (a.max(1)..=u).map(step).fold(0.0, f64::max);
     let after = (u + 1..=b).map(step).fold(0.0, f64::max);
     let m = mean3(u);
-    let turns =
-        turn.is_none_or(|c| turn_and_share(z, q, u, STOP_MARGIN).is_some_and(|(cos, _)| cos <= c));
+    let turns = turn.is_none_or(|(c, span)| {
+        if span <= STOP_MARGIN {
+            return turn_and_share(z, q, u, STOP_MARGIN).is_some_and(|(cos, _)| cos <= c);
+        }
+        // The net displacements over up to `span` steps each side, cut at
+        // the run's ends.
+        let from = (u - 1).saturating_sub(span).max(a);
+        let to = (u + span).min(b);
+        let (mut dot, mut nb, mut na) = (0.0, 0.0, 0.0);
+        for j in 0..q {
+            let before = z[(u - 1) * q + j] - z[from * q + j];
+            let after = z[to * q + j] - z[u * q + j];
+            dot += before * after;
+            nb += before * before;
+            na += after * after;
+        }
+        nb > 0.0 && na > 0.0 && dot / (nb * na).sqrt() <= c
+    });
     (m <= rho * before && m <= rho * after && turns).then_some(u)
 }
 
@@ -3090,7 +3115,7 @@ mod tests {
         z.extend((1..=20).map(|u| 1.0 - bell(u as f64 / 20.0)));
         assert_eq!(full_stop(&z, 1, 0, 40, 0.25, None), Some(20));
         // A reversal is a turn of cosine −1.
-        assert_eq!(full_stop(&z, 1, 0, 40, 0.25, Some(0.5)), Some(20));
+        assert_eq!(full_stop(&z, 1, 0, 40, 0.25, Some((0.5, 5))), Some(20));
         // One reach alone slows down at both ends, with no motion beyond:
         // none; nor in a run too short for the margins.
         assert_eq!(full_stop(&z, 1, 0, 20, 0.25, None), None);
@@ -3108,7 +3133,7 @@ mod tests {
             slow.push(v);
         }
         assert!(full_stop(&slow, 1, 0, 39, 0.25, None).is_some());
-        assert_eq!(full_stop(&slow, 1, 0, 39, 0.25, Some(0.5)), None);
+        assert_eq!(full_stop(&slow, 1, 0, 39, 0.25, Some((0.5, 5))), None);
     }
 
     #[test]
