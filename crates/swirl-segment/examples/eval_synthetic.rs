@@ -2,6 +2,7 @@
 //!
 //! ```text
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite [--dev | --held-out] [--brief] [VARIANT ...]
+//! cargo run --release -p swirl-segment --example eval_synthetic -- --suite-b [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --noisy-suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --minjerk-suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --noise-probe [VARIANT ...]
@@ -12,7 +13,8 @@
 //! `--suite` is the development suite (`synthetic::development_suite`, 120
 //! cases): its development half (even indices, where defaults are chosen)
 //! and its held-out half (odd indices, reported only), each with its mean
-//! F1, right-k count and one line per case (`--brief`: summaries only;
+//! F1, right-k count and one line per case (`--suite-b`: a second draw of
+//! the same generator, `SECOND_SUITE_SEED`; `--brief`: summaries only;
 //! `--dev` / `--held-out`: one half). `--fixtures` uses the committed
 //! fixture specs, `--random N` the older random suite of `N` cases.
 //! Variants: `plain`, the cumulative steps `+merge`, `+diff`, `+velocity`,
@@ -719,6 +721,10 @@ fn main() {
             }
             "--suite" => split = true,
             "--noise-probe" => probe = true,
+            "--suite-b" => {
+                split = true;
+                which = Suite::Second;
+            }
             "--noisy-suite" => {
                 split = true;
                 which = Suite::Noisy;
@@ -897,6 +903,7 @@ fn main() {
 #[derive(Clone, Copy, PartialEq)]
 enum Suite {
     Development,
+    Second,
     Noisy,
     MinJerk,
 }
@@ -904,13 +911,18 @@ enum Suite {
 /// A suite, both halves (or one), per variant.
 fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool, which: Suite) {
     use swirl_segment::synthetic::{
-        MINJERK_SUITE_SEED, NOISY_SUITE_SEED, minjerk_suite, noisy_suite,
+        MINJERK_SUITE_SEED, NOISY_SUITE_SEED, SECOND_SUITE_SEED, minjerk_suite, noisy_suite,
     };
     let (suite, label, seed) = match which {
         Suite::Development => (
             development_suite(SUITE_CASES, DEVELOPMENT_SUITE_SEED),
             "development",
             DEVELOPMENT_SUITE_SEED,
+        ),
+        Suite::Second => (
+            development_suite(SUITE_CASES, SECOND_SUITE_SEED),
+            "development (second draw)",
+            SECOND_SUITE_SEED,
         ),
         Suite::Noisy => (
             noisy_suite(NOISY_SUITE_CASES, NOISY_SUITE_SEED),

@@ -850,6 +850,11 @@ pub fn development_suite(n: usize, seed: u64) -> Vec<SuiteCase> {
     suite(n, seed, 0.002, 12.5, None)
 }
 
+/// The seed of a second draw of [`development_suite`] (`eval_synthetic
+/// --suite-b`): the same generator, 60 more development cases and a
+/// held-out half no default was chosen on.
+pub const SECOND_SUITE_SEED: u64 = 20_261_224;
+
 /// The seed of [`noisy_suite`].
 pub const NOISY_SUITE_SEED: u64 = 20_261_221;
 
