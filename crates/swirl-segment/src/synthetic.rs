@@ -1055,4 +1055,15 @@ mod tests {
             assert_eq!(g.switches.len(), c.spec.demos);
         }
     }
+
+    #[test]
+    fn the_second_draw_is_the_same_generator_with_other_cases() {
+        let a = development_suite(20, DEVELOPMENT_SUITE_SEED);
+        let b = development_suite(20, SECOND_SUITE_SEED);
+        assert!(b.iter().all(|c| c.held_out == (c.index % 2 == 1)));
+        assert!(b.iter().all(|c| (0.002..=0.025).contains(&c.spec.noise)));
+        // No case of the second draw is a case of the first.
+        assert!(b.iter().all(|c| a.iter().all(|d| d.spec != c.spec)));
+        assert_eq!(b[5].spec, development_suite(20, SECOND_SUITE_SEED)[5].spec);
+    }
 }
