@@ -695,6 +695,13 @@ impl SegmentParams {
     /// Check every field; called by [`TscSegmenter::new`](crate::TscSegmenter::new).
     pub fn validate(&self) -> Result<()> {
         let pos = SegmentError::require_positive;
+        // An optional factor of at least 1.
+        let factor = |name: &'static str, v: Option<f64>| match v {
+            Some(f) if !(f.is_finite() && f >= 1.0) => {
+                Err(SegmentError::param(name, "must be a factor of at least 1"))
+            }
+            _ => Ok(()),
+        };
         if self.window == 0 {
             return Err(SegmentError::param("window", "must be at least 1"));
         }
@@ -762,30 +769,9 @@ impl SegmentParams {
                 "must be a share in [0, 1]",
             ));
         }
-        if let Some(f) = self.merge_smooth_pass_speed
-            && !(f.is_finite() && f >= 1.0)
-        {
-            return Err(SegmentError::param(
-                "merge_smooth_pass_speed",
-                "must be a factor of at least 1",
-            ));
-        }
-        if let Some(f) = self.arrival_ramp
-            && !(f.is_finite() && f >= 1.0)
-        {
-            return Err(SegmentError::param(
-                "arrival_ramp",
-                "must be a factor of at least 1",
-            ));
-        }
-        if let Some(f) = self.pause_after_ramp
-            && !(f.is_finite() && f >= 1.0)
-        {
-            return Err(SegmentError::param(
-                "pause_after_ramp",
-                "must be a factor of at least 1",
-            ));
-        }
+        factor("merge_smooth_pass_speed", self.merge_smooth_pass_speed)?;
+        factor("arrival_ramp", self.arrival_ramp)?;
+        factor("pause_after_ramp", self.pause_after_ramp)?;
         if let Some(f) = self.pause_after_ramp_noise {
             pos("pause_after_ramp_noise", f)?;
         }

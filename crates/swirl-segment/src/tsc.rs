@@ -916,14 +916,14 @@ impl TscSegmenter {
                             }),
                         )
                     };
-                    let bounds = |z: &[f64], end: Option<f64>| bounds_with(z, end, end);
+                    let kept = bounds_with(z, ends[i], ends[i]);
                     match (end_smooth, ends[i]) {
                         (Some(w), Some(_)) => {
                             let zs = moving_average(z, q, w, DenoiseEdges::Cut);
                             // The hold's deviation on the smoothed states.
-                            let sd = end_stats(&zs, q, n0, min_len, true).map(|s| s.1);
-                            let (a, _) = bounds(z, ends[i]);
-                            let sd = sd.or(ends[i]);
+                            let sd = end_stats(&zs, q, n0, min_len, true)
+                                .map(|s| s.1)
+                                .or(ends[i]);
                             let hold = if prm.end_arrival_smooth_radius_states {
                                 ends[i]
                             } else {
@@ -932,16 +932,15 @@ impl TscSegmenter {
                             let (_, b) = bounds_with(&zs, sd, hold);
                             if time_only {
                                 // Only the last time moves (step 16).
-                                let kept = bounds(z, ends[i]);
                                 end_times[i] = b.checked_sub(kept.0);
                                 kept
-                            } else if b + 1 >= a + min_len {
-                                (a, b)
+                            } else if b + 1 >= kept.0 + min_len {
+                                (kept.0, b)
                             } else {
-                                bounds(z, ends[i])
+                                kept
                             }
                         }
-                        _ => bounds(z, ends[i]),
+                        _ => kept,
                     }
                 } else {
                     (0, lens0[i] - 1)
@@ -1566,44 +1565,21 @@ impl TscSegmenter {
                 // first step near where the demonstration held.
                 let t = match (prm.pause_min_steps, prm.arrival_radius) {
                     (Some(m), Some(r)) if q > 0 && t + 1 < len && out.len() + 1 < drafts.len() => {
-                        let pause = |at: usize| {
-                            pause_arrival(
-                                &cols.z[i],
-                                q,
-                                at,
-                                after,
-                                r,
-                                m,
-                                prm.pause_noise,
-                                prm.pause_smooth,
-                            )
+                        let pause = |at: usize, noise: Option<f64>| {
+                            pause_arrival(&cols.z[i], q, at, after, r, m, noise, prm.pause_smooth)
                         };
-                        let moved = pause(t);
+                        let moved = pause(t, prm.pause_noise);
                         // A pause before a start from rest: the test again
-                        // at the state the demonstration started from.
+                        // at the state the demonstration started from, its
+                        // ball widened with the noise when
+                        // `pause_after_ramp_noise` says so.
                         match prm.pause_after_ramp {
-                            Some(f)
-                                if moved == t
-                                    && (prm.pause_after_ramp_noisy
-                                        || !matches!(zf, std::borrow::Cow::Owned(_))) =>
-                            {
+                            Some(f) if moved == t && (prm.pause_after_ramp_noisy || !denoised) => {
                                 let (stop, climb) = prm
                                     .pause_after_ramp_start
                                     .map_or((None, None), |(rho, gamma)| (Some(rho), Some(gamma)));
-                                // The re-test's ball widened with the noise
-                                // (`pause_after_ramp_noise`).
-                                let retest = |at: usize| {
-                                    pause_arrival(
-                                        &cols.z[i],
-                                        q,
-                                        at,
-                                        after,
-                                        r,
-                                        m,
-                                        prm.pause_after_ramp_noise.or(prm.pause_noise),
-                                        prm.pause_smooth,
-                                    )
-                                };
+                                let noise = prm.pause_after_ramp_noise.or(prm.pause_noise);
+                                let retest = |at: usize| pause(at, noise);
                                 pause_before_start(&zf[i], q, t, after, retest, (f, stop, climb))
                             }
                             _ => moved,
@@ -2128,20 +2104,23 @@ fn turn_and_share(z: &[f64], q: usize, t: usize, m: usize) -> Option<(f64, f64)>
     if t <= m || t + m >= len {
         return None;
     }
+    let turn = move_cosine(z, q, t - 1 - m, t, t + m).unwrap_or(0.0);
+    Some((turn, step_share(z, q, t, 1).unwrap_or(0.0)))
+}
+
+/// The cosine between the net displacement from step `from` to `t − 1` and
+/// the one from `t` to `to` of a row-major `T × q` series; `None` when
+/// either is zero.
+fn move_cosine(z: &[f64], q: usize, from: usize, t: usize, to: usize) -> Option<f64> {
     let (mut dot, mut nb, mut na) = (0.0, 0.0, 0.0);
     for j in 0..q {
-        let before = z[(t - 1) * q + j] - z[(t - 1 - m) * q + j];
-        let after = z[(t + m) * q + j] - z[t * q + j];
+        let before = z[(t - 1) * q + j] - z[from * q + j];
+        let after = z[to * q + j] - z[t * q + j];
         dot += before * after;
         nb += before * before;
         na += after * after;
     }
-    let turn = if nb > 0.0 && na > 0.0 {
-        dot / (nb * na).sqrt()
-    } else {
-        0.0
-    };
-    Some((turn, step_share(z, q, t, 1).unwrap_or(0.0)))
+    (nb > 0.0 && na > 0.0).then(|| dot / (nb * na).sqrt())
 }
 
 /// The χ²(ν) quantile at the normal deviate `z`, by the Wilson–Hilferty
@@ -2580,19 +2559,9 @@ fn full_stop(
         if span <= STOP_MARGIN {
             return turn_and_share(z, q, u, STOP_MARGIN).is_some_and(|(cos, _)| cos <= c);
         }
-        // The net displacements over up to `span` steps each side, cut at
-        // the run's ends.
+        // Over up to `span` steps each side, cut at the run's ends.
         let from = (u - 1).saturating_sub(span).max(a);
-        let to = (u + span).min(b);
-        let (mut dot, mut nb, mut na) = (0.0, 0.0, 0.0);
-        for j in 0..q {
-            let before = z[(u - 1) * q + j] - z[from * q + j];
-            let after = z[to * q + j] - z[u * q + j];
-            dot += before * after;
-            nb += before * before;
-            na += after * after;
-        }
-        nb > 0.0 && na > 0.0 && dot / (nb * na).sqrt() <= c
+        move_cosine(z, q, from, u, (u + span).min(b)).is_some_and(|cos| cos <= c)
     });
     (m <= rho * before && m <= rho * after && turns).then_some(u)
 }
