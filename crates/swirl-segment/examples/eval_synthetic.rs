@@ -554,6 +554,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        v if v.starts_with("edrift") => SegmentParams {
+            dwell_max_drift: Some(v[6..].parse().ok()?),
+            ..d
+        },
         v if v.starts_with("prn") => SegmentParams {
             pause_after_ramp_noise: Some(v[3..].parse().ok()?),
             ..d

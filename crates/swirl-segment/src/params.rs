@@ -470,6 +470,14 @@ pub struct SegmentParams {
     /// them is below `dwell_max_trend` (default 100: no bound in effect,
     /// the median test alone decides; measured in `docs/SEGMENTATION.md`).
     pub dwell_max_trend_each: f64,
+    /// The last `dwell_min_steps` states of a demonstration also count as
+    /// holding still, for both drift tests, when their absolute drift (the
+    /// distance between the means of their first and last thirds,
+    /// standardized kept columns) is at most this share of
+    /// `arrival_radius`: at a very low noise a hold's own settling towards
+    /// the sub-goal is larger than the noise, yet small beside the ball the
+    /// arrival is found in. `None`: the drift in deviations alone.
+    pub dwell_max_drift: Option<f64>,
     /// Also report the arrival, not the departure, at a sub-goal where a
     /// demonstration pauses (a still run ending at its time).
     pub dwell_pauses: bool,
@@ -618,6 +626,7 @@ impl Default for SegmentParams {
             dwell_min_steps: 8,
             dwell_max_trend: 1.8,
             dwell_max_trend_each: 100.0,
+            dwell_max_drift: None,
             dwell_pauses: false,
             dwell_start: true,
             dwell_max_spread: 0.2,
@@ -864,6 +873,9 @@ impl SegmentParams {
         pos("dwell_radius", self.dwell_radius)?;
         pos("dwell_max_trend", self.dwell_max_trend)?;
         pos("dwell_max_trend_each", self.dwell_max_trend_each)?;
+        if let Some(f) = self.dwell_max_drift {
+            pos("dwell_max_drift", f)?;
+        }
         pos("pause_max_trend", self.pause_max_trend)?;
         pos("dwell_max_spread", self.dwell_max_spread)?;
         if let Some(f) = self.dwell_spread_each {

@@ -834,6 +834,27 @@ impl TscSegmenter {
                     )
                 })
                 .collect();
+            // At the end, a drift small beside the arrival ball is still
+            // (`dwell_max_drift`), however small the noise.
+            let drift_bound = match (at_end, prm.dwell_max_drift, prm.arrival_radius) {
+                (true, Some(f), Some(r)) => f * r,
+                _ => -1.0,
+            };
+            let st: Vec<Option<(f64, f64)>> = st
+                .into_iter()
+                .map(|s| {
+                    s.map(|(ratio, sd)| {
+                        (
+                            if ratio * sd <= drift_bound {
+                                0.0
+                            } else {
+                                ratio
+                            },
+                            sd,
+                        )
+                    })
+                })
+                .collect();
             let mut r: Vec<f64> = st
                 .iter()
                 .map(|s| s.map_or(f64::INFINITY, |s| s.0))
