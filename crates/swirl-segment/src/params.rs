@@ -626,7 +626,7 @@ impl Default for SegmentParams {
             dwell_min_steps: 8,
             dwell_max_trend: 1.8,
             dwell_max_trend_each: 100.0,
-            dwell_max_drift: None,
+            dwell_max_drift: Some(0.25),
             dwell_pauses: false,
             dwell_start: true,
             dwell_max_spread: 0.2,
@@ -988,6 +988,13 @@ mod tests {
         .validate()
         .unwrap_err();
         assert!(e.to_string().contains("`stop_transitions`"), "{e}");
+        let e = SegmentParams {
+            dwell_max_drift: Some(-0.25),
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("`dwell_max_drift`"), "{e}");
     }
 
     #[test]
