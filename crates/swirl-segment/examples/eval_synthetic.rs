@@ -554,6 +554,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        "ddany" => SegmentParams {
+            denoise_dwell_any: true,
+            ..d
+        },
         v if v.starts_with("edrift") => SegmentParams {
             dwell_max_drift: Some(v[6..].parse().ok()?),
             ..d

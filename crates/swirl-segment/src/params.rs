@@ -353,6 +353,10 @@ pub struct SegmentParams {
     /// deviation: a hold's own noise scatters wider than the fixed bound.
     /// `None`: the fixed bound.
     pub denoise_dwell: Option<f64>,
+    /// `denoise_dwell`'s bound whatever the noise ratio (never on lattice
+    /// states): a hold at a moderate noise scatters wider than the fixed
+    /// bound too.
+    pub denoise_dwell_any: bool,
     /// `denoise_dwell`'s bound for the dwell at the start too.
     pub denoise_dwell_start: bool,
     /// The merge's laws see the smoothed series too (`denoise_ratio`);
@@ -596,6 +600,7 @@ impl Default for SegmentParams {
             denoise_wide: Some((1.0, 7)),
             denoise_prune: None,
             denoise_dwell: Some(6.0),
+            denoise_dwell_any: false,
             denoise_dwell_start: false,
             denoise_merge: true,
             denoise_features: true,

@@ -811,7 +811,7 @@ impl TscSegmenter {
             let noisy = match (prm.denoise_dwell, prm.denoise_ratio) {
                 (Some(c), Some(r0)) if q > 0 && !lattice => {
                     let (rho, s2) = noise_stats(&cols.z, q);
-                    (rho > r0).then(|| c * s2.sqrt())
+                    (rho > r0 || prm.denoise_dwell_any).then(|| c * s2.sqrt())
                 }
                 _ => None,
             };
