@@ -4,7 +4,7 @@
 //! ends) and the minimum-jerk suite's `d000` (noise 0.005, dwell at both
 //! ends). At so low a noise a hold's own settling towards the sub-goal is
 //! larger than the noise, and the scale-free drift test alone takes it for
-//! motion: every last time is then the demonstration's last row.
+//! motion: the last times are then the last rows (`d068`) or late (`d000`).
 use swirl_core::{Demonstration, as_dyn};
 use swirl_segment::synthetic::{
     MINJERK_SUITE_SEED, SECOND_SUITE_SEED, SuiteCase, development_suite, generate, minjerk_suite,
