@@ -836,22 +836,17 @@ impl TscSegmenter {
                 .collect();
             // At the end, a drift small beside the arrival ball is still
             // (`dwell_max_drift`), however small the noise.
-            let drift_bound = match (at_end, prm.dwell_max_drift, prm.arrival_radius) {
-                (true, Some(f), Some(r)) => f * r,
-                _ => -1.0,
-            };
+            let drift_bound = prm
+                .dwell_max_drift
+                .zip(prm.arrival_radius)
+                .filter(|_| at_end)
+                .map(|(f, r)| f * r);
             let st: Vec<Option<(f64, f64)>> = st
                 .into_iter()
                 .map(|s| {
                     s.map(|(ratio, sd)| {
-                        (
-                            if ratio * sd <= drift_bound {
-                                0.0
-                            } else {
-                                ratio
-                            },
-                            sd,
-                        )
+                        let still = drift_bound.is_some_and(|b| ratio * sd <= b);
+                        (if still { 0.0 } else { ratio }, sd)
                     })
                 })
                 .collect();
