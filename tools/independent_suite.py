@@ -4,6 +4,7 @@
     cargo build --release -p swirl-cli
     python3 tools/independent_suite.py                      # 40 cases, seed 20261222
     python3 tools/independent_suite.py --cases 13 --keep /tmp/indep --bin target/release/swirl
+    python3 tools/independent_suite.py --segment-arg=--plain   # the paper's plain pipeline
 
 Nothing here comes from `swirl_segment::synthetic`: the dynamics, the
 columns and the draws are written apart from it, in the standard library
@@ -20,7 +21,8 @@ true time of the same demonstration within `max(3, round(0.05 T))` steps,
 one to one (the rule of `swirl_segment::score`); precision, recall and F1
 pool the matches of a case. An output is valid when it parses, has one row
 of times per demonstration, one time per region, non-decreasing and inside
-the demonstration.
+the demonstration (a valid output with no region at all scores 0 and is
+counted apart).
 
 Three families of motion, none of them first-order linear feedback:
 - `spring`: a second-order tracker, `v += w^2 (g - x) - 2 z w v`, `x += v`
@@ -232,7 +234,7 @@ def score(found, truth, lengths):
 def valid(seg, lengths):
     tr = seg.get("transitions")
     k = len(seg.get("regions", []))
-    if not isinstance(tr, list) or len(tr) != len(lengths) or k == 0:
+    if not isinstance(tr, list) or len(tr) != len(lengths):
         return False
     for row, n in zip(tr, lengths):
         if len(row) != k or any(not (0 <= t < n) for t in row):
@@ -264,6 +266,12 @@ def main():
     ap.add_argument("--seed", type=int, default=SEED)
     ap.add_argument("--bin", default="target/release/swirl")
     ap.add_argument("--keep", help="write the cases and outputs here (must not exist)")
+    ap.add_argument(
+        "--segment-arg",
+        action="append",
+        default=[],
+        help="one more argument for `swirl segment` (repeat; e.g. --segment-arg=--plain)",
+    )
     args = ap.parse_args()
     if not Path(args.bin).is_file():
         sys.exit(f"{args.bin}: no such binary (cargo build --release -p swirl-cli)")
@@ -274,7 +282,7 @@ def main():
         if root.exists():
             sys.exit(f"{root}: already exists")
         root.mkdir(parents=True)
-    f1s, right, n_valid, secs = [], 0, 0, 0.0
+    f1s, right, n_valid, empty, secs = [], 0, 0, 0, 0.0
     try:
         for c in cases:
             folder = root / tag(c)
@@ -282,7 +290,7 @@ def main():
             out = root / f"{tag(c)}.json"
             t0 = time.perf_counter()
             run = subprocess.run(
-                [args.bin, "segment", str(folder), "--out", str(out)],
+                [args.bin, "segment", str(folder), "--out", str(out), *args.segment_arg],
                 capture_output=True,
                 text=True,
             )
@@ -298,14 +306,18 @@ def main():
             k = len(seg["regions"])
             right += k == c["subgoals"]
             f1s.append(f1)
-            print(f"  {tag(c):44} k={c['subgoals']} found={k} F1={f1:.3f}{'' if ok else ' INVALID'}")
+            empty += ok and k == 0
+            note = "" if not ok else (" NO REGION" if k == 0 else "")
+            print(f"  {tag(c):44} k={c['subgoals']} found={k} F1={f1:.3f}{note or ('' if ok else ' INVALID')}")
     finally:
         if not args.keep:
             shutil.rmtree(root, ignore_errors=True)
     n = len(cases)
+    label = " ".join(args.segment_arg) or "default"
     print(
-        f"| independent suite (seed {args.seed}, {n} cases) | mean F1 {sum(f1s) / n:.3f} "
-        f"| right k {right}/{n} | valid {n_valid}/{n} | {secs:.2f} s in `swirl segment` |"
+        f"| independent suite (seed {args.seed}, {n} cases, {label}) | mean F1 {sum(f1s) / n:.3f} "
+        f"| right k {right}/{n} | valid {n_valid}/{n} ({empty} with no region) "
+        f"| {secs:.2f} s in `swirl segment` |"
     )
 
 

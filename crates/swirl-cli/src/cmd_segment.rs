@@ -198,10 +198,13 @@ pub fn run(args: Args) -> CliResult {
     let seg = segmenter
         .run(&as_dyn(&demos))
         .map_err(swirl_core::Error::from)?;
-    if args.verbose
-        && let Some(w) = seg.diagnostics.get("warnings").and_then(|w| w.as_array())
-    {
-        for m in w.iter().filter_map(|m| m.as_str()) {
+    if let Some(w) = seg.diagnostics.get("warnings").and_then(|w| w.as_array()) {
+        // A segmentation without regions is always worth a line.
+        for m in w
+            .iter()
+            .filter_map(|m| m.as_str())
+            .filter(|m| args.verbose || seg.is_empty() && m.starts_with("no region"))
+        {
             eprintln!("swirl: warning: {m}");
         }
     }

@@ -305,3 +305,32 @@ fn inspect_prints_lengths_dims_and_ranges() {
     let (ok, _, err) = swirl(&["inspect"]);
     assert!(!ok && err.contains("no demonstration given"), "{err}");
 }
+
+/// A segmentation in which no region survives pruning is written (it is
+/// valid) but never silently: one warning line says so and names the
+/// settings that decide it, without `--verbose`.
+#[test]
+fn no_region_is_said_on_stderr() {
+    let dir = tmp("no-region");
+    let out = dir.join("seg.json");
+    let (ok, stdout, err) = swirl(&[
+        "segment",
+        &fixture("lin-5x3-noisecol"),
+        "--out",
+        &p(&out),
+        "--plain",
+    ]);
+    assert!(ok, "{err}");
+    assert!(stdout.starts_with("0 regions"), "{stdout}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("swirl: warning: no region") && err.contains("5 of the 5 demonstrations"),
+        "{err}"
+    );
+    let seg: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(seg["regions"].as_array().map(Vec::len), Some(0));
+    // With regions, nothing is printed on stderr unless asked.
+    let (ok, _, err) = swirl(&["segment", &fixture("lin-5x3-noisecol"), "--out", &p(&out)]);
+    assert!(ok && err.is_empty(), "{err}");
+}

@@ -1296,6 +1296,12 @@ impl TscSegmenter {
                 diag.insert("end_cluster_restored".into(), json!(true));
             }
         }
+        if clusters.is_empty() {
+            warnings.push(format!(
+                "no region: no cluster of transition states holds transitions of {need} of the \
+                 {n_demos} demonstrations (lower `prune`, or turn `end_transitions` on)"
+            ));
+        }
 
         // Per cluster: representatives (one per demo) and order.
         let mut pooled_mean = vec![0.0; p_all];
