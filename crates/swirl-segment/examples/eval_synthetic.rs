@@ -701,6 +701,15 @@ fn variant(name: &str) -> Option<SegmentParams> {
             transition_prior_sd_1d: Some(v[5..].parse().ok()?),
             ..d
         },
+        // `pex5` / `pex5r1.5`: a pause judged against the region's other
+        // demonstrations, excess 5 states, ratio 2 (or the one given).
+        v if v.starts_with("pex") => {
+            let (n, r) = v[3..].split_once('r').unwrap_or((&v[3..], "2"));
+            SegmentParams {
+                pause_excess: Some((n.parse().ok()?, r.parse().ok()?)),
+                ..d
+            }
+        }
         v if v.starts_with("dt") => SegmentParams {
             dwell_max_trend: v[2..].parse().ok()?,
             ..d

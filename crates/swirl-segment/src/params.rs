@@ -517,6 +517,16 @@ pub struct SegmentParams {
     /// states up to it (the noise of a held state shrinks, the drift of a
     /// slow approach does not); 0 or 1: the states themselves.
     pub pause_smooth: usize,
+    /// A pause judged against the other demonstrations at the same region
+    /// (`(excess, ratio)`): at an intermediate region, a demonstration whose
+    /// still run up to its time (the states within `arrival_radius / 2` of
+    /// its state there, one outside tolerated, the run `pause_min_steps`
+    /// counts) is at least `excess` states longer than the region's lower
+    /// quartile run, and at least `ratio` times it, paused there; its time
+    /// becomes the pause's arrival as for `pause_min_steps`. A slow approach
+    /// that every demonstration shares does not stand out. Not at high
+    /// noise (the smoothing of `denoise_ratio` on). `None`: no such test.
+    pub pause_excess: Option<(usize, f64)>,
     /// Widen the end arrival radius to this many deviations `s` of the
     /// demonstration's end dwell (`max(arrival_radius, f · s)`): a noisy
     /// hold is reached when the state comes within its spread. `None`: the
@@ -640,6 +650,7 @@ impl Default for SegmentParams {
             pause_min_steps: Some(10),
             pause_noise: None,
             pause_smooth: 0,
+            pause_excess: None,
             arrival_noise: Some(1.5),
             dwell_start_each: true,
             dwell_start_steps: 8,
@@ -900,6 +911,14 @@ impl SegmentParams {
         }
         if let Some(f) = self.arrival_slowdown_nd {
             pos("arrival_slowdown_nd", f)?;
+        }
+        if let Some((n, f)) = self.pause_excess
+            && (n == 0 || !(f.is_finite() && f >= 1.0))
+        {
+            return Err(SegmentError::param(
+                "pause_excess",
+                "needs an excess of at least 1 state and a finite ratio of at least 1",
+            ));
         }
         if let Some(f) = self.pause_noise {
             pos("pause_noise", f)?;

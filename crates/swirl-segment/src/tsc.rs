@@ -1643,7 +1643,18 @@ impl TscSegmenter {
                 out.push(t);
                 prev = Some(t);
             }
-            transitions.push(out.iter().map(|t| t + off[i]).collect());
+            transitions.push(out);
+        }
+        if let (Some(ex), Some(r)) = (prm.pause_excess, prm.arrival_radius)
+            && q > 0
+            && !denoised
+        {
+            pause_by_excess(&mut transitions, &cols.z, q, r, ex);
+        }
+        for (tr, &o) in transitions.iter_mut().zip(&off) {
+            for t in tr.iter_mut() {
+                *t += o;
+            }
         }
         diag.insert(
             "kept_steps".into(),
@@ -2487,18 +2498,7 @@ fn pause_arrival(
     } else {
         z.into()
     };
-    let zst = &zs[t * q..(t + 1) * q];
-    let near_s = |u: usize, rr: f64| row_dist2(&zs, q, u, zst) <= rr * rr;
-    let mut w = t;
-    while w > lo {
-        if near_s(w - 1, frac * r) {
-            w -= 1;
-        } else if w > lo + 1 && near_s(w - 2, frac * r) {
-            w -= 2;
-        } else {
-            break;
-        }
-    }
+    let w = t + 1 - still_run_len(&zs, q, t, lo, frac * r);
     if t + 1 - w < min_run {
         return t;
     }
@@ -2519,6 +2519,66 @@ fn pause_arrival(
         u -= 1;
     }
     (u..=t).find(|&v| within(v)).unwrap_or(t)
+}
+
+/// The length of the still run that ends at step `t` of the row-major
+/// `T × q` series `z`: `t` and the states before it, from `lo` on, within
+/// `rr` of `z_t`, one state outside tolerated.
+fn still_run_len(z: &[f64], q: usize, t: usize, lo: usize, rr: f64) -> usize {
+    let zt = &z[t * q..(t + 1) * q];
+    let near = |u: usize| row_dist2(z, q, u, zt) <= rr * rr;
+    let mut w = t;
+    while w > lo {
+        if near(w - 1) {
+            w -= 1;
+        } else if w > lo + 1 && near(w - 2) {
+            w -= 2;
+        } else {
+            break;
+        }
+    }
+    t + 1 - w
+}
+
+/// A pause judged against the other demonstrations (`pause_excess`): at
+/// every intermediate region, the demonstrations whose still run up to
+/// their time is at least `excess` states longer than the lower quartile
+/// run of all of them, and at least `ratio` times it, get the pause's
+/// arrival ([`pause_arrival`]) as their time. `times[i]` are demonstration
+/// `i`'s times (on its kept span), `z[i]` its standardized kept columns.
+fn pause_by_excess(
+    times: &mut [Vec<usize>],
+    z: &[Vec<f64>],
+    q: usize,
+    r: f64,
+    (excess, ratio): (usize, f64),
+) {
+    let k = times.first().map_or(0, Vec::len);
+    for j in 0..k.saturating_sub(1) {
+        let lo = |i: usize, times: &[Vec<usize>]| {
+            if j == 0 { 0 } else { times[i][j - 1] + 1 }
+        };
+        let runs: Vec<usize> = (0..times.len())
+            .map(|i| {
+                let (t, a) = (times[i][j], lo(i, times));
+                if a > t || z[i].len() < (t + 1) * q {
+                    0
+                } else {
+                    still_run_len(&z[i], q, t, a, PAUSE_BALL_SHARE * r)
+                }
+            })
+            .collect();
+        let mut sorted = runs.clone();
+        sorted.sort_unstable();
+        let reference = sorted[(sorted.len() - 1) / 4];
+        for i in 0..times.len() {
+            let n = runs[i];
+            if n >= 2 && n >= reference + excess && n as f64 >= ratio * reference as f64 {
+                let (t, a) = (times[i][j], lo(i, times));
+                times[i][j] = pause_arrival(&z[i], q, t, a, r, n, None, 0);
+            }
+        }
+    }
 }
 
 /// A pause before a start from rest (`pause_after_ramp`): the state `u` a
