@@ -703,10 +703,13 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         // `pex5` / `pex5r1.5`: a pause judged against the region's other
         // demonstrations, excess 5 states, ratio 2 (or the one given).
+        // `pex5s`: with the still test of the run's last half.
         v if v.starts_with("pex") => {
+            let (v, still) = v.strip_suffix('s').map_or((v, false), |v| (v, true));
             let (n, r) = v[3..].split_once('r').unwrap_or((&v[3..], "2"));
             SegmentParams {
                 pause_excess: Some((n.parse().ok()?, r.parse().ok()?)),
+                pause_excess_still: still,
                 ..d
             }
         }

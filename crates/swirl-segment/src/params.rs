@@ -527,6 +527,12 @@ pub struct SegmentParams {
     /// that every demonstration shares does not stand out. Not at high
     /// noise (the smoothing of `denoise_ratio` on). `None`: no such test.
     pub pause_excess: Option<(usize, f64)>,
+    /// With `pause_excess`, also require the run's last half (4 to
+    /// `dwell_min_steps` states) to hold still by the end dwell's test: a
+    /// drift ratio at most `dwell_max_trend`, or an absolute drift at most
+    /// `dwell_max_drift × arrival_radius`. A slowed approach drifts, a held
+    /// state does not.
+    pub pause_excess_still: bool,
     /// Widen the end arrival radius to this many deviations `s` of the
     /// demonstration's end dwell (`max(arrival_radius, f · s)`): a noisy
     /// hold is reached when the state comes within its spread. `None`: the
@@ -651,6 +657,7 @@ impl Default for SegmentParams {
             pause_noise: None,
             pause_smooth: 0,
             pause_excess: None,
+            pause_excess_still: false,
             arrival_noise: Some(1.5),
             dwell_start_each: true,
             dwell_start_steps: 8,

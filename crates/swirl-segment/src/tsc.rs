@@ -1649,7 +1649,14 @@ impl TscSegmenter {
             && q > 0
             && !denoised
         {
-            pause_by_excess(&mut transitions, &cols.z, q, r, ex);
+            let still = prm.pause_excess_still.then(|| {
+                (
+                    prm.dwell_min_steps,
+                    prm.dwell_max_trend,
+                    prm.dwell_max_drift.map(|f| f * r),
+                )
+            });
+            pause_by_excess(&mut transitions, &cols.z, q, r, ex, still);
         }
         for (tr, &o) in transitions.iter_mut().zip(&off) {
             for t in tr.iter_mut() {
@@ -2552,6 +2559,7 @@ fn pause_by_excess(
     q: usize,
     r: f64,
     (excess, ratio): (usize, f64),
+    still: Option<(usize, f64, Option<f64>)>,
 ) {
     let k = times.first().map_or(0, Vec::len);
     for j in 0..k.saturating_sub(1) {
@@ -2573,8 +2581,18 @@ fn pause_by_excess(
         let reference = sorted[(sorted.len() - 1) / 4];
         for i in 0..times.len() {
             let n = runs[i];
-            if n >= 2 && n >= reference + excess && n as f64 >= ratio * reference as f64 {
-                let (t, a) = (times[i][j], lo(i, times));
+            let (t, a) = (times[i][j], lo(i, times));
+            // The run's last half holds still (the end dwell's test).
+            let holds = |(most, trend, drift): (usize, f64, Option<f64>)| {
+                let m = n.div_ceil(2).clamp(4, most.max(4)).min(n);
+                still_stats(&z[i], q, t + 1 - m, t)
+                    .is_some_and(|(rho, sd)| rho <= trend || drift.is_some_and(|b| rho * sd <= b))
+            };
+            if n >= 2
+                && n >= reference + excess
+                && n as f64 >= ratio * reference as f64
+                && still.is_none_or(holds)
+            {
                 times[i][j] = pause_arrival(&z[i], q, t, a, r, n, None, 0);
             }
         }
