@@ -13,6 +13,11 @@ segment *ARGS:
 swirl *ARGS:
     cargo run --release -q -p swirl-cli --bin swirl -- {{ARGS}}
 
+# Phase I on the independent suite, through the binary (report only)
+independent *ARGS:
+    cargo build --release -q -p swirl-cli
+    python3 tools/independent_suite.py {{ARGS}}
+
 # The whole test suite (as CI runs it)
 test:
     cargo test --release --workspace

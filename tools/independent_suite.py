@@ -9,7 +9,9 @@
 Nothing here comes from `swirl_segment::synthetic`: the dynamics, the
 columns and the draws are written apart from it, in the standard library
 only, so that the suite measures Phase I on data no default was chosen on.
-It is never used to choose anything (docs/SEGMENTATION.md, "An independent
+It exits with status 1 when a call of the binary fails or writes an
+invalid output (CI runs its first 13 cases for that). It is never used to
+choose anything (docs/SEGMENTATION.md, "An independent
 suite through the CLI"); it is only reported.
 
 Every case is a folder of CSV files, one per demonstration, segmented with
@@ -313,12 +315,15 @@ def main():
         if not args.keep:
             shutil.rmtree(root, ignore_errors=True)
     n = len(cases)
+    failed = n - n_valid
     label = " ".join(args.segment_arg) or "default"
     print(
         f"| independent suite (seed {args.seed}, {n} cases, {label}) | mean F1 {sum(f1s) / n:.3f} "
         f"| right k {right}/{n} | valid {n_valid}/{n} ({empty} with no region) "
         f"| {secs:.2f} s in `swirl segment` |"
     )
+    if failed:
+        sys.exit(f"independent_suite: {failed} of {n} cases failed or gave an invalid output")
 
 
 if __name__ == "__main__":
