@@ -703,6 +703,11 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         // `pex5` / `pex5r1.5`: a pause judged against the region's other
         // demonstrations, excess 5 states, ratio 2 (or the one given).
+        // `ms3`: window-cluster runs shorter than 3 windows absorbed.
+        v if v.starts_with("ms") => SegmentParams {
+            min_segment: v[2..].parse().ok()?,
+            ..d
+        },
         // `pex5s`: with the still test of the run's last half.
         v if v.starts_with("pex") => {
             let (v, still) = v.strip_suffix('s').map_or((v, false), |v| (v, true));
