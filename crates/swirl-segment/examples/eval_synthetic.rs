@@ -703,6 +703,11 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         // `pex5` / `pex5r1.5`: a pause judged against the region's other
         // demonstrations, excess 5 states, ratio 2 (or the one given).
+        // `dms5`: the same at high noise only.
+        v if v.starts_with("dms") => SegmentParams {
+            denoise_min_segment: Some(v[3..].parse().ok()?),
+            ..d
+        },
         // `ms3`: window-cluster runs shorter than 3 windows absorbed.
         v if v.starts_with("ms") => SegmentParams {
             min_segment: v[2..].parse().ok()?,

@@ -326,6 +326,10 @@ pub struct SegmentParams {
     pub merge_fixed_point: Option<f64>,
     /// Runs shorter than this are absorbed into the preceding run (0: off).
     pub min_segment: usize,
+    /// `min_segment` when the smoothing of `denoise_ratio` is on (the larger
+    /// of the two): at high noise short window-cluster runs that survive the
+    /// merge are noise. `None`: `min_segment` alone.
+    pub denoise_min_segment: Option<usize>,
     /// Smooth the standardized kept columns (a centred moving average of
     /// `denoise_width` steps) for the window features and the merge's laws
     /// when the demonstrations' noise ratio `√q σ̂ / median ‖Δz‖` exceeds
@@ -615,6 +619,7 @@ impl Default for SegmentParams {
             denoise_edges: DenoiseEdges::Cut,
             denoise_wide: Some((1.0, 7)),
             denoise_prune: None,
+            denoise_min_segment: None,
             denoise_dwell: Some(6.0),
             denoise_dwell_any: false,
             denoise_dwell_start: false,

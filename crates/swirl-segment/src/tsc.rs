@@ -1112,10 +1112,12 @@ impl TscSegmenter {
             );
             diag.insert("boundaries_moved".into(), json!(moved));
         }
-        if prm.min_segment > 1 {
-            labels
-                .iter_mut()
-                .for_each(|l| absorb_short(l, prm.min_segment));
+        let min_segment = match prm.denoise_min_segment {
+            Some(m) if matches!(zf, std::borrow::Cow::Owned(_)) => m.max(prm.min_segment),
+            _ => prm.min_segment,
+        };
+        if min_segment > 1 {
+            labels.iter_mut().for_each(|l| absorb_short(l, min_segment));
         }
         let mut distinct: Vec<usize> = labels.iter().flatten().cloned().collect();
         distinct.sort_unstable();
