@@ -619,7 +619,7 @@ impl Default for SegmentParams {
             denoise_edges: DenoiseEdges::Cut,
             denoise_wide: Some((1.0, 7)),
             denoise_prune: None,
-            denoise_min_segment: None,
+            denoise_min_segment: Some(5),
             denoise_dwell: Some(6.0),
             denoise_dwell_any: false,
             denoise_dwell_start: false,

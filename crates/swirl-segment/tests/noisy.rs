@@ -140,3 +140,47 @@ fn the_smoothed_end_arrival_moves_the_last_times_only() {
     assert!(moved.transitions[1][k - 1] > base.transitions[1][k - 1]);
     assert!(moved.transitions[1][k - 1] <= g.switches[1][k - 1]);
 }
+
+/// The twenty-fourth round's `denoise_min_segment` on the noisy suite's
+/// `d012` (eight demonstrations, five sub-goals on S-curve arcs, noise
+/// 0.037), a development case it was chosen on: with short window-cluster
+/// runs absorbed at high noise (the default, 5) the five sub-goals are
+/// found and every time matches; without it a run of a few windows adds a
+/// region. At low noise the setting changes nothing (the first suite's
+/// `d000`, bit for bit).
+#[test]
+fn short_runs_are_absorbed_at_high_noise_only() {
+    let segment = |spec: &swirl_segment::synthetic::SyntheticSpec, params: SegmentParams| {
+        let g = generate(spec).unwrap();
+        let demos = as_dyn(&g.demos);
+        let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
+        s.check_against(&demos).unwrap();
+        let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
+        let f1 = score::score(&s.transitions, &g.switches, &lens).f1;
+        (s, f1)
+    };
+    let off = SegmentParams {
+        denoise_min_segment: None,
+        ..SegmentParams::default()
+    };
+    let suite = noisy_suite(80, NOISY_SUITE_SEED);
+    let case = &suite[12];
+    assert!(!case.held_out && case.spec.subgoals == 5);
+    let (on, f1_on) = segment(&case.spec, SegmentParams::default());
+    assert!(on.diagnostics.get("denoised").is_some());
+    assert_eq!(on.len(), 5);
+    assert!(f1_on > 0.99, "F1 {f1_on}");
+    let (without, f1_off) = segment(&case.spec, off.clone());
+    assert_ne!(without.len(), 5);
+    assert!(f1_off < f1_on);
+
+    let low = &swirl_segment::synthetic::development_suite(
+        120,
+        swirl_segment::synthetic::DEVELOPMENT_SUITE_SEED,
+    )[0];
+    let (a, _) = segment(&low.spec, SegmentParams::default());
+    let (b, _) = segment(&low.spec, off);
+    assert!(a.diagnostics.get("denoised").is_none());
+    assert_eq!(a.transitions, b.transitions);
+    assert_eq!(a.regions, b.regions);
+}
