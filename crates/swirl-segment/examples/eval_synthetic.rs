@@ -1040,8 +1040,17 @@ fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool,
             }
             let mean = f1s.iter().sum::<f64>() / f1s.len().max(1) as f64;
             let min = f1s.iter().cloned().fold(1.0, f64::min);
+            // The standard error of the mean F1 over the half's cases: what
+            // a difference between two variants must exceed to be more than
+            // the draw of the cases.
+            let n = f1s.len() as f64;
+            let se = if n > 1.0 {
+                (f1s.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
+            } else {
+                0.0
+            };
             println!(
-                "| {name} | {half} | {mean:.3} | {right}/{} ({:.0}%) | {min:.3} | {secs:.2} |",
+                "| {name} | {half} | {mean:.3} | {right}/{} ({:.0}%) | {min:.3} | {secs:.2} | se {se:.3} |",
                 f1s.len(),
                 100.0 * right as f64 / f1s.len().max(1) as f64,
             );
