@@ -538,7 +538,9 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        // `...-q`: only when the smoothing of high noise is off.
         v if v.starts_with("stopt") => {
+            let (v, quiet) = v.strip_suffix("-q").map_or((v, false), |v| (v, true));
             let (v, span) = match v.split_once("-m") {
                 Some((v, m)) => (v, m.parse().ok()?),
                 None => (v, 5),
@@ -551,6 +553,7 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 stop_transitions: Some(r.parse().ok()?),
                 stop_transitions_turn: t,
                 stop_transitions_turn_steps: span,
+                stop_transitions_quiet: quiet,
                 ..d
             }
         }

@@ -276,6 +276,10 @@ pub struct SegmentParams {
     /// With `stop_transitions_turn`: the net displacements span this many
     /// steps each side (at least 5, cut at the run's ends).
     pub stop_transitions_turn_steps: usize,
+    /// With `stop_transitions`: only when the smoothing of `denoise_ratio`
+    /// is off (at high noise the slowest steps of a run are noise, not a
+    /// stop).
+    pub stop_transitions_quiet: bool,
     /// When the demonstrations are noisy by `denoise_ratio`'s condition
     /// (judged before any dwell is left out), the end arrival of each
     /// demonstration that dwells at its end sees the centred moving average
@@ -603,6 +607,7 @@ impl Default for SegmentParams {
             stop_transitions: None,
             stop_transitions_turn: None,
             stop_transitions_turn_steps: 5,
+            stop_transitions_quiet: false,
             end_arrival_smooth: None,
             end_arrival_smooth_time_only: false,
             end_arrival_smooth_radius_states: false,

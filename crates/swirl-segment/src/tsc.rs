@@ -1128,7 +1128,10 @@ impl TscSegmenter {
         let mut trans: Vec<Transition> = Vec::new();
         let mut stops_added = 0usize;
         let stop_rho = prm.stop_transitions.filter(|_| {
-            q > 0 && !lattice && !(prm.denoise_ratio.is_none() && on_lattice(demos, &cols.kept))
+            q > 0
+                && !lattice
+                && !(prm.denoise_ratio.is_none() && on_lattice(demos, &cols.kept))
+                && !(prm.stop_transitions_quiet && matches!(zf, std::borrow::Cow::Owned(_)))
         });
         for (i, l) in labels.iter().enumerate() {
             let len = lens[i];
