@@ -706,6 +706,11 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         // `pex5` / `pex5r1.5`: a pause judged against the region's other
         // demonstrations, excess 5 states, ratio 2 (or the one given).
+        // `dpn2`: the pause test's ball widened with the noise, at high noise only.
+        v if v.starts_with("dpn") => SegmentParams {
+            denoise_pause_noise: Some(v[3..].parse().ok()?),
+            ..d
+        },
         // `dms5`: the same at high noise only.
         v if v.starts_with("dms") => SegmentParams {
             denoise_min_segment: Some(v[3..].parse().ok()?),

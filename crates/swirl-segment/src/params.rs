@@ -525,6 +525,10 @@ pub struct SegmentParams {
     /// states up to it (the noise of a held state shrinks, the drift of a
     /// slow approach does not); 0 or 1: the states themselves.
     pub pause_smooth: usize,
+    /// `pause_noise` when the smoothing of `denoise_ratio` is on (instead of
+    /// `pause_noise`): a noisy pause's states scatter beyond the fixed
+    /// ball. `None`: `pause_noise` at every noise.
+    pub denoise_pause_noise: Option<f64>,
     /// A pause judged against the other demonstrations at the same region
     /// (`(excess, ratio)`): at an intermediate region, a demonstration whose
     /// still run up to its time (the states within `arrival_radius / 2` of
@@ -666,6 +670,7 @@ impl Default for SegmentParams {
             pause_min_steps: Some(10),
             pause_noise: None,
             pause_smooth: 0,
+            denoise_pause_noise: None,
             pause_excess: None,
             pause_excess_still: false,
             arrival_noise: Some(1.5),
@@ -936,6 +941,9 @@ impl SegmentParams {
                 "pause_excess",
                 "needs an excess of at least 1 state and a finite ratio of at least 1",
             ));
+        }
+        if let Some(f) = self.denoise_pause_noise {
+            pos("denoise_pause_noise", f)?;
         }
         if let Some(f) = self.pause_noise {
             pos("pause_noise", f)?;

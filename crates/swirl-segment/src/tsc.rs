@@ -1595,7 +1595,11 @@ impl TscSegmenter {
                         let pause = |at: usize, noise: Option<f64>| {
                             pause_arrival(&cols.z[i], q, at, after, r, m, noise, prm.pause_smooth)
                         };
-                        let moved = pause(t, prm.pause_noise);
+                        let noise = match prm.denoise_pause_noise {
+                            Some(f) if denoised => Some(f),
+                            _ => prm.pause_noise,
+                        };
+                        let moved = pause(t, noise);
                         // A pause before a start from rest: the test again
                         // at the state the demonstration started from, its
                         // ball widened with the noise when
