@@ -3150,6 +3150,47 @@ mod tests {
     }
 
     #[test]
+    fn a_still_run_counts_back_with_one_state_outside_tolerated() {
+        // 1-d: far, then states at 0 with one outlier (step 6) inside.
+        let z = [5.0, 4.0, 0.0, 0.01, 0.0, 0.02, 0.5, 0.0, 0.01, 0.0];
+        assert_eq!(still_run_len(&z, 1, 9, 0, 0.06), 8);
+        // Two states outside in a row end the run.
+        let z2 = [0.0, 0.0, 0.5, 0.5, 0.0, 0.0, 0.0];
+        assert_eq!(still_run_len(&z2, 1, 6, 0, 0.06), 3);
+        // Never before `lo`, and the state itself always counts.
+        assert_eq!(still_run_len(&z, 1, 9, 5, 0.06), 5);
+        assert_eq!(still_run_len(&z, 1, 1, 0, 0.06), 1);
+    }
+
+    #[test]
+    fn a_pause_stands_out_of_its_regions_other_runs() {
+        // Four 1-d demonstrations with two regions: an approach 1 → 0 by
+        // steps of 0.1 (steps 0..=10), then a departure. Demonstration 3
+        // holds at 0 for 12 more steps before it departs.
+        let approach: Vec<f64> = (0..=10).map(|u| 1.0 - 0.1 * u as f64).collect();
+        let depart: Vec<f64> = (1..=10).map(|u| -0.2 * u as f64).collect();
+        let plain: Vec<f64> = approach.iter().chain(&depart).cloned().collect();
+        let mut paused = approach.clone();
+        paused.extend(std::iter::repeat_n(0.0, 12));
+        paused.extend(&depart);
+        let z = vec![plain.clone(), plain.clone(), plain, paused];
+        // Times: the departure (the last state at 0) and the last row.
+        let mut times = vec![vec![10, 20], vec![10, 20], vec![10, 20], vec![22, 32]];
+        pause_by_excess(&mut times, &z, 1, 0.12, (5, 2.0), None);
+        // The paused one moves to its arrival (the first step within 0.12
+        // of the pause's centre, 0.1 at step 9); the others and the last
+        // region stay.
+        assert_eq!(
+            times,
+            vec![vec![10, 20], vec![10, 20], vec![10, 20], vec![9, 32]]
+        );
+        // An excess the run does not reach: nothing moves.
+        let mut same = vec![vec![10, 20], vec![10, 20], vec![10, 20], vec![22, 32]];
+        pause_by_excess(&mut same, &z, 1, 0.12, (20, 2.0), None);
+        assert_eq!(same[3], vec![22, 32]);
+    }
+
+    #[test]
     fn a_pause_before_a_start_from_rest_reports_the_arrival() {
         // 1-d: approach 1 → 0 halving every step (steps 0..=11), a pause
         // at 0 for 12 steps (12..=23), then a start from rest whose steps
