@@ -1127,11 +1127,13 @@ impl TscSegmenter {
         // Transitions.
         let mut trans: Vec<Transition> = Vec::new();
         let mut stops_added = 0usize;
+        // Not at high noise when `stop_transitions_quiet` says so.
+        let quiet = !prm.stop_transitions_quiet || matches!(zf, std::borrow::Cow::Borrowed(_));
         let stop_rho = prm.stop_transitions.filter(|_| {
             q > 0
                 && !lattice
                 && !(prm.denoise_ratio.is_none() && on_lattice(demos, &cols.kept))
-                && !(prm.stop_transitions_quiet && matches!(zf, std::borrow::Cow::Owned(_)))
+                && quiet
         });
         for (i, l) in labels.iter().enumerate() {
             let len = lens[i];
