@@ -704,14 +704,12 @@ fn variant(name: &str) -> Option<SegmentParams> {
             transition_prior_sd_1d: Some(v[5..].parse().ok()?),
             ..d
         },
-        // `pex5` / `pex5r1.5`: a pause judged against the region's other
-        // demonstrations, excess 5 states, ratio 2 (or the one given).
         // `dpn2`: the pause test's ball widened with the noise, at high noise only.
         v if v.starts_with("dpn") => SegmentParams {
             denoise_pause_noise: Some(v[3..].parse().ok()?),
             ..d
         },
-        // `dms5`: the same at high noise only.
+        // `dms5`: `min_segment` 5 at high noise only.
         v if v.starts_with("dms") => SegmentParams {
             denoise_min_segment: Some(v[3..].parse().ok()?),
             ..d
@@ -721,6 +719,8 @@ fn variant(name: &str) -> Option<SegmentParams> {
             min_segment: v[2..].parse().ok()?,
             ..d
         },
+        // `pex5` / `pex5r1.5`: a pause judged against the region's other
+        // demonstrations, excess 5 states, ratio 2 (or the one given);
         // `pex5s`: with the still test of the run's last half.
         v if v.starts_with("pex") => {
             let (v, still) = v.strip_suffix('s').map_or((v, false), |v| (v, true));
