@@ -87,7 +87,8 @@ pub struct Args {
     /// Seed of every random choice.
     #[arg(long)]
     seed: Option<u64>,
-    /// Print the warnings (left-out columns) on stderr.
+    /// Print the warnings (left-out columns) on stderr. A segmentation with
+    /// no region is said there in any case.
     #[arg(long, short)]
     verbose: bool,
 }
