@@ -704,6 +704,15 @@ fn variant(name: &str) -> Option<SegmentParams> {
             transition_prior_sd_1d: Some(v[5..].parse().ok()?),
             ..d
         },
+        // `rb8-0.2`: keep clusters apart where the path bends the other way
+        // (blocks of 8 steps, bends of sine 0.2 at least).
+        v if v.starts_with("rb") => {
+            let (b, s) = v[2..].split_once('-')?;
+            SegmentParams {
+                merge_reverse_bend: Some((b.parse().ok()?, s.parse().ok()?)),
+                ..d
+            }
+        }
         // `dpn2`: the pause test's ball widened with the noise, at high noise only.
         v if v.starts_with("dpn") => SegmentParams {
             denoise_pause_noise: Some(v[3..].parse().ok()?),

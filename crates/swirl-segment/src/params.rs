@@ -321,6 +321,15 @@ pub struct SegmentParams {
     /// `Some((s, c))`. Not on lattice states or a single kept column.
     /// `None`: off.
     pub merge_stop_turn: Option<(f64, f64)>,
+    /// Keep two adjacent clusters apart (for the disagreement and union
+    /// tests) when, at two thirds or more of the places (at least two)
+    /// where one follows the other, the path bends one way before and the
+    /// other way after (an S-curve through a sub-goal): `Some((b, s))`, the
+    /// bend of the net displacements over two blocks of `b` steps on each
+    /// side, each bend's sine at least `s`, the two bends' planes at a
+    /// cosine below −0.5. Not on lattice states or a single kept column.
+    /// `None`: off.
+    pub merge_reverse_bend: Option<(usize, f64)>,
     /// Also merge two adjacent window clusters whose affine laws lead to one
     /// point: both fixed points exist, both laws' predicted steps at the
     /// meeting states point towards them (mean cosine at least 0.5), and
@@ -620,6 +629,7 @@ impl Default for SegmentParams {
             merge_smooth_pass_turns: Some(0.5),
             merge_smooth_pass_places: 2,
             merge_stop_turn: None,
+            merge_reverse_bend: None,
             merge_fixed_point: Some(0.7),
             min_segment: 0,
             refine_boundaries: None,
@@ -798,6 +808,14 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "merge_smooth_pass",
                 "needs a cosine in [-1, 1] and a share >= 0",
+            ));
+        }
+        if let Some((b, sine)) = self.merge_reverse_bend
+            && (b == 0 || !(0.0..=1.0).contains(&sine))
+        {
+            return Err(SegmentError::param(
+                "merge_reverse_bend",
+                "needs a block of at least 1 step and a sine in [0, 1]",
             ));
         }
         if let Some((sh, c)) = self.merge_stop_turn

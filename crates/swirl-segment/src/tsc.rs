@@ -1913,6 +1913,10 @@ impl TscSegmenter {
             // turns, and all places (`merge_stop_turn`).
             let mut stops: std::collections::BTreeMap<(usize, usize), (usize, usize)> =
                 Default::default();
+            // Per pair: the places where the path bends the other way, and
+            // all places (`merge_reverse_bend`).
+            let mut bends: std::collections::BTreeMap<(usize, usize), (usize, usize)> =
+                Default::default();
             let mut pa = vec![0.0; q];
             let mut pb = vec![0.0; q];
             for (d, l) in labels.iter().enumerate() {
@@ -1930,6 +1934,16 @@ impl TscSegmenter {
                             turn_and_share(&z[d], q, t, m)
                                 .is_some_and(|(turn, share)| share <= smax && turn <= cmax),
                         );
+                    }
+                    if let Some((blk, sine)) =
+                        prm.merge_reverse_bend.filter(|_| smooth_ok && q >= 2)
+                    {
+                        let t = k + 1 + left + right;
+                        if let Some(rev) = bend_reversal(&z[d], q, t, blk, sine) {
+                            let e = bends.entry((a, b)).or_insert((0, 0));
+                            e.1 += 1;
+                            e.0 += usize::from(rev);
+                        }
                     }
                     if let Some(limits) = prm.merge_smooth_pass.filter(|_| smooth_ok) {
                         // The first step of the second cluster's run.
@@ -2033,6 +2047,13 @@ impl TscSegmenter {
                 }
                 // Where the demonstrations stop and turn: a sub-goal.
                 if stops
+                    .get(&(a, b))
+                    .is_some_and(|&(p, n)| n >= 2 && 3 * p >= 2 * n)
+                {
+                    continue;
+                }
+                // Where the path bends the other way: an S-curve's sub-goal.
+                if bends
                     .get(&(a, b))
                     .is_some_and(|&(p, n)| n >= 2 && 3 * p >= 2 * n)
                 {
@@ -2144,6 +2165,42 @@ fn passes_smoothly(
         sb.max(sa) >= f * sb.min(sa)
     });
     turn >= c && share >= s && changes
+}
+
+/// Whether the path of a row-major `T × q` series bends one way before
+/// step `t` and the other way after it (`merge_reverse_bend`): with the net
+/// displacements `d₁, d₂` over the two blocks of `b` steps before `t` and
+/// `d₃, d₄` over the two after, both bends `d₁ ∧ d₂` and `d₃ ∧ d₄` have a
+/// sine of at least `sine` and their planes a cosine below
+/// `OPPOSITE_TURN_COSINE` (in the plane: opposite signs of the cross
+/// products). `None` within `2b` steps of an end or with a zero block.
+fn bend_reversal(z: &[f64], q: usize, t: usize, b: usize, sine: f64) -> Option<bool> {
+    let len = z.len().checked_div(q).unwrap_or(0);
+    if b == 0 || t < 2 * b || t + 2 * b >= len {
+        return None;
+    }
+    let disp = |from: usize, to: usize| -> Vec<f64> {
+        (0..q).map(|j| z[to * q + j] - z[from * q + j]).collect()
+    };
+    let (d1, d2) = (disp(t - 2 * b, t - b), disp(t - b, t));
+    let (d3, d4) = (disp(t, t + b), disp(t + b, t + 2 * b));
+    let dot = |u: &[f64], v: &[f64]| u.iter().zip(v).map(|(x, y)| x * y).sum::<f64>();
+    // The inner product of the bivectors a ∧ b and c ∧ d.
+    let wedge =
+        |a: &[f64], b: &[f64], c: &[f64], d: &[f64]| dot(a, c) * dot(b, d) - dot(a, d) * dot(b, c);
+    let (n1, n2, n3, n4) = (dot(&d1, &d1), dot(&d2, &d2), dot(&d3, &d3), dot(&d4, &d4));
+    if n1 * n2 * n3 * n4 <= 0.0 {
+        return None;
+    }
+    let (w1, w2) = (
+        wedge(&d1, &d2, &d1, &d2).max(0.0),
+        wedge(&d3, &d4, &d3, &d4).max(0.0),
+    );
+    let (s1, s2) = ((w1 / (n1 * n2)).sqrt(), (w2 / (n3 * n4)).sqrt());
+    if s1 < sine || s2 < sine || w1 * w2 <= 0.0 {
+        return Some(false);
+    }
+    Some(wedge(&d1, &d2, &d3, &d4) / (w1 * w2).sqrt() < OPPOSITE_TURN_COSINE)
 }
 
 /// At step `t` of a row-major `T × q` series: the cosine between the net
