@@ -3209,6 +3209,37 @@ mod tests {
     }
 
     #[test]
+    fn an_s_curve_reverses_its_bend_and_one_arc_does_not() {
+        // Unit-speed steps turning by 0.1 rad a step, left for 20 steps;
+        // then left again (one arc) or right (an S-curve).
+        let path = |second: f64| -> Vec<f64> {
+            let (mut x, mut y, mut th) = (0.0f64, 0.0f64, 0.0f64);
+            let mut z = vec![x, y];
+            for u in 0..40 {
+                th += if u < 20 { 0.1 } else { second };
+                x += th.cos();
+                y += th.sin();
+                z.extend([x, y]);
+            }
+            z
+        };
+        assert_eq!(bend_reversal(&path(-0.1), 2, 20, 8, 0.2), Some(true));
+        assert_eq!(bend_reversal(&path(0.1), 2, 20, 8, 0.2), Some(false));
+        // A straight line does not bend at all.
+        let line: Vec<f64> = (0..41).flat_map(|u| [u as f64, 0.5 * u as f64]).collect();
+        assert_eq!(bend_reversal(&line, 2, 20, 8, 0.2), Some(false));
+        // Too near an end, or a bend below the sine asked for.
+        assert_eq!(bend_reversal(&path(-0.1), 2, 10, 8, 0.2), None);
+        assert_eq!(bend_reversal(&path(-0.1), 2, 20, 8, 0.95), Some(false));
+        // In three columns the same S-curve, tilted out of the plane.
+        let tilted: Vec<f64> = path(-0.1)
+            .chunks(2)
+            .flat_map(|p| [p[0], 0.6 * p[1], 0.8 * p[1]])
+            .collect();
+        assert_eq!(bend_reversal(&tilted, 3, 20, 8, 0.2), Some(true));
+    }
+
+    #[test]
     fn a_still_run_counts_back_with_one_state_outside_tolerated() {
         // 1-d: far, then states at 0 with one outlier (step 6) inside.
         let z = [5.0, 4.0, 0.0, 0.01, 0.0, 0.02, 0.5, 0.0, 0.01, 0.0];
