@@ -1017,6 +1017,8 @@ impl TscSegmenter {
             }
             _ => cols.z.as_slice().into(),
         };
+        // Whether the smoothing of high noise is on.
+        let denoised = matches!(zf, std::borrow::Cow::Owned(_));
 
         // Per-demo window labels (window index i ↔ time t = i + left).
         let mut labels: Vec<Vec<usize>> = Vec::with_capacity(n_demos);
@@ -1084,14 +1086,13 @@ impl TscSegmenter {
             labels.iter_mut().for_each(|l| smooth(l));
         }
         if prm.merge && q > 0 {
-            let noisy = matches!(zf, std::borrow::Cow::Owned(_));
             // Lattice states (grid cells) move a cell a step and turn by
             // whole cells: the smooth-pass test does not apply to them.
             let smooth_lattice = prm.merge_smooth_pass.is_some()
                 && (lattice || (prm.denoise_ratio.is_none() && on_lattice(demos, &cols.kept)));
             let each = prm
                 .merge_union_each
-                .filter(|_| noisy || !prm.merge_union_each_noisy);
+                .filter(|_| denoised || !prm.merge_union_each_noisy);
             let merges = self.merge(
                 &mut labels,
                 if prm.denoise_merge { &zf } else { &cols.z },
@@ -1113,7 +1114,7 @@ impl TscSegmenter {
             diag.insert("boundaries_moved".into(), json!(moved));
         }
         let min_segment = match prm.denoise_min_segment {
-            Some(m) if matches!(zf, std::borrow::Cow::Owned(_)) => m.max(prm.min_segment),
+            Some(m) if denoised => m.max(prm.min_segment),
             _ => prm.min_segment,
         };
         if min_segment > 1 {
@@ -1128,7 +1129,7 @@ impl TscSegmenter {
         let mut trans: Vec<Transition> = Vec::new();
         let mut stops_added = 0usize;
         // Not at high noise when `stop_transitions_quiet` says so.
-        let quiet = !prm.stop_transitions_quiet || matches!(zf, std::borrow::Cow::Borrowed(_));
+        let quiet = !(prm.stop_transitions_quiet && denoised);
         let stop_rho = prm.stop_transitions.filter(|_| {
             q > 0
                 && !lattice
@@ -1189,7 +1190,6 @@ impl TscSegmenter {
                     .collect::<Vec<_>>()
             ),
         );
-        let denoised = matches!(zf, std::borrow::Cow::Owned(_));
         let (rho, need) = match prm.denoise_prune {
             Some(r) if denoised => SegmentParams {
                 prune: Some(r),
