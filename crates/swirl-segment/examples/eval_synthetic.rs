@@ -713,6 +713,11 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        // `mvcap2`: the merge's noise scale at most 2 times the one before any merge.
+        v if v.starts_with("mvcap") => SegmentParams {
+            merge_variance_cap: Some(v[5..].parse().ok()?),
+            ..d
+        },
         // `dpn2`: the pause test's ball widened with the noise, at high noise only.
         v if v.starts_with("dpn") => SegmentParams {
             denoise_pause_noise: Some(v[3..].parse().ok()?),

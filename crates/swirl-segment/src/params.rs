@@ -217,6 +217,11 @@ pub struct SegmentParams {
     pub merge_union_each_noisy: bool,
     /// The noise scale of the merge test (`docs/SEGMENTATION.md`).
     pub merge_variance: MergeVariance,
+    /// With `Some(c)`, the merge test's noise scale is at most `c` times the
+    /// pooled residual variance of the window clusters before any merge: a
+    /// cluster that has absorbed others and fits worse no longer dilutes
+    /// its disagreement with every neighbour (the snowball). `None`: off.
+    pub merge_variance_cap: Option<f64>,
     /// Steps on each side of a boundary on which the two laws are compared.
     pub merge_context: usize,
     /// The order of the merge's laws: 1, `z_e − z_{e−1} = A z_{e−1} + b`;
@@ -606,6 +611,7 @@ impl Default for SegmentParams {
             merge_union_each: Some(8.0),
             merge_union_each_noisy: true,
             merge_variance: MergeVariance::Pair,
+            merge_variance_cap: None,
             merge_context: 3,
             merge_order: 1,
             arrival_ramp: None,
@@ -808,6 +814,14 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "merge_smooth_pass",
                 "needs a cosine in [-1, 1] and a share >= 0",
+            ));
+        }
+        if let Some(c) = self.merge_variance_cap
+            && !(c.is_finite() && c > 0.0)
+        {
+            return Err(SegmentError::param(
+                "merge_variance_cap",
+                "needs a finite factor > 0",
             ));
         }
         if let Some((b, sine)) = self.merge_reverse_bend

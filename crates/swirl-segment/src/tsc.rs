@@ -1972,6 +1972,10 @@ impl TscSegmenter {
                         MergeVariance::Initial => initial_sigma2.unwrap_or(1.0),
                         MergeVariance::Smaller => own(la).min(own(lb)),
                     };
+                    let sigma2 = match (prm.merge_variance_cap, initial_sigma2) {
+                        (Some(c), Some(s0)) => sigma2.min(c * s0),
+                        _ => sigma2,
+                    };
                     let entry = pairs.entry((a, b)).or_insert((0.0, 0));
                     for kk in lo..=hi {
                         if let Some(e) = pair(kk).filter(|&e| e >= e_min) {
