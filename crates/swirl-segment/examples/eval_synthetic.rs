@@ -713,6 +713,19 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        // `rsp0.4`: a region passed without turning or slowing down (share
+        // 0.4) is left out; `rsp0.4-1d` also with one kept column.
+        v if v.starts_with("rsp") => {
+            let (sh, one) = match v[3..].strip_suffix("-1d") {
+                Some(sh) => (sh, true),
+                None => (&v[3..], false),
+            };
+            SegmentParams {
+                region_smooth_pass: Some((0.9, sh.parse().ok()?)),
+                region_smooth_pass_1d: one,
+                ..d
+            }
+        }
         // `mvcap2`: the merge's noise scale at most 2 times the one before any merge.
         v if v.starts_with("mvcap") => SegmentParams {
             merge_variance_cap: Some(v[5..].parse().ok()?),

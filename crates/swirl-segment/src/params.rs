@@ -455,6 +455,15 @@ pub struct SegmentParams {
     /// `arrival_slowdown_1d` when the clustering keeps two or more columns,
     /// with the step's Euclidean length on the kept columns. `None`: off.
     pub arrival_slowdown_nd: Option<f64>,
+    /// With `Some((c, s))`, a region other than the last is left out when
+    /// the demonstrations pass its times without turning or slowing down
+    /// (`merge_smooth_pass`'s test at `(c, s)` over `merge_context` steps)
+    /// at two thirds or more of its representatives (at least two): a cut
+    /// in the middle of one reach, not an arrival. Two or more kept columns
+    /// only, unless `region_smooth_pass_1d`. `None`: off.
+    pub region_smooth_pass: Option<(f64, f64)>,
+    /// Apply `region_smooth_pass` with a single kept column too.
+    pub region_smooth_pass_1d: bool,
     /// Steps either side of a region's time over which the slowdown tests
     /// (`arrival_slowdown_1d`, `arrival_slowdown_nd`) take the smallest
     /// step: a reported time may be a few steps off the arrival, or the
@@ -666,6 +675,8 @@ impl Default for SegmentParams {
             slow_representative_1d: true,
             arrival_slowdown_1d: Some(0.2),
             arrival_slowdown_nd: None,
+            region_smooth_pass: None,
+            region_smooth_pass_1d: false,
             arrival_slowdown_near: 2,
             own_transitions: true,
             entry_kept_columns: false,
@@ -822,6 +833,14 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "merge_variance_cap",
                 "needs a finite factor > 0",
+            ));
+        }
+        if let Some((c, sh)) = self.region_smooth_pass
+            && !(c.is_finite() && (-1.0..=1.0).contains(&c) && sh.is_finite() && sh >= 0.0)
+        {
+            return Err(SegmentError::param(
+                "region_smooth_pass",
+                "needs a cosine in [-1, 1] and a share >= 0",
             ));
         }
         if let Some((b, sine)) = self.merge_reverse_bend
