@@ -379,7 +379,7 @@ fn variant(name: &str) -> Option<SegmentParams> {
             merge_fixed_point: None,
             ..d
         },
-        v if v.starts_with("fp") => SegmentParams {
+        v if v.starts_with("fp") && !v.starts_with("fpd") => SegmentParams {
             merge_fixed_point: Some(v[2..].parse().ok()?),
             ..d
         },
@@ -723,6 +723,18 @@ fn variant(name: &str) -> Option<SegmentParams> {
             SegmentParams {
                 region_smooth_pass: Some((0.9, sh.parse().ok()?)),
                 region_smooth_pass_1d: one,
+                ..d
+            }
+        }
+        // `fpd0.01`: the damped fixed point where the exact one is missing;
+        // `fpd0.01a`: for every law.
+        v if v.starts_with("fpd") => {
+            let (l, always) = match v[3..].strip_suffix('a') {
+                Some(l) => (l, true),
+                None => (&v[3..], false),
+            };
+            SegmentParams {
+                merge_fixed_point_damping: Some((l.parse().ok()?, always)),
                 ..d
             }
         }

@@ -342,6 +342,13 @@ pub struct SegmentParams {
     /// states' distance to the nearer one (a change of speed on the way to
     /// a sub-goal is not a new sub-goal). `None`: no such merge.
     pub merge_fixed_point: Option<f64>,
+    /// With `Some((λ, always))`, a law whose matrix is (nearly) singular,
+    /// or every law when `always`, gets the damped fixed point around its
+    /// cluster's mean state (ridge `λ` relative to the law's largest
+    /// entry, squared) for the `merge_fixed_point` test: the states of a
+    /// straight reach span one direction only, and the exact fixed point
+    /// is then undetermined. `None`: off.
+    pub merge_fixed_point_damping: Option<(f64, bool)>,
     /// Runs shorter than this are absorbed into the preceding run (0: off).
     pub min_segment: usize,
     /// `min_segment` when the smoothing of `denoise_ratio` is on (the larger
@@ -646,6 +653,7 @@ impl Default for SegmentParams {
             merge_stop_turn: None,
             merge_reverse_bend: None,
             merge_fixed_point: Some(0.7),
+            merge_fixed_point_damping: None,
             min_segment: 0,
             refine_boundaries: None,
             denoise_ratio: Some(0.8),
@@ -841,6 +849,14 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "region_smooth_pass",
                 "needs a cosine in [-1, 1] and a share >= 0",
+            ));
+        }
+        if let Some((lambda, _)) = self.merge_fixed_point_damping
+            && !(lambda.is_finite() && lambda > 0.0)
+        {
+            return Err(SegmentError::param(
+                "merge_fixed_point_damping",
+                "needs a finite ridge > 0",
             ));
         }
         if let Some((b, sine)) = self.merge_reverse_bend

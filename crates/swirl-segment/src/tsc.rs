@@ -383,6 +383,66 @@ fn fixed_point(beta: &[f64], q: usize) -> Option<Vec<f64>> {
     (norm.is_finite() && norm <= FIXED_POINT_RANGE * (q as f64).sqrt()).then_some(z)
 }
 
+/// The damped fixed point of a first-order law `Δz = A z + b` around the
+/// mean `μ` of its cluster's states (`merge_fixed_point_damping`): `μ + δ`
+/// with `(AᵀA + λ s² I) δ = −Aᵀ(A μ + b)`, `s` the largest entry of `A` in
+/// magnitude. Along directions the law determines it is the fixed point;
+/// along a direction the states do not span (a straight reach), where `A`
+/// is nearly singular, it stays at the states' mean. `None` when `A` is
+/// zero or the point is farther than `FIXED_POINT_RANGE · √q` from the
+/// origin.
+fn damped_fixed_point(beta: &[f64], q: usize, mu: &[f64], lambda: f64) -> Option<Vec<f64>> {
+    if q == 0 || beta.len() < (q + 1) * q || mu.len() != q {
+        return None;
+    }
+    let a = |j: usize, i: usize| beta[i * q + j];
+    let scale = (0..q * q).fold(0.0f64, |m, k| m.max(beta[k].abs()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    let r: Vec<f64> = (0..q)
+        .map(|j| (0..q).map(|i| a(j, i) * mu[i]).sum::<f64>() + beta[q * q + j])
+        .collect();
+    // Normal equations, row-major, and the right-hand side.
+    let mut m = vec![0.0; q * q];
+    for u in 0..q {
+        for v in 0..q {
+            m[u * q + v] = (0..q).map(|j| a(j, u) * a(j, v)).sum::<f64>();
+        }
+        m[u * q + u] += lambda * scale * scale;
+    }
+    let mut rhs: Vec<f64> = (0..q)
+        .map(|u| -(0..q).map(|j| a(j, u) * r[j]).sum::<f64>())
+        .collect();
+    // Symmetric positive definite: elimination without pivoting.
+    for c in 0..q {
+        let piv = m[c * q + c];
+        if !(piv > 0.0) {
+            return None;
+        }
+        for row in c + 1..q {
+            let f = m[row * q + c] / piv;
+            for k in c..q {
+                m[row * q + k] -= f * m[c * q + k];
+            }
+            rhs[row] -= f * rhs[c];
+        }
+    }
+    let mut z = vec![0.0; q];
+    for c in (0..q).rev() {
+        let mut v = rhs[c];
+        for k in c + 1..q {
+            v -= m[c * q + k] * z[k];
+        }
+        z[c] = v / m[c * q + c];
+    }
+    for (zi, mi) in z.iter_mut().zip(mu) {
+        *zi += mi;
+    }
+    let norm = z.iter().map(|v| v * v).sum::<f64>().sqrt();
+    (norm.is_finite() && norm <= FIXED_POINT_RANGE * (q as f64).sqrt()).then_some(z)
+}
+
 /// Leverage `x̃ᵀ G⁻¹ x̃` of `x̃ = [x, 1]`.
 fn leverage(ch: &Cholesky, x: &[f64]) -> f64 {
     let mut v = x.to_vec();
@@ -1119,6 +1179,19 @@ impl TscSegmenter {
         };
         if min_segment > 1 {
             labels.iter_mut().for_each(|l| absorb_short(l, min_segment));
+        }
+        if std::env::var_os("SWIRL_DEBUG_RUNS").is_some() {
+            for (d, l) in labels.iter().enumerate() {
+                let mut runs = Vec::new();
+                let mut s0 = 0;
+                for k in 1..=l.len() {
+                    if k == l.len() || l[k] != l[k - 1] {
+                        runs.push(format!("{}@{}+{}", l[s0], s0 + left + right, k - s0));
+                        s0 = k;
+                    }
+                }
+                eprintln!("runs demo {d}: {}", runs.join(" "));
+            }
         }
         let mut distinct: Vec<usize> = labels.iter().flatten().cloned().collect();
         distinct.sort_unstable();
@@ -1907,7 +1980,29 @@ impl TscSegmenter {
             let fps: std::collections::BTreeMap<usize, Option<Vec<f64>>> =
                 if prm.merge_fixed_point.is_some() {
                     ids.iter()
-                        .map(|&c| (c, fixed_point(&first_order(&laws[&c].0, q, order), q)))
+                        .map(|&c| {
+                            let beta = first_order(&laws[&c].0, q, order);
+                            let exact = fixed_point(&beta, q);
+                            let damped = prm.merge_fixed_point_damping.and_then(|(lambda, always)| {
+                                if exact.is_some() && !always {
+                                    return None;
+                                }
+                                // The mean of the states the cluster's steps start from.
+                                let (x, _) = collect(&[c]);
+                                let n = x.len() / qi;
+                                if n == 0 {
+                                    return None;
+                                }
+                                let mut mu = vec![0.0; q];
+                                for row in x.chunks(qi) {
+                                    for (m, v) in mu.iter_mut().zip(&row[(order - 1) * q..]) {
+                                        *m += v / n as f64;
+                                    }
+                                }
+                                damped_fixed_point(&beta, q, &mu, lambda)
+                            });
+                            (c, damped.or(exact))
+                        })
                         .collect()
                 } else {
                     Default::default()
@@ -2070,6 +2165,19 @@ impl TscSegmenter {
                 });
                 if smooth && !same_goal && std::env::var_os("SWIRL_DEBUG_MERGE").is_some() {
                     eprintln!("smooth pass {a}-{b} dis {dis:.2} {:?}", passes.get(&(a, b)));
+                }
+                if std::env::var_os("SWIRL_DEBUG_MERGE").is_some() && dis < prm.merge_threshold {
+                    let fpd = match (fps.get(&a), fps.get(&b), reach.get(&(a, b))) {
+                        (Some(Some(u)), Some(Some(v)), Some(&(r, ca, cb))) => {
+                            let n = cnt as f64;
+                            format!("fp {:.3} vs {:.3}, cos {:.2} {:.2}", dist(u, v), r / n, ca / n, cb / n)
+                        }
+                        (x, y, _) => format!("fp none {} {}", x.is_some_and(|v| v.is_some()), y.is_some_and(|v| v.is_some())),
+                    };
+                    let (x, y) = collect(&[a, b]);
+                    let (_, sse_u, _) = affine_fit(&x, &y, qi, q, 1e-6);
+                    let sep = laws[&a].1 + laws[&b].1;
+                    eprintln!("pair {a}-{b} dis {dis:.2} {fpd} union {:.3}", sse_u / sep);
                 }
                 if same_goal || smooth {
                     if best.is_none_or(|(_, v)| dis < v) {
