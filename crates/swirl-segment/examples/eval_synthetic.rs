@@ -726,6 +726,10 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        "-fpd" => SegmentParams {
+            merge_fixed_point_damping: None,
+            ..d
+        },
         // `fpd0.01`: the damped fixed point where the exact one is missing;
         // `fpd0.01a`: for every law.
         v if v.starts_with("fpd") => {

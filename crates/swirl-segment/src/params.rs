@@ -653,7 +653,7 @@ impl Default for SegmentParams {
             merge_stop_turn: None,
             merge_reverse_bend: None,
             merge_fixed_point: Some(0.7),
-            merge_fixed_point_damping: None,
+            merge_fixed_point_damping: Some((0.03, false)),
             min_segment: 0,
             refine_boundaries: None,
             denoise_ratio: Some(0.8),

@@ -1983,24 +1983,25 @@ impl TscSegmenter {
                         .map(|&c| {
                             let beta = first_order(&laws[&c].0, q, order);
                             let exact = fixed_point(&beta, q);
-                            let damped = prm.merge_fixed_point_damping.and_then(|(lambda, always)| {
-                                if exact.is_some() && !always {
-                                    return None;
-                                }
-                                // The mean of the states the cluster's steps start from.
-                                let (x, _) = collect(&[c]);
-                                let n = x.len() / qi;
-                                if n == 0 {
-                                    return None;
-                                }
-                                let mut mu = vec![0.0; q];
-                                for row in x.chunks(qi) {
-                                    for (m, v) in mu.iter_mut().zip(&row[(order - 1) * q..]) {
-                                        *m += v / n as f64;
+                            let damped =
+                                prm.merge_fixed_point_damping.and_then(|(lambda, always)| {
+                                    if exact.is_some() && !always {
+                                        return None;
                                     }
-                                }
-                                damped_fixed_point(&beta, q, &mu, lambda)
-                            });
+                                    // The mean of the states the cluster's steps start from.
+                                    let (x, _) = collect(&[c]);
+                                    let n = x.len() / qi;
+                                    if n == 0 {
+                                        return None;
+                                    }
+                                    let mut mu = vec![0.0; q];
+                                    for row in x.chunks(qi) {
+                                        for (m, v) in mu.iter_mut().zip(&row[(order - 1) * q..]) {
+                                            *m += v / n as f64;
+                                        }
+                                    }
+                                    damped_fixed_point(&beta, q, &mu, lambda)
+                                });
                             (c, damped.or(exact))
                         })
                         .collect()
@@ -2170,9 +2171,19 @@ impl TscSegmenter {
                     let fpd = match (fps.get(&a), fps.get(&b), reach.get(&(a, b))) {
                         (Some(Some(u)), Some(Some(v)), Some(&(r, ca, cb))) => {
                             let n = cnt as f64;
-                            format!("fp {:.3} vs {:.3}, cos {:.2} {:.2}", dist(u, v), r / n, ca / n, cb / n)
+                            format!(
+                                "fp {:.3} vs {:.3}, cos {:.2} {:.2}",
+                                dist(u, v),
+                                r / n,
+                                ca / n,
+                                cb / n
+                            )
                         }
-                        (x, y, _) => format!("fp none {} {}", x.is_some_and(|v| v.is_some()), y.is_some_and(|v| v.is_some())),
+                        (x, y, _) => format!(
+                            "fp none {} {}",
+                            x.is_some_and(|v| v.is_some()),
+                            y.is_some_and(|v| v.is_some())
+                        ),
                     };
                     let (x, y) = collect(&[a, b]);
                     let (_, sse_u, _) = affine_fit(&x, &y, qi, q, 1e-6);
@@ -3974,6 +3985,37 @@ mod tests {
         assert!(fixed_point(&[1.0], 2).is_none());
         assert!(fixed_point(&[], 0).is_none());
         assert!(fixed_point(&[f64::NAN, 0.0], 1).is_none());
+    }
+
+    #[test]
+    fn the_damped_fixed_point_matches_its_closed_form() {
+        let close = |u: &[f64], v: &[f64]| u.iter().zip(v).all(|(a, b)| (a - b).abs() < 1e-12);
+        // A = −k I, b = k g: r = A μ + b = k (g − μ), AᵀA + λ k² I = k² (1 + λ) I,
+        // so the damped point is μ + (g − μ) / (1 + λ).
+        let (k, g, mu, lambda) = (0.2, [0.4, -0.3], [1.0, 0.5], 0.1);
+        let beta = vec![-k, 0.0, 0.0, -k, k * g[0], k * g[1]];
+        let want: Vec<f64> = (0..2)
+            .map(|j| mu[j] + (g[j] - mu[j]) / (1.0 + lambda))
+            .collect();
+        let z = damped_fixed_point(&beta, 2, &mu, lambda).unwrap();
+        assert!(close(&z, &want), "{z:?} vs {want:?}");
+        // The exact fixed point is the limit as λ → 0.
+        let z0 = damped_fixed_point(&beta, 2, &mu, 1e-14).unwrap();
+        assert!(close(&z0, &fixed_point(&beta, 2).unwrap()), "{z0:?}");
+        // A straight reach along the first axis: A = diag(−k, 0), b = (k g₀, 0).
+        // No exact fixed point; the damped one leads along the reach and
+        // stays at the states' mean across it.
+        let beta = vec![-k, 0.0, 0.0, 0.0, k * g[0], 0.0];
+        assert!(fixed_point(&beta, 2).is_none());
+        let z = damped_fixed_point(&beta, 2, &mu, lambda).unwrap();
+        let want = [mu[0] + (g[0] - mu[0]) / (1.0 + lambda), mu[1]];
+        assert!(close(&z, &want), "{z:?} vs {want:?}");
+        // A zero law, a point out of range, bad input.
+        assert!(damped_fixed_point(&[0.0; 6], 2, &mu, lambda).is_none());
+        let far = vec![-k, 0.0, 0.0, -k, k * 50.0, 0.0];
+        assert!(damped_fixed_point(&far, 2, &[0.0, 0.0], 1e-6).is_none());
+        assert!(damped_fixed_point(&beta, 2, &[0.0], lambda).is_none());
+        assert!(damped_fixed_point(&[], 0, &[], lambda).is_none());
     }
 
     #[test]
