@@ -726,6 +726,20 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        // `eas3-3`: the end arrival a sustained entry (3 of the 3 states
+        // from it within the ball), at high noise only; `eas3-3all`: at any noise.
+        v if v.starts_with("eas") => {
+            let (body, all) = match v[3..].strip_suffix("all") {
+                Some(b) => (b, true),
+                None => (&v[3..], false),
+            };
+            let (m, k) = body.split_once('-')?;
+            SegmentParams {
+                end_arrival_sustain: Some((m.parse().ok()?, k.parse().ok()?)),
+                end_arrival_sustain_noisy: !all,
+                ..d
+            }
+        }
         "-fpd" => SegmentParams {
             merge_fixed_point_damping: None,
             ..d

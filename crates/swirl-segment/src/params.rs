@@ -575,6 +575,14 @@ pub struct SegmentParams {
     /// `dwell_max_drift × arrival_radius`. A slowed approach drifts, a held
     /// state does not.
     pub pause_excess_still: bool,
+    /// With `Some((m, k))`, the end arrival is the first step within the
+    /// arrival radius of the hold's centre from which at least `m` of the
+    /// `k` states are within it too: at high noise an approach state can
+    /// fall inside the ball by chance. `None`: the first step within it.
+    pub end_arrival_sustain: Option<(usize, usize)>,
+    /// Apply `end_arrival_sustain` only when the demonstrations are noisy
+    /// by `denoise_ratio`'s condition (before any dwell is left out).
+    pub end_arrival_sustain_noisy: bool,
     /// Widen the end arrival radius to this many deviations `s` of the
     /// demonstration's end dwell (`max(arrival_radius, f · s)`): a noisy
     /// hold is reached when the state comes within its spread. `None`: the
@@ -654,6 +662,8 @@ impl Default for SegmentParams {
             merge_reverse_bend: None,
             merge_fixed_point: Some(0.7),
             merge_fixed_point_damping: Some((0.03, false)),
+            end_arrival_sustain: None,
+            end_arrival_sustain_noisy: true,
             min_segment: 0,
             refine_boundaries: None,
             denoise_ratio: Some(0.8),
@@ -849,6 +859,14 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "region_smooth_pass",
                 "needs a cosine in [-1, 1] and a share >= 0",
+            ));
+        }
+        if let Some((m, k)) = self.end_arrival_sustain
+            && !(m >= 1 && m <= k)
+        {
+            return Err(SegmentError::param(
+                "end_arrival_sustain",
+                "needs 1 <= m <= k",
             ));
         }
         if let Some((lambda, _)) = self.merge_fixed_point_damping

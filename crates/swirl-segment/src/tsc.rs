@@ -967,6 +967,15 @@ impl TscSegmenter {
             _ => None,
         };
         let time_only = prm.end_arrival_smooth_time_only;
+        // A sustained entry into the hold's ball (`end_arrival_sustain`),
+        // at any noise or only where the smoothing of high noise applies.
+        let sustain = prm.end_arrival_sustain.filter(|_| {
+            !prm.end_arrival_sustain_noisy
+                || match prm.denoise_ratio {
+                    Some(r0) if q > 0 && !lattice => noise_ratio(&cols.z, q) > r0,
+                    _ => false,
+                }
+        });
         let mut end_times: Vec<Option<usize>> = vec![None; n_demos];
         let trims: Vec<(usize, usize)> = cols
             .z
@@ -988,6 +997,7 @@ impl TscSegmenter {
                                 (
                                     arrival_within(r, hold, prm.arrival_noise),
                                     prm.dwell_min_steps,
+                                    sustain,
                                 )
                             }),
                         )
@@ -2630,11 +2640,11 @@ fn dwell_bounds(
     radius: f64,
     start: Option<f64>,
     end: Option<f64>,
-    arrival: Option<(f64, usize)>,
+    arrival: Option<(f64, usize, Option<(usize, usize)>)>,
 ) -> (usize, usize) {
     let t = z.len() / q;
     let b = end.map_or(t - 1, |sd| match arrival {
-        Some((r, n)) => end_arrival(z, q, radius * sd, r, n),
+        Some((r, n, sustain)) => end_arrival_sustained(z, q, radius * sd, r, n, sustain),
         None => still_run(z, q, t - 1, false, radius * sd),
     });
     let a = start.map_or(0, |sd| still_run(z, q, 0, true, radius * sd));
@@ -2938,13 +2948,36 @@ fn ramp_start(
 /// forward to the first state within `r` of the centre of the last `n`
 /// states. A sub-goal is reached within `r` of where the demonstration holds,
 /// however small or large the noise of the hold.
+#[cfg(test)]
 fn end_arrival(z: &[f64], q: usize, still: f64, r: f64, n: usize) -> usize {
+    end_arrival_sustained(z, q, still, r, n, None)
+}
+
+/// [`end_arrival`], with `sustain = Some((m, k))` the first step within `r`
+/// of the hold's centre from which at least `m` of the `k` states (as many
+/// as there are, at the end) are within `r` too (`end_arrival_sustain`):
+/// at high noise an approach state can fall inside the ball by chance.
+fn end_arrival_sustained(
+    z: &[f64],
+    q: usize,
+    still: f64,
+    r: f64,
+    n: usize,
+    sustain: Option<(usize, usize)>,
+) -> usize {
     let t = z.len() / q;
     let w = still_run(z, q, t - 1, false, still.max(r));
     let n = n.clamp(1, t);
     let c = mean_rows(z, q, t - n..t);
     let within = |u: usize| row_dist2(z, q, u, &c) <= r * r;
-    (w..t).find(|&u| within(u)).unwrap_or(w)
+    let held = |u: usize| match sustain {
+        Some((m, k)) => {
+            let hi = (u + k.max(1)).min(t);
+            (u..hi).filter(|&v| within(v)).count() >= m.min(hi - u)
+        }
+        None => true,
+    };
+    (w..t).find(|&u| within(u) && held(u)).unwrap_or(w)
 }
 
 /// Smooth single-step flips `a, b, a → a, a, a` (one left-to-right pass).
