@@ -2628,6 +2628,11 @@ fn end_stats(z: &[f64], q: usize, n: usize, min_len: usize, at_end: bool) -> Opt
     }
 }
 
+/// How the end arrival is found ([`end_arrival_sustained`]): the arrival
+/// radius, the number of last states whose centre it is taken around, and
+/// the sustained entry (`end_arrival_sustain`).
+type EndArrival = (f64, usize, Option<(usize, usize)>);
+
 /// The steps `[a, b]` of a demonstration between its dwell at the start and
 /// its dwell at the end, keeping at least `min_len` steps. `start` and `end`
 /// are the deviations of the held states when that end dwells; the dwell
@@ -2640,7 +2645,7 @@ fn dwell_bounds(
     radius: f64,
     start: Option<f64>,
     end: Option<f64>,
-    arrival: Option<(f64, usize, Option<(usize, usize)>)>,
+    arrival: Option<EndArrival>,
 ) -> (usize, usize) {
     let t = z.len() / q;
     let b = end.map_or(t - 1, |sd| match arrival {
