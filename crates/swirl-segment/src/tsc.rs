@@ -371,6 +371,14 @@ fn fixed_point(beta: &[f64], q: usize) -> Option<Vec<f64>> {
             rhs[r] -= f * rhs[c];
         }
     }
+    let z = back_substitute(&m, &rhs, q);
+    let norm = z.iter().map(|v| v * v).sum::<f64>().sqrt();
+    (norm.is_finite() && norm <= FIXED_POINT_RANGE * (q as f64).sqrt()).then_some(z)
+}
+
+/// The solution of an upper-triangular `q × q` system (row-major `m`, only
+/// its upper triangle read) by back substitution.
+fn back_substitute(m: &[f64], rhs: &[f64], q: usize) -> Vec<f64> {
     let mut z = vec![0.0; q];
     for c in (0..q).rev() {
         let mut v = rhs[c];
@@ -379,8 +387,7 @@ fn fixed_point(beta: &[f64], q: usize) -> Option<Vec<f64>> {
         }
         z[c] = v / m[c * q + c];
     }
-    let norm = z.iter().map(|v| v * v).sum::<f64>().sqrt();
-    (norm.is_finite() && norm <= FIXED_POINT_RANGE * (q as f64).sqrt()).then_some(z)
+    z
 }
 
 /// The damped fixed point of a first-order law `Δz = A z + b` around the
@@ -428,14 +435,7 @@ fn damped_fixed_point(beta: &[f64], q: usize, mu: &[f64], lambda: f64) -> Option
             rhs[row] -= f * rhs[c];
         }
     }
-    let mut z = vec![0.0; q];
-    for c in (0..q).rev() {
-        let mut v = rhs[c];
-        for k in c + 1..q {
-            v -= m[c * q + k] * z[k];
-        }
-        z[c] = v / m[c * q + c];
-    }
+    let mut z = back_substitute(&m, &rhs, q);
     for (zi, mi) in z.iter_mut().zip(mu) {
         *zi += mi;
     }

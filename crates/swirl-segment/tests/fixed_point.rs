@@ -4,21 +4,17 @@
 //! ends). The two window clusters of the first, straight reach meet below
 //! the merge threshold, but the first one's law has no exact fixed point;
 //! with the damped one they lead to one point and merge.
-use swirl_core::{Demonstration, as_dyn};
-use swirl_segment::synthetic::{SECOND_SUITE_SEED, development_suite, generate};
-use swirl_segment::{SegmentParams, TscSegmenter, score};
+mod common;
+
+use swirl_segment::SegmentParams;
+use swirl_segment::synthetic::{SECOND_SUITE_SEED, development_suite};
 
 fn run(params: SegmentParams) -> (usize, f64) {
     let suite = development_suite(120, SECOND_SUITE_SEED);
     let case = &suite[94];
-    assert!(!case.held_out);
     assert_eq!(case.spec.subgoals, 5);
-    let g = generate(&case.spec).unwrap();
-    let demos = as_dyn(&g.demos);
-    let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
-    s.check_against(&demos).unwrap();
-    let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
-    (s.len(), score::score(&s.transitions, &g.switches, &lens).f1)
+    let (s, f1) = common::segment_case(case, params);
+    (s.len(), f1)
 }
 
 #[test]

@@ -4,21 +4,17 @@
 //! suite's `d078` (a speed change inside an arc), with the test on (the
 //! default) and off; and the sixteenth round's pause test after a start
 //! from rest on the minimum-jerk cases `d022` and `d054`.
-use swirl_core::{Demonstration, as_dyn};
+mod common;
+
+use swirl_segment::SegmentParams;
 use swirl_segment::synthetic::{
-    DEVELOPMENT_SUITE_SEED, Dynamics, MINJERK_SUITE_SEED, SuiteCase, development_suite, generate,
+    DEVELOPMENT_SUITE_SEED, Dynamics, MINJERK_SUITE_SEED, SuiteCase, development_suite,
     minjerk_suite,
 };
-use swirl_segment::{SegmentParams, TscSegmenter, score};
 
 fn run(case: &SuiteCase, params: SegmentParams) -> (usize, f64) {
-    assert!(!case.held_out);
-    let g = generate(&case.spec).unwrap();
-    let demos = as_dyn(&g.demos);
-    let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
-    s.check_against(&demos).unwrap();
-    let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
-    (s.len(), score::score(&s.transitions, &g.switches, &lens).f1)
+    let (s, f1) = common::segment_case(case, params);
+    (s.len(), f1)
 }
 
 fn off() -> SegmentParams {

@@ -3,21 +3,17 @@
 //! one-dimensional position through five sub-goals, with pauses, a noise and
 //! a constant column). Each change is switched off in turn to show what it
 //! does; the case is from the development half, never the held-out one.
-use swirl_core::{Demonstration, as_dyn};
-use swirl_segment::synthetic::{DEVELOPMENT_SUITE_SEED, development_suite, generate};
-use swirl_segment::{SegmentParams, TscSegmenter, score};
+mod common;
+
+use swirl_segment::SegmentParams;
+use swirl_segment::synthetic::{DEVELOPMENT_SUITE_SEED, development_suite};
 
 fn run(params: SegmentParams) -> (usize, f64) {
     let suite = development_suite(120, DEVELOPMENT_SUITE_SEED);
     let case = &suite[12];
-    assert!(!case.held_out);
     assert_eq!(case.spec.position_dims, 1);
-    let g = generate(&case.spec).unwrap();
-    let demos = as_dyn(&g.demos);
-    let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
-    s.check_against(&demos).unwrap();
-    let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
-    (s.len(), score::score(&s.transitions, &g.switches, &lens).f1)
+    let (s, f1) = common::segment_case(case, params);
+    (s.len(), f1)
 }
 
 #[test]
