@@ -2,6 +2,8 @@
 //! noisy suite it was chosen on (`d050` of `noisy_suite`: five
 //! demonstrations, four sub-goals, two position columns, noise 0.047 per
 //! step), with the smoothing on (the default) and off.
+mod common;
+
 use swirl_core::{Demonstration, as_dyn};
 use swirl_segment::synthetic::{NOISY_SUITE_SEED, generate, noisy_suite};
 use swirl_segment::{SegmentParams, TscSegmenter, score};
@@ -9,14 +11,8 @@ use swirl_segment::{SegmentParams, TscSegmenter, score};
 fn run(params: SegmentParams) -> (usize, f64, bool) {
     let suite = noisy_suite(80, NOISY_SUITE_SEED);
     let case = &suite[50];
-    assert!(!case.held_out);
     assert!(case.spec.noise > 0.04);
-    let g = generate(&case.spec).unwrap();
-    let demos = as_dyn(&g.demos);
-    let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
-    s.check_against(&demos).unwrap();
-    let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
-    let f1 = score::score(&s.transitions, &g.switches, &lens).f1;
+    let (s, f1) = common::segment_case(case, params);
     (s.len(), f1, s.diagnostics.get("denoised").is_some())
 }
 
@@ -150,27 +146,19 @@ fn the_smoothed_end_arrival_moves_the_last_times_only() {
 /// `d000`, bit for bit).
 #[test]
 fn short_runs_are_absorbed_at_high_noise_only() {
-    let segment = |spec: &swirl_segment::synthetic::SyntheticSpec, params: SegmentParams| {
-        let g = generate(spec).unwrap();
-        let demos = as_dyn(&g.demos);
-        let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
-        s.check_against(&demos).unwrap();
-        let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
-        let f1 = score::score(&s.transitions, &g.switches, &lens).f1;
-        (s, f1)
-    };
+    let segment = common::segment_case;
     let off = SegmentParams {
         denoise_min_segment: None,
         ..SegmentParams::default()
     };
     let suite = noisy_suite(80, NOISY_SUITE_SEED);
     let case = &suite[12];
-    assert!(!case.held_out && case.spec.subgoals == 5);
-    let (on, f1_on) = segment(&case.spec, SegmentParams::default());
+    assert_eq!(case.spec.subgoals, 5);
+    let (on, f1_on) = segment(case, SegmentParams::default());
     assert!(on.diagnostics.get("denoised").is_some());
     assert_eq!(on.len(), 5);
     assert!(f1_on > 0.99, "F1 {f1_on}");
-    let (without, f1_off) = segment(&case.spec, off.clone());
+    let (without, f1_off) = segment(case, off.clone());
     assert_ne!(without.len(), 5);
     assert!(f1_off < f1_on);
 
@@ -178,8 +166,8 @@ fn short_runs_are_absorbed_at_high_noise_only() {
         120,
         swirl_segment::synthetic::DEVELOPMENT_SUITE_SEED,
     )[0];
-    let (a, _) = segment(&low.spec, SegmentParams::default());
-    let (b, _) = segment(&low.spec, off);
+    let (a, _) = segment(low, SegmentParams::default());
+    let (b, _) = segment(low, off);
     assert!(a.diagnostics.get("denoised").is_none());
     assert_eq!(a.transitions, b.transitions);
     assert_eq!(a.regions, b.regions);
