@@ -740,6 +740,15 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        // `mt3.5`: the merge threshold; `mu0.6`: the union test's allowance.
+        v if v.starts_with("mt") => SegmentParams {
+            merge_threshold: v[2..].parse().ok()?,
+            ..d
+        },
+        v if v.starts_with("mu") => SegmentParams {
+            merge_union: Some(v[2..].parse().ok()?),
+            ..d
+        },
         "-fpd" => SegmentParams {
             merge_fixed_point_damping: None,
             ..d
