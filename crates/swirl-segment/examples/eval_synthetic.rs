@@ -740,6 +740,11 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        // `wr3`: three fits of the window DP-GMM, the best bound kept.
+        v if v.starts_with("wr") => SegmentParams {
+            window_restarts: v[2..].parse().ok()?,
+            ..d
+        },
         // `mt3.5`: the merge threshold; `mu0.6`: the union test's allowance.
         v if v.starts_with("mt") => SegmentParams {
             merge_threshold: v[2..].parse().ok()?,

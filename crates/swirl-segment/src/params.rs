@@ -164,6 +164,10 @@ pub struct SegmentParams {
     pub tol: f64,
     /// DP-GMM sweep limit.
     pub max_iter: usize,
+    /// Fits of the window DP-GMM from as many seeds; the one with the
+    /// largest evidence lower bound is kept (the first on a tie). 1: one
+    /// fit.
+    pub window_restarts: usize,
     /// Smooth single-step label flips `a, b, a → a, a, a`.
     pub smooth_single_flips: bool,
     /// Merge adjacent window clusters whose local linear laws agree.
@@ -624,6 +628,7 @@ impl Default for SegmentParams {
             weight_mass: 1.0,
             tol: 1e-3,
             max_iter: 300,
+            window_restarts: 1,
             smooth_single_flips: true,
             merge: true,
             merge_threshold: 4.0,

@@ -1127,7 +1127,25 @@ impl TscSegmenter {
                 Some(prm.dof.value(fdim)),
                 1,
             )?;
-            let fit = gm.fit(&feats, fdim)?;
+            let mut fit = gm.fit(&feats, fdim)?;
+            // Restarts from other seeds (`window_restarts`): the fit with the
+            // largest evidence bound is kept (the first on a tie).
+            for r in 1..prm.window_restarts.max(1) {
+                let other = self
+                    .dpgmm(
+                        prm.truncation,
+                        CovarianceType::Full,
+                        Some(prm.dof.value(fdim)),
+                        1000 + r as u64,
+                    )?
+                    .fit(&feats, fdim)?;
+                let bound = |f: &crate::dpgmm::DpGmmFit| {
+                    f.elbo.last().copied().unwrap_or(f64::NEG_INFINITY)
+                };
+                if bound(&other) > bound(&fit) {
+                    fit = other;
+                }
+            }
             let flat = if prm.weight_mass < 1.0 {
                 fit.labels_within_mass(prm.weight_mass)
             } else {
