@@ -332,7 +332,7 @@ fn variant(name: &str) -> Option<SegmentParams> {
             dwell_spread_each: None,
             ..d
         },
-        v if v.starts_with("se") => SegmentParams {
+        v if v.starts_with("se") && !v.starts_with("seed") => SegmentParams {
             dwell_spread_each: Some(v[2..].parse().ok()?),
             ..d
         },
@@ -740,6 +740,12 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        // `seed7`: the defaults with another Phase I seed (how much of a
+        // half's score is the seed's).
+        v if v.starts_with("seed") => SegmentParams {
+            seed: v[4..].parse().ok()?,
+            ..d
+        },
         // `wr3`: three fits of the window DP-GMM, the best bound kept.
         v if v.starts_with("wr") => SegmentParams {
             window_restarts: v[2..].parse().ok()?,
