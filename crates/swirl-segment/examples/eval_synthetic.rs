@@ -5,6 +5,7 @@
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite-b [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --noisy-suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --minjerk-suite [--dev | --held-out] [--brief] [VARIANT ...]
+//! cargo run --release -p swirl-segment --example eval_synthetic -- --suite --dev --brief --seeds 5 [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --noise-probe [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --fixtures [--verbose] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --random N [--verbose] [VARIANT ...]
@@ -826,6 +827,7 @@ fn main() {
     let mut halves = (true, true);
     let mut brief = false;
     let mut verbose = false;
+    let mut seeds = 1u64;
     let mut names = Vec::new();
     let mut i = 0;
     while i < args.len() {
@@ -853,6 +855,10 @@ fn main() {
             "--brief" => brief = true,
             "--fixtures" => fixtures = true,
             "--verbose" => verbose = true,
+            "--seeds" => {
+                i += 1;
+                seeds = args[i].parse().expect("--seeds N");
+            }
             v => names.push(v.to_string()),
         }
         i += 1;
@@ -925,7 +931,7 @@ fn main() {
         return;
     }
     if split {
-        run_split(&names, halves, brief, verbose, which);
+        run_split(&names, halves, (brief, verbose), which, seeds);
         return;
     }
     let cases: Vec<(String, SyntheticSpec)> = if fixtures {
@@ -1024,7 +1030,13 @@ enum Suite {
 }
 
 /// A suite, both halves (or one), per variant.
-fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool, which: Suite) {
+fn run_split(
+    names: &[String],
+    halves: (bool, bool),
+    (brief, verbose): (bool, bool),
+    which: Suite,
+    seeds: u64,
+) {
     use swirl_segment::synthetic::{
         MINJERK_SUITE_SEED, NOISY_SUITE_SEED, SECOND_SUITE_SEED, minjerk_suite, noisy_suite,
     };
@@ -1060,85 +1072,120 @@ fn run_split(names: &[String], halves: (bool, bool), brief: bool, verbose: bool,
         suite.len(),
         seed
     );
-    for name in names {
-        let params = variant(name).unwrap_or_else(|| panic!("unknown variant {name}"));
-        let seg = TscSegmenter::new(params).expect("params");
-        for (held, on) in [(false, halves.0), (true, halves.1)] {
-            if !on {
-                continue;
-            }
-            let half = if held { "held-out" } else { "development" };
-            let mut f1s = Vec::new();
-            let mut right = 0;
-            let mut secs = 0.0;
-            for (c, case) in suite.iter().zip(&generated).filter(|(c, _)| {
-                c.held_out == held
-                    && std::env::var("EVAL_ONLY")
-                        .ok()
-                        .is_none_or(|v| c.tag().starts_with(&v))
-            }) {
-                let demos = as_dyn(&case.demos);
-                let lens: Vec<usize> = case.demos.iter().map(|d| d.len()).collect();
-                let t0 = std::time::Instant::now();
-                let res = seg.run(&demos);
-                let dt = t0.elapsed().as_secs_f64();
-                secs += dt;
-                match res {
-                    Ok(s) => {
-                        let valid = s.check_against(&demos).is_ok();
-                        let sc = score::score(&s.transitions, &case.switches, &lens);
-                        f1s.push(if valid { sc.f1 } else { 0.0 });
-                        let ok = s.len() == c.spec.subgoals;
-                        right += ok as usize;
-                        if !brief {
-                            println!(
-                                "  {name} {half} {:44} k={} found={} F1={:.3} P={:.2} R={:.2}{} {dt:.3}s",
-                                c.tag(),
-                                c.spec.subgoals,
-                                s.len(),
-                                sc.f1,
-                                sc.precision,
-                                sc.recall,
-                                if valid { "" } else { " INVALID" },
-                            );
-                        }
-                        if std::env::var("EVAL_DUMP").is_ok_and(|v| c.tag().starts_with(&v)) {
-                            dump(&case.demos, &case.switches, &s.transitions);
-                        }
-                        if verbose && (!ok || sc.f1 < 0.999) {
-                            println!(
-                                "    truth {:?}\n    found {:?}",
-                                case.switches, s.transitions
-                            );
-                            let mut d = s.diagnostics.clone();
-                            if let Some(o) = d.as_object_mut() {
-                                o.remove("params");
+    for base in names {
+        let params = variant(base).unwrap_or_else(|| panic!("unknown variant {base}"));
+        // Per half, over every seed: the F1s and the right-k count.
+        let mut pooled: [(Vec<f64>, usize); 2] = Default::default();
+        for s in 0..seeds.max(1) {
+            let name = if seeds > 1 {
+                format!("{base}@{s}")
+            } else {
+                base.clone()
+            };
+            let seg = TscSegmenter::new(SegmentParams {
+                seed: if seeds > 1 {
+                    params.seed + s
+                } else {
+                    params.seed
+                },
+                ..params.clone()
+            })
+            .expect("params");
+            for (held, on) in [(false, halves.0), (true, halves.1)] {
+                if !on {
+                    continue;
+                }
+                let half = if held { "held-out" } else { "development" };
+                let mut f1s = Vec::new();
+                let mut right = 0;
+                let mut secs = 0.0;
+                for (c, case) in suite.iter().zip(&generated).filter(|(c, _)| {
+                    c.held_out == held
+                        && std::env::var("EVAL_ONLY")
+                            .ok()
+                            .is_none_or(|v| c.tag().starts_with(&v))
+                }) {
+                    let demos = as_dyn(&case.demos);
+                    let lens: Vec<usize> = case.demos.iter().map(|d| d.len()).collect();
+                    let t0 = std::time::Instant::now();
+                    let res = seg.run(&demos);
+                    let dt = t0.elapsed().as_secs_f64();
+                    secs += dt;
+                    match res {
+                        Ok(s) => {
+                            let valid = s.check_against(&demos).is_ok();
+                            let sc = score::score(&s.transitions, &case.switches, &lens);
+                            f1s.push(if valid { sc.f1 } else { 0.0 });
+                            let ok = s.len() == c.spec.subgoals;
+                            right += ok as usize;
+                            if !brief {
+                                println!(
+                                    "  {name} {half} {:44} k={} found={} F1={:.3} P={:.2} R={:.2}{} {dt:.3}s",
+                                    c.tag(),
+                                    c.spec.subgoals,
+                                    s.len(),
+                                    sc.f1,
+                                    sc.precision,
+                                    sc.recall,
+                                    if valid { "" } else { " INVALID" },
+                                );
                             }
-                            println!("    {d}");
+                            if std::env::var("EVAL_DUMP").is_ok_and(|v| c.tag().starts_with(&v)) {
+                                dump(&case.demos, &case.switches, &s.transitions);
+                            }
+                            if verbose && (!ok || sc.f1 < 0.999) {
+                                println!(
+                                    "    truth {:?}\n    found {:?}",
+                                    case.switches, s.transitions
+                                );
+                                let mut d = s.diagnostics.clone();
+                                if let Some(o) = d.as_object_mut() {
+                                    o.remove("params");
+                                }
+                                println!("    {d}");
+                            }
                         }
-                    }
-                    Err(e) => {
-                        f1s.push(0.0);
-                        println!("  {name} {half} {}: error {e}", c.tag());
+                        Err(e) => {
+                            f1s.push(0.0);
+                            println!("  {name} {half} {}: error {e}", c.tag());
+                        }
                     }
                 }
+                let mean = f1s.iter().sum::<f64>() / f1s.len().max(1) as f64;
+                let min = f1s.iter().cloned().fold(1.0, f64::min);
+                // The standard error of the mean F1 over the half's cases: what
+                // a difference between two variants must exceed to be more than
+                // the draw of the cases.
+                let n = f1s.len() as f64;
+                let se = if n > 1.0 {
+                    (f1s.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
+                } else {
+                    0.0
+                };
+                println!(
+                    "| {name} | {half} | {mean:.3} | {right}/{} ({:.0}%) | {min:.3} | {secs:.2} | se {se:.3} |",
+                    f1s.len(),
+                    100.0 * right as f64 / f1s.len().max(1) as f64,
+                );
+                let p = &mut pooled[usize::from(held)];
+                p.0.extend(&f1s);
+                p.1 += right;
             }
-            let mean = f1s.iter().sum::<f64>() / f1s.len().max(1) as f64;
-            let min = f1s.iter().cloned().fold(1.0, f64::min);
-            // The standard error of the mean F1 over the half's cases: what
-            // a difference between two variants must exceed to be more than
-            // the draw of the cases.
-            let n = f1s.len() as f64;
-            let se = if n > 1.0 {
-                (f1s.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
-            } else {
-                0.0
-            };
-            println!(
-                "| {name} | {half} | {mean:.3} | {right}/{} ({:.0}%) | {min:.3} | {secs:.2} | se {se:.3} |",
-                f1s.len(),
-                100.0 * right as f64 / f1s.len().max(1) as f64,
-            );
+        }
+        // Over the seeds `s, s + 1, …` (`--seeds N`): every case at every
+        // seed, the mean F1 to five decimals and the summed right k.
+        if seeds > 1 {
+            for (held, (f1s, right)) in pooled.iter().enumerate() {
+                if f1s.is_empty() {
+                    continue;
+                }
+                let half = if held == 1 { "held-out" } else { "development" };
+                println!(
+                    "| {base} over {seeds} seeds | {half} | {:.5} | {right}/{} |",
+                    f1s.iter().sum::<f64>() / f1s.len() as f64,
+                    f1s.len(),
+                );
+            }
         }
     }
 }
