@@ -671,7 +671,7 @@ impl Default for SegmentParams {
             end_arrival_sustain_noisy: true,
             min_segment: 0,
             refine_boundaries: None,
-            denoise_ratio: Some(0.75),
+            denoise_ratio: Some(0.8),
             denoise_width: 3,
             denoise_edges: DenoiseEdges::Cut,
             denoise_wide: Some((1.0, 7)),
