@@ -747,6 +747,12 @@ fn variant(name: &str) -> Option<SegmentParams> {
             seed: v[4..].parse().ok()?,
             ..d
         },
+        // `ens5`: the pipeline at five seeds, the most common number of
+        // regions kept.
+        v if v.starts_with("ens") => SegmentParams {
+            seed_ensemble: v[3..].parse().ok()?,
+            ..d
+        },
         // `wr3`: three fits of the window DP-GMM, the best bound kept.
         v if v.starts_with("wr") => SegmentParams {
             window_restarts: v[2..].parse().ok()?,

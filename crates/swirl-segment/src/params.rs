@@ -168,6 +168,12 @@ pub struct SegmentParams {
     /// largest evidence lower bound is kept (the first on a tie). 1: one
     /// fit.
     pub window_restarts: usize,
+    /// Run the whole pipeline at this many seeds (the user's `seed`, then
+    /// seeds derived from it) and keep the number of regions most of them
+    /// find (on a tie, the one nearest the first run's, then the smaller);
+    /// the first run that finds it is returned, with
+    /// `diagnostics.seed_ensemble`. 1: one run.
+    pub seed_ensemble: usize,
     /// Smooth single-step label flips `a, b, a → a, a, a`.
     pub smooth_single_flips: bool,
     /// Merge adjacent window clusters whose local linear laws agree.
@@ -629,6 +635,7 @@ impl Default for SegmentParams {
             tol: 1e-3,
             max_iter: 300,
             window_restarts: 1,
+            seed_ensemble: 1,
             smooth_single_flips: true,
             merge: true,
             merge_threshold: 4.0,
@@ -872,6 +879,12 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "end_arrival_sustain",
                 "needs 1 <= m <= k",
+            ));
+        }
+        if self.seed_ensemble == 0 {
+            return Err(SegmentError::param(
+                "seed_ensemble",
+                "needs at least 1 run",
             ));
         }
         if let Some((lambda, _)) = self.merge_fixed_point_damping

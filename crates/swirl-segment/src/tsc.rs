@@ -162,6 +162,10 @@ fn first_order(beta: &[f64], q: usize, order: usize) -> std::borrow::Cow<'_, [f6
     out.into()
 }
 
+/// The tag the seeds of a seed ensemble's members are derived with
+/// (`seed_ensemble`).
+const ENSEMBLE_TAG: u64 = 7_000;
+
 /// Relative pivot below which the matrix of a law counts as singular (the
 /// law has no fixed point).
 const FIXED_POINT_PIVOT: f64 = 1e-6;
@@ -761,6 +765,58 @@ impl TscSegmenter {
     /// then by a hash of their values), so permuting the input permutes
     /// `transitions` and changes nothing else.
     pub fn run(&self, demos: &[&dyn Demonstration]) -> Result<Segmentation> {
+        let n = self.params.seed_ensemble;
+        if n <= 1 {
+            return self.run_once(demos);
+        }
+        // The pipeline at `n` seeds: the user's, then seeds derived from it.
+        // The number of regions most of them find is kept (on a tie, the
+        // one nearest the first run's, then the smaller), and the first run
+        // that finds it is returned.
+        let mut runs = Vec::with_capacity(n);
+        for r in 0..n {
+            let seed = if r == 0 {
+                self.params.seed
+            } else {
+                swirl_core::seed::derive(self.params.seed, ENSEMBLE_TAG + r as u64)
+            };
+            let member = TscSegmenter {
+                params: SegmentParams {
+                    seed,
+                    seed_ensemble: 1,
+                    ..self.params.clone()
+                },
+            };
+            runs.push(member.run_once(demos)?);
+        }
+        let counts: Vec<usize> = runs.iter().map(|s| s.len()).collect();
+        let votes = |k: usize| counts.iter().filter(|&&c| c == k).count();
+        let best = counts
+            .iter()
+            .copied()
+            .max_by(|&a, &b| {
+                votes(a)
+                    .cmp(&votes(b))
+                    .then(b.abs_diff(counts[0]).cmp(&a.abs_diff(counts[0])))
+                    .then(b.cmp(&a))
+            })
+            .unwrap_or(counts[0]);
+        let chosen = counts.iter().position(|&c| c == best).unwrap_or(0);
+        let mut seg = runs.swap_remove(chosen);
+        if let Some(o) = seg.diagnostics.as_object_mut() {
+            o.insert(
+                "seed_ensemble".into(),
+                json!({"region_counts": counts, "chosen": chosen}),
+            );
+            o.insert(
+                "params".into(),
+                serde_json::to_value(&self.params).unwrap_or_default(),
+            );
+        }
+        Ok(seg)
+    }
+
+    fn run_once(&self, demos: &[&dyn Demonstration]) -> Result<Segmentation> {
         self.check_input(demos)?;
         // Exact repeats of the first and the last state (holding perfectly
         // still) are left out before anything else, so they change nothing.
