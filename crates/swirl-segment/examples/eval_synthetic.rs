@@ -749,10 +749,18 @@ fn variant(name: &str) -> Option<SegmentParams> {
         },
         // `ens5`: the pipeline at five seeds, the most common number of
         // regions kept.
-        v if v.starts_with("ens") => SegmentParams {
-            seed_ensemble: v[3..].parse().ok()?,
-            ..d
-        },
+        // `ens3-nl`: not on lattice states.
+        v if v.starts_with("ens") => {
+            let (n, lattice) = match v[3..].strip_suffix("-nl") {
+                Some(n) => (n, false),
+                None => (&v[3..], true),
+            };
+            SegmentParams {
+                seed_ensemble: n.parse().ok()?,
+                seed_ensemble_lattice: lattice,
+                ..d
+            }
+        }
         // `wr3`: three fits of the window DP-GMM, the best bound kept.
         v if v.starts_with("wr") => SegmentParams {
             window_restarts: v[2..].parse().ok()?,

@@ -174,6 +174,10 @@ pub struct SegmentParams {
     /// the first run that finds it is returned, with
     /// `diagnostics.seed_ensemble`. 1: one run.
     pub seed_ensemble: usize,
+    /// Apply `seed_ensemble` to lattice states too (every kept column
+    /// integer-valued, as in a grid world), where the merge snowballs and
+    /// the number of regions is not stable from seed to seed.
+    pub seed_ensemble_lattice: bool,
     /// Smooth single-step label flips `a, b, a → a, a, a`.
     pub smooth_single_flips: bool,
     /// Merge adjacent window clusters whose local linear laws agree.
@@ -636,6 +640,7 @@ impl Default for SegmentParams {
             max_iter: 300,
             window_restarts: 1,
             seed_ensemble: 1,
+            seed_ensemble_lattice: true,
             smooth_single_flips: true,
             merge: true,
             merge_threshold: 4.0,

@@ -769,6 +769,15 @@ impl TscSegmenter {
         if n <= 1 {
             return self.run_once(demos);
         }
+        // Not on lattice states (`seed_ensemble_lattice`): there the
+        // merge snowballs and the number of regions is not stable.
+        if !self.params.seed_ensemble_lattice {
+            self.check_input(demos)?;
+            let kept = self.screen_columns(demos).kept;
+            if !kept.is_empty() && on_lattice(demos, &kept) {
+                return self.run_once(demos);
+            }
+        }
         // The pipeline at `n` seeds: the user's, then seeds derived from it.
         // The number of regions most of them find is kept (on a tie, the
         // one nearest the first run's, then the smaller), and the first run
