@@ -887,10 +887,7 @@ impl SegmentParams {
             ));
         }
         if self.seed_ensemble == 0 {
-            return Err(SegmentError::param(
-                "seed_ensemble",
-                "needs at least 1 run",
-            ));
+            return Err(SegmentError::param("seed_ensemble", "needs at least 1 run"));
         }
         if let Some((lambda, _)) = self.merge_fixed_point_damping
             && !(lambda.is_finite() && lambda > 0.0)

@@ -45,7 +45,10 @@ fn a_noisy_end_dwell_is_left_out() {
     let demos = as_dyn(&g.demos);
     let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
     let kept_whole = |params: SegmentParams| -> (usize, f64) {
-        let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
+        let s = TscSegmenter::new(common::single(params))
+            .unwrap()
+            .run(&demos)
+            .unwrap();
         let whole = s.diagnostics["kept_steps"]
             .as_array()
             .unwrap()
@@ -86,7 +89,10 @@ fn noisy_s_curves_keep_their_sub_goals_with_the_union_test_per_demonstration() {
     let demos = as_dyn(&g.demos);
     let lens: Vec<usize> = g.demos.iter().map(|d| d.len()).collect();
     let run = |params: SegmentParams| -> (usize, f64) {
-        let s = TscSegmenter::new(params).unwrap().run(&demos).unwrap();
+        let s = TscSegmenter::new(common::single(params))
+            .unwrap()
+            .run(&demos)
+            .unwrap();
         s.check_against(&demos).unwrap();
         assert!(s.diagnostics.get("denoised").is_some());
         (s.len(), score::score(&s.transitions, &g.switches, &lens).f1)
@@ -114,7 +120,12 @@ fn the_smoothed_end_arrival_moves_the_last_times_only() {
     assert!(!case.held_out);
     let g = generate(&case.spec).unwrap();
     let demos = as_dyn(&g.demos);
-    let seg = |p: SegmentParams| TscSegmenter::new(p).unwrap().run(&demos).unwrap();
+    let seg = |p: SegmentParams| {
+        TscSegmenter::new(common::single(p))
+            .unwrap()
+            .run(&demos)
+            .unwrap()
+    };
     let base = seg(SegmentParams::default());
     let moved = seg(SegmentParams {
         end_arrival_smooth: Some(5),
