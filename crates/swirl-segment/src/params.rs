@@ -760,6 +760,8 @@ impl SegmentParams {
             weight_mass: 0.9,
             merge: false,
             merge_fixed_point: None,
+            merge_fixed_point_damping: None,
+            seed_ensemble: 1,
             end_transitions: false,
             transition_covariance: CovarianceType::Full,
             transition_leader_init: None,
