@@ -14,6 +14,12 @@ fn phase1(c: &mut Criterion) {
     let small = bench_demos(5, 200, 4, 1);
     let large = bench_demos(20, 1000, 6, 1);
     let linear = TscSegmenter::new(SegmentParams::default()).unwrap();
+    // One run of the pipeline (the default runs it at three seeds).
+    let one = TscSegmenter::new(SegmentParams {
+        seed_ensemble: 1,
+        ..Default::default()
+    })
+    .unwrap();
     let rbf = TscSegmenter::new(SegmentParams {
         kernel: Kernel::Rbf { gamma: None },
         ..Default::default()
@@ -30,6 +36,9 @@ fn phase1(c: &mut Criterion) {
     g.bench_function("5x200x4 w=2 linear", |b| {
         b.iter(|| linear.run(black_box(&as_dyn(&small))).unwrap())
     });
+    g.bench_function("5x200x4 w=2 linear one run", |b| {
+        b.iter(|| one.run(black_box(&as_dyn(&small))).unwrap())
+    });
     g.bench_function("5x200x4 w=2 rbf kpca (nystrom)", |b| {
         b.iter(|| rbf.run(black_box(&as_dyn(&small))).unwrap())
     });
@@ -38,6 +47,9 @@ fn phase1(c: &mut Criterion) {
     });
     g.bench_function("20x1000x6 w=2 linear", |b| {
         b.iter(|| linear.run(black_box(&as_dyn(&large))).unwrap())
+    });
+    g.bench_function("20x1000x6 w=2 linear one run", |b| {
+        b.iter(|| one.run(black_box(&as_dyn(&large))).unwrap())
     });
     // The window DP-GMM alone, as scikit-learn's side-by-side fits it.
     let (f, d) = linear.window_features(&as_dyn(&small)).unwrap();

@@ -782,22 +782,35 @@ impl TscSegmenter {
         // The number of regions most of them find is kept (on a tie, the
         // one nearest the first run's, then the smaller), and the first run
         // that finds it is returned.
-        let mut runs = Vec::with_capacity(n);
-        for r in 0..n {
-            let seed = if r == 0 {
-                self.params.seed
-            } else {
-                swirl_core::seed::derive(self.params.seed, ENSEMBLE_TAG + r as u64)
-            };
-            let member = TscSegmenter {
+        // The runs are independent: they run on the rayon pool, and their
+        // results are collected in run order, so the outcome does not
+        // depend on the number of threads.
+        use rayon::prelude::*;
+        let members: Vec<TscSegmenter> = (0..n)
+            .map(|r| TscSegmenter {
                 params: SegmentParams {
-                    seed,
+                    seed: if r == 0 {
+                        self.params.seed
+                    } else {
+                        swirl_core::seed::derive(self.params.seed, ENSEMBLE_TAG + r as u64)
+                    },
                     seed_ensemble: 1,
                     ..self.params.clone()
                 },
-            };
-            runs.push(member.run_once(demos)?);
-        }
+            })
+            .collect();
+        // Owned copies, which can be shared between threads (the
+        // pipeline works on copies anyway).
+        let owned: Vec<swirl_core::Trajectory> = demos
+            .iter()
+            .map(|d| swirl_core::Trajectory::from_demo(*d))
+            .collect();
+        let results: Vec<Result<Segmentation>> = members
+            .par_iter()
+            .map(|m| m.run_once(&swirl_core::as_dyn(&owned)))
+            .collect();
+        // The first error in run order, whatever finished first.
+        let mut runs = results.into_iter().collect::<Result<Vec<_>>>()?;
         let counts: Vec<usize> = runs.iter().map(|s| s.len()).collect();
         let votes = |k: usize| counts.iter().filter(|&&c| c == k).count();
         let best = counts
