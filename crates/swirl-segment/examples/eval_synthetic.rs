@@ -761,6 +761,12 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        // `uer0.6`: the per-demonstration union test also above the noise
+        // ratio 0.6, below the smoothing's gate.
+        v if v.starts_with("uer") => SegmentParams {
+            merge_union_each_ratio: Some(v[3..].parse().ok()?),
+            ..d
+        },
         // `wr3`: three fits of the window DP-GMM, the best bound kept.
         v if v.starts_with("wr") => SegmentParams {
             window_restarts: v[2..].parse().ok()?,

@@ -229,6 +229,11 @@ pub struct SegmentParams {
     /// Apply `merge_union_each` only when the demonstrations are noisy by
     /// `denoise_ratio`'s condition (the smoothing is on).
     pub merge_union_each_noisy: bool,
+    /// With `Some(r)` and `merge_union_each_noisy`, apply `merge_union_each`
+    /// also when the noise ratio of the kept columns (the statistic
+    /// `denoise_ratio` is compared with) exceeds `r`, though the smoothing
+    /// is off. `None`: only when the smoothing is on.
+    pub merge_union_each_ratio: Option<f64>,
     /// The noise scale of the merge test (`docs/SEGMENTATION.md`).
     pub merge_variance: MergeVariance,
     /// With `Some(c)`, the merge test's noise scale is at most `c` times the
@@ -651,6 +656,7 @@ impl Default for SegmentParams {
             merge_opposite_turns: None,
             merge_union_each: Some(8.0),
             merge_union_each_noisy: true,
+            merge_union_each_ratio: None,
             merge_variance: MergeVariance::Pair,
             merge_variance_cap: None,
             merge_context: 3,
@@ -985,6 +991,9 @@ impl SegmentParams {
         }
         if let Some(f) = self.merge_union_f {
             pos("merge_union_f", f)?;
+        }
+        if let Some(r) = self.merge_union_each_ratio {
+            pos("merge_union_each_ratio", r)?;
         }
         if let Some(z) = self.merge_union_each {
             pos("merge_union_each", z)?;

@@ -1142,9 +1142,13 @@ impl TscSegmenter {
 
         // The series the window features and the merge's laws see: the
         // kept columns, smoothed when they are noisy (`denoise_ratio`).
-        let zf: std::borrow::Cow<'_, [Vec<f64>]> = match prm.denoise_ratio {
-            Some(r0) if q > 0 && !lattice => {
-                let rho = noise_ratio(&cols.z, q);
+        // The noise ratio of the kept columns (continuous states only).
+        let rho = (q > 0
+            && !lattice
+            && (prm.denoise_ratio.is_some() || prm.merge_union_each_ratio.is_some()))
+        .then(|| noise_ratio(&cols.z, q));
+        let zf: std::borrow::Cow<'_, [Vec<f64>]> = match (prm.denoise_ratio, rho) {
+            (Some(r0), Some(rho)) => {
                 if rho > r0 {
                     let width = match prm.denoise_wide {
                         Some((r1, w1)) if rho > r1 => w1,
@@ -1256,9 +1260,13 @@ impl TscSegmenter {
             // whole cells: the smooth-pass test does not apply to them.
             let smooth_lattice = prm.merge_smooth_pass.is_some()
                 && (lattice || (prm.denoise_ratio.is_none() && on_lattice(demos, &cols.kept)));
-            let each = prm
-                .merge_union_each
-                .filter(|_| denoised || !prm.merge_union_each_noisy);
+            let each = prm.merge_union_each.filter(|_| {
+                denoised
+                    || !prm.merge_union_each_noisy
+                    || prm
+                        .merge_union_each_ratio
+                        .is_some_and(|r| rho.is_some_and(|rho| rho > r))
+            });
             let merges = self.merge(
                 &mut labels,
                 if prm.denoise_merge { &zf } else { &cols.z },
