@@ -29,7 +29,24 @@ use swirl_segment::synthetic::{
 };
 use swirl_segment::{Dof, Kernel, Representation, SegmentParams, TimeSplit, TscSegmenter, score};
 
+/// A variant by name; `A&B` is `A` with every field `B` changes from the
+/// defaults changed as in `B` (rows of a round combined).
 fn variant(name: &str) -> Option<SegmentParams> {
+    let Some((a, b)) = name.split_once('&') else {
+        return one_variant(name);
+    };
+    let base = serde_json::to_value(SegmentParams::default()).ok()?;
+    let mut out = serde_json::to_value(variant(a)?).ok()?;
+    let b = serde_json::to_value(variant(b)?).ok()?;
+    for (k, v) in b.as_object()? {
+        if base.get(k) != Some(v) {
+            out.as_object_mut()?.insert(k.clone(), v.clone());
+        }
+    }
+    serde_json::from_value(out).ok()
+}
+
+fn one_variant(name: &str) -> Option<SegmentParams> {
     let plain = SegmentParams::plain();
     let merge = SegmentParams {
         merge: true,
@@ -671,6 +688,16 @@ fn variant(name: &str) -> Option<SegmentParams> {
             refine_boundaries: Some(v[6..].parse().ok()?),
             ..d
         },
+        // `uer0.6`: the per-demonstration union test also above the noise
+        // ratio 0.6, below the smoothing's gate.
+        "-uer" => SegmentParams {
+            merge_union_each_ratio: None,
+            ..d
+        },
+        v if v.starts_with("uer") => SegmentParams {
+            merge_union_each_ratio: Some(v[3..].parse().ok()?),
+            ..d
+        },
         v if v.starts_with("uea") => SegmentParams {
             merge_union_each: Some(v[3..].parse().ok()?),
             merge_union_each_noisy: false,
@@ -761,12 +788,6 @@ fn variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
-        // `uer0.6`: the per-demonstration union test also above the noise
-        // ratio 0.6, below the smoothing's gate.
-        v if v.starts_with("uer") => SegmentParams {
-            merge_union_each_ratio: Some(v[3..].parse().ok()?),
-            ..d
-        },
         // `wr3`: three fits of the window DP-GMM, the best bound kept.
         v if v.starts_with("wr") => SegmentParams {
             window_restarts: v[2..].parse().ok()?,

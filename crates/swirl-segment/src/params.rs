@@ -232,7 +232,8 @@ pub struct SegmentParams {
     /// With `Some(r)` and `merge_union_each_noisy`, apply `merge_union_each`
     /// also when the noise ratio of the kept columns (the statistic
     /// `denoise_ratio` is compared with) exceeds `r`, though the smoothing
-    /// is off. `None`: only when the smoothing is on.
+    /// is off. `None`: only when the smoothing is on. Default `Some(0.7)`
+    /// (`docs/SEGMENTATION.md`, thirty-ninth round).
     pub merge_union_each_ratio: Option<f64>,
     /// The noise scale of the merge test (`docs/SEGMENTATION.md`).
     pub merge_variance: MergeVariance,
@@ -656,7 +657,7 @@ impl Default for SegmentParams {
             merge_opposite_turns: None,
             merge_union_each: Some(8.0),
             merge_union_each_noisy: true,
-            merge_union_each_ratio: None,
+            merge_union_each_ratio: Some(0.7),
             merge_variance: MergeVariance::Pair,
             merge_variance_cap: None,
             merge_context: 3,
@@ -767,6 +768,7 @@ impl SegmentParams {
             merge: false,
             merge_fixed_point: None,
             merge_fixed_point_damping: None,
+            merge_union_each_ratio: None,
             seed_ensemble: 1,
             end_transitions: false,
             transition_covariance: CovarianceType::Full,

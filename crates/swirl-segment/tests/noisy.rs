@@ -22,8 +22,12 @@ fn noisy_demonstrations_are_smoothed_and_keep_their_sub_goals() {
     assert!(denoised);
     assert_eq!(k, 4);
     assert!(f1 > 0.85, "F1 {f1}");
+    // Without the smoothing, and without the per-demonstration union test
+    // that now applies from the noise ratio 0.7 without it (thirty-ninth
+    // round), as when the smoothing was chosen.
     let (k_off, f1_off, denoised) = run(SegmentParams {
         denoise_ratio: None,
+        merge_union_each_ratio: None,
         ..SegmentParams::default()
     });
     assert!(!denoised);
@@ -182,4 +186,28 @@ fn short_runs_are_absorbed_at_high_noise_only() {
     assert!(a.diagnostics.get("denoised").is_none());
     assert_eq!(a.transitions, b.transitions);
     assert_eq!(a.regions, b.regions);
+}
+
+/// The thirty-ninth round's `merge_union_each_ratio` on the noisy suite's
+/// `d042` (fifteen demonstrations, two sub-goals, noise 0.051, a noise
+/// ratio between 0.7 and the smoothing's gate): the smoothing stays off,
+/// and only with the per-demonstration union test applied from the noise
+/// ratio 0.7 (the default) are the two sub-goals kept apart.
+#[test]
+fn the_union_test_per_demonstration_applies_below_the_smoothing_gate() {
+    let suite = noisy_suite(80, NOISY_SUITE_SEED);
+    let case = &suite[42];
+    assert_eq!(case.spec.subgoals, 2);
+    let (on, f1_on) = common::segment_case(case, SegmentParams::default());
+    assert!(on.diagnostics.get("denoised").is_none());
+    assert_eq!(on.len(), 2);
+    let (off, f1_off) = common::segment_case(
+        case,
+        SegmentParams {
+            merge_union_each_ratio: None,
+            ..SegmentParams::default()
+        },
+    );
+    assert_eq!(off.len(), 1);
+    assert!(f1_on > f1_off, "F1 {f1_on} against {f1_off}");
 }
