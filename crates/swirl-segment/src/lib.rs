@@ -33,8 +33,9 @@
 //!    ordered by median normalized time; per-demonstration times are the
 //!    demonstration's own transition, else its first entry into the region.
 //! 9. A **seed ensemble** ([`SegmentParams::seed_ensemble`], 3): the whole
-//!    pipeline at three seeds, in parallel; the first run whose number of
-//!    regions most runs found is returned (one run on lattice states).
+//!    pipeline at three seeds, in parallel (the third only when the first
+//!    two disagree); the first run whose number of regions most runs found
+//!    is returned (one run on lattice states).
 //!
 //! Everything random (k-means++ initializations, Nyström landmarks, time
 //! jitter) derives from [`SegmentParams::seed`]; results do not depend on

@@ -172,7 +172,9 @@ pub struct SegmentParams {
     /// seeds derived from it) and keep the number of regions most of them
     /// find (on a tie, the one nearest the first run's, then the smaller);
     /// the first run that finds it is returned, with
-    /// `diagnostics.seed_ensemble`. 1: one run.
+    /// `diagnostics.seed_ensemble`. The first `n/2 + 1` runs go first and
+    /// the others only when those do not all agree (then no later run
+    /// could change the result). 1: one run.
     pub seed_ensemble: usize,
     /// Apply `seed_ensemble` to lattice states too (every kept column
     /// integer-valued, as in a grid world), where the merge snowballs and

@@ -191,6 +191,42 @@ const CHI2_1_MEDIAN: f64 = 0.454_936_423_119_572_8;
 /// Whether every kept column of every demonstration is integer-valued
 /// (lattice states, such as a grid world's cells): a moving average of
 /// lattice moves is no denoising (`denoise_ratio`).
+/// The seed ensemble's vote over the runs' region counts (in run order):
+/// the count most runs find; on a tie, the one nearest the first run's,
+/// then the smaller.
+fn ensemble_vote(counts: &[usize]) -> usize {
+    let votes = |k: usize| counts.iter().filter(|&&c| c == k).count();
+    counts
+        .iter()
+        .copied()
+        .max_by(|&a, &b| {
+            votes(a)
+                .cmp(&votes(b))
+                .then(b.abs_diff(counts[0]).cmp(&a.abs_diff(counts[0])))
+                .then(b.cmp(&a))
+        })
+        .unwrap_or(0)
+}
+
+/// Whether the first runs' region counts decide the vote of an ensemble of
+/// `n`: the leading count has more votes than any other count could reach
+/// with every remaining run, so no later run can change the count kept or
+/// (the first run finding it) the run returned.
+fn ensemble_decided(counts: &[usize], n: usize) -> bool {
+    let rest = n.saturating_sub(counts.len());
+    let votes = |k: usize| counts.iter().filter(|&&c| c == k).count();
+    let Some(&lead) = counts.iter().max_by_key(|&&c| votes(c)) else {
+        return n == 0;
+    };
+    let other = counts
+        .iter()
+        .filter(|&&c| c != lead)
+        .map(|&c| votes(c))
+        .max()
+        .unwrap_or(0);
+    votes(lead) > other + rest
+}
+
 fn on_lattice(demos: &[&dyn Demonstration], kept: &[usize]) -> bool {
     demos.iter().all(|d| {
         (0..d.len()).all(|t| {
@@ -784,7 +820,10 @@ impl TscSegmenter {
         // that finds it is returned.
         // The runs are independent: they run on the rayon pool, and their
         // results are collected in run order, so the outcome does not
-        // depend on the number of threads.
+        // depend on the number of threads. The first `n/2 + 1` run first;
+        // the others only when those leave the vote open (when they all
+        // agree, no later run can change the count kept or the run
+        // returned), so the schedule depends on the results alone.
         use rayon::prelude::*;
         let members: Vec<TscSegmenter> = (0..n)
             .map(|r| TscSegmenter {
@@ -805,24 +844,21 @@ impl TscSegmenter {
             .iter()
             .map(|d| swirl_core::Trajectory::from_demo(*d))
             .collect();
-        let results: Vec<Result<Segmentation>> = members
-            .par_iter()
-            .map(|m| m.run_once(&swirl_core::as_dyn(&owned)))
-            .collect();
-        // The first error in run order, whatever finished first.
-        let mut runs = results.into_iter().collect::<Result<Vec<_>>>()?;
+        let batch = |ms: &[TscSegmenter]| -> Result<Vec<Segmentation>> {
+            let results: Vec<Result<Segmentation>> = ms
+                .par_iter()
+                .map(|m| m.run_once(&swirl_core::as_dyn(&owned)))
+                .collect();
+            // The first error in run order, whatever finished first.
+            results.into_iter().collect()
+        };
+        let first = n / 2 + 1;
+        let mut runs = batch(&members[..first])?;
+        if !ensemble_decided(&runs.iter().map(|s| s.len()).collect::<Vec<_>>(), n) {
+            runs.extend(batch(&members[first..])?);
+        }
         let counts: Vec<usize> = runs.iter().map(|s| s.len()).collect();
-        let votes = |k: usize| counts.iter().filter(|&&c| c == k).count();
-        let best = counts
-            .iter()
-            .copied()
-            .max_by(|&a, &b| {
-                votes(a)
-                    .cmp(&votes(b))
-                    .then(b.abs_diff(counts[0]).cmp(&a.abs_diff(counts[0])))
-                    .then(b.cmp(&a))
-            })
-            .unwrap_or(counts[0]);
+        let best = ensemble_vote(&counts);
         let chosen = counts.iter().position(|&c| c == best).unwrap_or(0);
         let mut seg = runs.swap_remove(chosen);
         if let Some(o) = seg.diagnostics.as_object_mut() {
@@ -3280,6 +3316,42 @@ mod tests {
     }
 
     use super::*;
+
+    /// Brute force over every sequence of region counts: whenever the first
+    /// `n/2 + 1` runs decide the vote, every way the remaining runs could
+    /// come out keeps the same count and the same first run finding it.
+    #[test]
+    fn an_ensemble_decided_early_votes_as_the_whole_ensemble() {
+        for n in [2usize, 3, 4, 5] {
+            let first = n / 2 + 1;
+            let all = 4usize.pow(n as u32);
+            let mut decided = 0;
+            for code in 0..all {
+                let counts: Vec<usize> = (0..n)
+                    .map(|i| 1 + (code / 4usize.pow(i as u32)) % 4)
+                    .collect();
+                let prefix = &counts[..first];
+                if !ensemble_decided(prefix, n) {
+                    continue;
+                }
+                decided += 1;
+                let (early, full) = (ensemble_vote(prefix), ensemble_vote(&counts));
+                assert_eq!(early, full, "{counts:?}");
+                let pos = |c: &[usize], k| c.iter().position(|&x| x == k);
+                assert_eq!(pos(prefix, early), pos(&counts, full), "{counts:?}");
+            }
+            // Runs that all agree decide it: 4 counts for the first runs.
+            assert!(
+                decided >= 4 * 4usize.pow((n - first) as u32),
+                "n {n}: {decided}"
+            );
+        }
+        assert!(ensemble_decided(&[3, 3], 3));
+        assert!(!ensemble_decided(&[3, 4], 3));
+        assert!(ensemble_decided(&[3, 4, 3], 3));
+        assert!(!ensemble_decided(&[2, 2, 3], 5));
+        assert!(ensemble_decided(&[2, 2, 2], 5));
+    }
 
     #[test]
     fn smoothing_removes_single_flips_only() {

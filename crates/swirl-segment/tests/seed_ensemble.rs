@@ -7,7 +7,9 @@
 mod common;
 
 use swirl_core::{Demonstration, as_dyn};
-use swirl_segment::synthetic::{MINJERK_SUITE_SEED, generate, minjerk_suite};
+use swirl_segment::synthetic::{
+    DEVELOPMENT_SUITE_SEED, MINJERK_SUITE_SEED, generate, minjerk_suite,
+};
 use swirl_segment::{SegmentParams, TscSegmenter};
 
 /// The seed of the ensemble's run `r` (`r ≥ 1`) for the user's `seed`.
@@ -124,4 +126,38 @@ fn lattice_states_get_one_run() {
     assert!(s.diagnostics.get("seed_ensemble").is_none());
     assert_eq!(s.transitions, one.transitions);
     assert_eq!(s.regions, one.regions);
+}
+
+/// When the first two runs agree on the number of regions the third is not
+/// made (it could change neither the count nor the run returned): the vote
+/// lists two counts, and the result is the run at the user's seed.
+#[test]
+fn two_agreeing_runs_decide_the_vote() {
+    let suite = swirl_segment::synthetic::development_suite(120, DEVELOPMENT_SUITE_SEED);
+    let case = &suite[0];
+    assert!(!case.held_out);
+    let g = generate(&case.spec).unwrap();
+    let demos = as_dyn(&g.demos);
+    let params = SegmentParams::default();
+    let s = TscSegmenter::new(params.clone())
+        .unwrap()
+        .run(&demos)
+        .unwrap();
+    let e = &s.diagnostics["seed_ensemble"];
+    let counts: Vec<u64> = e["region_counts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(counts.len(), 2, "{counts:?}");
+    assert_eq!(counts[0], counts[1]);
+    assert_eq!(e["chosen"].as_u64(), Some(0));
+    let one = TscSegmenter::new(common::single(params))
+        .unwrap()
+        .run(&demos)
+        .unwrap();
+    assert_eq!(s.transitions, one.transitions);
+    assert_eq!(s.regions, one.regions);
+    assert_eq!(s.len() as u64, counts[0]);
 }
