@@ -88,7 +88,8 @@ pub struct Args {
     #[arg(long)]
     seed: Option<u64>,
     /// Print the warnings (left-out columns) on stderr. A segmentation with
-    /// no region is said there in any case.
+    /// no region, or whose number of regions depends on the seed (the seed
+    /// ensemble's runs have no majority), is said there in any case.
     #[arg(long, short)]
     verbose: bool,
 }
@@ -200,12 +201,13 @@ pub fn run(args: Args) -> CliResult {
         .run(&as_dyn(&demos))
         .map_err(swirl_core::Error::from)?;
     if let Some(w) = seg.diagnostics.get("warnings").and_then(|w| w.as_array()) {
-        // A segmentation without regions is always worth a line.
-        for m in w
-            .iter()
-            .filter_map(|m| m.as_str())
-            .filter(|m| args.verbose || seg.is_empty() && m.starts_with("no region"))
-        {
+        // A segmentation without regions, or whose number of regions the
+        // seed decides, is always worth a line.
+        for m in w.iter().filter_map(|m| m.as_str()).filter(|m| {
+            args.verbose
+                || seg.is_empty() && m.starts_with("no region")
+                || m.starts_with(swirl_segment::UNSTABLE_COUNT)
+        }) {
             eprintln!("swirl: warning: {m}");
         }
     }

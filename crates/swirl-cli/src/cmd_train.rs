@@ -257,6 +257,14 @@ fn phases_one_two(
     obs: &[String],
 ) -> Result<(Vec<Trajectory>, LearnedRewards), Box<dyn std::error::Error>> {
     let seg = TscSegmenter::new(preset.segment.clone())?.segment(&as_dyn(demos))?;
+    // A number of regions the seed decides is worth a line.
+    if let Some(w) = seg.diagnostics.get("warnings").and_then(|w| w.as_array()) {
+        for m in w.iter().filter_map(|m| m.as_str()) {
+            if m.starts_with(swirl_segment::UNSTABLE_COUNT) {
+                eprintln!("swirl: warning: Phase I: {m}");
+            }
+        }
+    }
     let (demos, seg) = match swirl_lab::engine::projection(demos[0].column_names(), obs)? {
         None => (demos.to_vec(), seg),
         Some(idx) => (

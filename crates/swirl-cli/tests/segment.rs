@@ -334,3 +334,41 @@ fn no_region_is_said_on_stderr() {
     let (ok, _, err) = swirl(&["segment", &fixture("lin-5x3-noisecol"), "--out", &p(&out)]);
     assert!(ok && err.is_empty(), "{err}");
 }
+
+/// A number of regions the seed decides is said on stderr without
+/// `--verbose` and kept in `diagnostics.warnings`: the committed Acrobot
+/// demonstrations with their preset, where the seed ensemble's three runs
+/// find 3, 4 and 1 regions (`docs/SEGMENTATION.md`, *Limits*); a stable
+/// case says nothing.
+#[test]
+fn an_unstable_number_of_regions_is_said() {
+    let d = tmp("unstable");
+    let demos = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/demos/acrobot")
+        .display()
+        .to_string();
+    let out = d.join("seg.json");
+    let (ok, _, err) = swirl(&["segment", &demos, "--preset", "acrobot", "--out", &p(&out)]);
+    assert!(ok, "{err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(
+        lines[0].starts_with("swirl: warning: unstable number of regions")
+            && lines[0].contains("3 / 4 / 1"),
+        "{err}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["regions"].as_array().unwrap().len(), 3);
+    let w = v["diagnostics"]["warnings"].as_array().unwrap();
+    assert!(w.iter().any(|m| {
+        m.as_str()
+            .unwrap()
+            .starts_with(swirl_segment::UNSTABLE_COUNT)
+    }));
+
+    let out = d.join("stable.json");
+    let (ok, _, err) = swirl(&["segment", &fixture("lin-3x2"), "--out", &p(&out)]);
+    assert!(ok, "{err}");
+    assert!(!err.contains("unstable"), "{err}");
+}

@@ -58,7 +58,7 @@ pub use params::{
     DenoiseEdges, Dof, Kernel, MergeVariance, Representation, SegmentParams, TimeSplit,
     WindowAnchor,
 };
-pub use tsc::{DroppedColumn, TscSegmenter};
+pub use tsc::{DroppedColumn, TscSegmenter, UNSTABLE_COUNT};
 
 /// The README's examples, compiled and run as doctests.
 #[doc = include_str!("../README.md")]

@@ -191,6 +191,10 @@ const CHI2_1_MEDIAN: f64 = 0.454_936_423_119_572_8;
 /// Whether every kept column of every demonstration is integer-valued
 /// (lattice states, such as a grid world's cells): a moving average of
 /// lattice moves is no denoising (`denoise_ratio`).
+/// How the warning of a seed ensemble without a majority starts (the CLI
+/// prints it without `--verbose`).
+pub const UNSTABLE_COUNT: &str = "unstable number of regions";
+
 /// The seed ensemble's vote over the runs' region counts (in run order):
 /// the count most runs find; on a tie, the one nearest the first run's,
 /// then the smaller.
@@ -861,6 +865,20 @@ impl TscSegmenter {
         let best = ensemble_vote(&counts);
         let chosen = counts.iter().position(|&c| c == best).unwrap_or(0);
         let mut seg = runs.swap_remove(chosen);
+        // No count found by most runs: the result depends on the seed.
+        let majority = 2 * counts.iter().filter(|&&c| c == best).count() > counts.len();
+        if !majority
+            && let Some(w) = seg
+                .diagnostics
+                .get_mut("warnings")
+                .and_then(|w| w.as_array_mut())
+        {
+            let found: Vec<String> = counts.iter().map(|c| c.to_string()).collect();
+            w.push(json!(format!(
+                "{UNSTABLE_COUNT}: the seed ensemble's runs found {} regions; the first run's is returned, and another --seed can give another number",
+                found.join(" / ")
+            )));
+        }
         if let Some(o) = seg.diagnostics.as_object_mut() {
             o.insert(
                 "seed_ensemble".into(),
