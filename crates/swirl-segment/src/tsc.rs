@@ -188,9 +188,6 @@ const UNION_NOISE_FLOOR: f64 = 0.05;
 /// The median of a χ²₁ variable.
 const CHI2_1_MEDIAN: f64 = 0.454_936_423_119_572_8;
 
-/// Whether every kept column of every demonstration is integer-valued
-/// (lattice states, such as a grid world's cells): a moving average of
-/// lattice moves is no denoising (`denoise_ratio`).
 /// How the warning of a seed ensemble without a majority starts (the CLI
 /// prints it without `--verbose`).
 pub const UNSTABLE_COUNT: &str = "unstable number of regions";
@@ -231,6 +228,9 @@ fn ensemble_decided(counts: &[usize], n: usize) -> bool {
     votes(lead) > other + rest
 }
 
+/// Whether every kept column of every demonstration is integer-valued
+/// (lattice states, such as a grid world's cells): a moving average of
+/// lattice moves is no denoising (`denoise_ratio`).
 fn on_lattice(demos: &[&dyn Demonstration], kept: &[usize]) -> bool {
     demos.iter().all(|d| {
         (0..d.len()).all(|t| {
