@@ -162,6 +162,11 @@ fn first_order(beta: &[f64], q: usize, order: usize) -> std::borrow::Cow<'_, [f6
     out.into()
 }
 
+/// A window cluster's affine law in the merge: its coefficients, residual
+/// sum of squares, number of steps, the Cholesky factor of its regressors'
+/// Gram matrix, and the mean of the states its steps start from.
+type Law = (Vec<f64>, f64, usize, Cholesky, Vec<f64>);
+
 /// The tag the seeds of a seed ensemble's members are derived with
 /// (`seed_ensemble`).
 const ENSEMBLE_TAG: u64 = 7_000;
@@ -1092,22 +1097,23 @@ impl TscSegmenter {
         let ends = decide(true);
         // The end arrival of noisy demonstrations on smoothed states
         // (`end_arrival_smooth`), judged before any dwell is left out.
-        let end_smooth = match (prm.end_arrival_smooth, prm.denoise_ratio) {
-            (Some(w), Some(r0)) if q > 0 && !lattice && w > 1 => {
-                (noise_ratio(&cols.z, q) > r0).then_some(w)
-            }
-            _ => None,
+        // Whether the smoothing of high noise applies to the whole
+        // demonstrations (before any dwell is left out); computed only
+        // for the options below that ask.
+        let noisy = std::cell::OnceCell::new();
+        let noisy = || {
+            *noisy.get_or_init(|| match prm.denoise_ratio {
+                Some(r0) if q > 0 && !lattice => noise_ratio(&cols.z, q) > r0,
+                _ => false,
+            })
         };
+        let end_smooth = prm.end_arrival_smooth.filter(|&w| w > 1 && noisy());
         let time_only = prm.end_arrival_smooth_time_only;
         // A sustained entry into the hold's ball (`end_arrival_sustain`),
         // at any noise or only where the smoothing of high noise applies.
-        let sustain = prm.end_arrival_sustain.filter(|_| {
-            !prm.end_arrival_sustain_noisy
-                || match prm.denoise_ratio {
-                    Some(r0) if q > 0 && !lattice => noise_ratio(&cols.z, q) > r0,
-                    _ => false,
-                }
-        });
+        let sustain = prm
+            .end_arrival_sustain
+            .filter(|_| !prm.end_arrival_sustain_noisy || noisy());
         let mut end_times: Vec<Option<usize>> = vec![None; n_demos];
         let trims: Vec<(usize, usize)> = cols
             .z
@@ -2111,7 +2117,7 @@ impl TscSegmenter {
         let e_min = order;
         // A cluster's law depends only on its own steps, so it is fitted once
         // and refitted only when a merge changes the cluster.
-        let mut laws = std::collections::BTreeMap::new();
+        let mut laws: std::collections::BTreeMap<usize, Law> = Default::default();
         let mut initial_sigma2: Option<f64> = None;
         let noise2 = prm.merge_union_noise.map(|_| step_noise_variance(z, q));
         loop {
@@ -2130,14 +2136,21 @@ impl TscSegmenter {
                 let (x, y) = collect(&[c]);
                 let n = y.len() / q;
                 let (beta, sse, ch) = affine_fit(&x, &y, qi, q, 1e-6);
-                laws.insert(c, (beta, sse, n, ch));
+                // The mean of the states the cluster's steps start from
+                // (the damped fixed point's centre).
+                let mut mu = vec![0.0; q];
+                for row in x.chunks(qi) {
+                    for (m, v) in mu.iter_mut().zip(&row[(order - 1) * q..]) {
+                        *m += v / n as f64;
+                    }
+                }
+                laws.insert(c, (beta, sse, n, ch, mu));
             }
             // The noise scale of the clusters before any merge.
             if initial_sigma2.is_none() {
-                let (sse, n) = laws.values().fold(
-                    (0.0, 0usize),
-                    |(s, n), l: &(Vec<f64>, f64, usize, Cholesky)| (s + l.1, n + l.2),
-                );
+                let (sse, n) = laws
+                    .values()
+                    .fold((0.0, 0usize), |(s, n), l: &Law| (s + l.1, n + l.2));
                 initial_sigma2 = Some((sse / ((n * q) as f64).max(1.0)).max(1e-300));
             }
             // Disagreement on the meeting states of every adjacent pair.
@@ -2156,19 +2169,11 @@ impl TscSegmenter {
                                     if exact.is_some() && !always {
                                         return None;
                                     }
-                                    // The mean of the states the cluster's steps start from.
-                                    let (x, _) = collect(&[c]);
-                                    let n = x.len() / qi;
-                                    if n == 0 {
+                                    let law = &laws[&c];
+                                    if law.2 == 0 {
                                         return None;
                                     }
-                                    let mut mu = vec![0.0; q];
-                                    for row in x.chunks(qi) {
-                                        for (m, v) in mu.iter_mut().zip(&row[(order - 1) * q..]) {
-                                            *m += v / n as f64;
-                                        }
-                                    }
-                                    damped_fixed_point(&beta, q, &mu, lambda)
+                                    damped_fixed_point(&beta, q, &law.4, lambda)
                                 });
                             (c, damped.or(exact))
                         })
@@ -2257,9 +2262,7 @@ impl TscSegmenter {
                     let lo = (k + 1).saturating_sub(m);
                     let hi = (k + m).min(l.len() - 1);
                     let (la, lb) = (&laws[&a], &laws[&b]);
-                    let own = |l: &(Vec<f64>, f64, usize, Cholesky)| {
-                        (l.1 / ((l.2 * q) as f64).max(1.0)).max(1e-300)
-                    };
+                    let own = |l: &Law| (l.1 / ((l.2 * q) as f64).max(1.0)).max(1e-300);
                     let sigma2 = match prm.merge_variance {
                         MergeVariance::Pair => {
                             ((la.1 + lb.1) / (((la.2 + lb.2) * q) as f64).max(1.0)).max(1e-300)
