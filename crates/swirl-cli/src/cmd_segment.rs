@@ -87,6 +87,13 @@ pub struct Args {
     /// Seed of every random choice.
     #[arg(long)]
     seed: Option<u64>,
+    /// Set one field of `SegmentParams` (`docs/SEGMENTATION.md`,
+    /// *Parameters*), after the other options: `FIELD=VALUE`, the value
+    /// in JSON (`merge_threshold=3.2`, `pause_min_steps=null`,
+    /// `merge_smooth_pass=[0.85,0.4]`; a bare word is a string, as in
+    /// `time_split=always`). Repeatable.
+    #[arg(long, value_name = "FIELD=VALUE")]
+    set: Vec<String>,
     /// Print the warnings (left-out columns) on stderr. A segmentation with
     /// no region, or whose number of regions depends on the seed (the seed
     /// ensemble's runs have no majority), is said there in any case.
@@ -172,8 +179,29 @@ fn params(a: &Args) -> Result<SegmentParams, Box<dyn std::error::Error>> {
     if let Some(s) = a.seed {
         p.seed = s;
     }
+    for s in &a.set {
+        p = set_field(p, s)?;
+    }
     p.validate()?;
     Ok(p)
+}
+
+/// `p` with the field `FIELD=VALUE` names set (`--set`).
+fn set_field(p: SegmentParams, arg: &str) -> Result<SegmentParams, String> {
+    let Some((field, value)) = arg.split_once('=') else {
+        return Err(format!("invalid --set `{arg}`: expected FIELD=VALUE"));
+    };
+    let field = field.trim();
+    let mut all = serde_json::to_value(&p).map_err(|e| e.to_string())?;
+    let Some(slot) = all.as_object_mut().and_then(|o| o.get_mut(field)) else {
+        return Err(format!(
+            "invalid --set `{arg}`: `{field}` is not a field of the Phase I parameters"
+        ));
+    };
+    let value = value.trim();
+    *slot = serde_json::from_str(value)
+        .unwrap_or_else(|_| serde_json::Value::String(value.to_string()));
+    serde_json::from_value(all).map_err(|e| format!("invalid --set `{arg}`: {e}"))
 }
 
 /// Run `swirl segment`.

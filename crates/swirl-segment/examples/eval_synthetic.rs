@@ -20,7 +20,8 @@
 //! fixture specs, `--random N` the older random suite of `N` cases.
 //! Variants: `plain`, the cumulative steps `+merge`, `+diff`, `+velocity`,
 //! `+white`, `+own`, `+spherical`, `+end`, `+repr`, `+trunc20` (= `default`),
-//! and leave-one-out variants (see `variant`).
+//! leave-one-out variants (see `variant`), and `field=JSON`: the defaults
+//! with one field of `SegmentParams` set (`merge_threshold=3.2`).
 use swirl_core::{Demonstration, as_dyn};
 use swirl_segment::dpgmm::CovarianceType;
 use swirl_segment::synthetic::{
@@ -47,6 +48,15 @@ fn variant(name: &str) -> Option<SegmentParams> {
 }
 
 fn one_variant(name: &str) -> Option<SegmentParams> {
+    // `field=JSON`: the defaults with one field set (`merge_threshold=3.2`,
+    // `merge_smooth_pass=[0.85,0.4]`, `pause_min_steps=null`).
+    if let Some((field, value)) = name.split_once('=') {
+        let mut out = serde_json::to_value(SegmentParams::default()).ok()?;
+        let value: serde_json::Value = serde_json::from_str(value).ok()?;
+        let slot = out.as_object_mut()?.get_mut(field)?;
+        *slot = value;
+        return serde_json::from_value(out).ok();
+    }
     let plain = SegmentParams::plain();
     let merge = SegmentParams {
         merge: true,
