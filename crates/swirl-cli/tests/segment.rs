@@ -372,3 +372,59 @@ fn an_unstable_number_of_regions_is_said() {
     assert!(ok, "{err}");
     assert!(!err.contains("unstable"), "{err}");
 }
+
+/// `--set FIELD=VALUE` sets one field of the parameters on top of the
+/// preset and the other flags (the output's `diagnostics.params` says so,
+/// and the result is the one of a parameters file with that field); an
+/// unknown field or a value of the wrong type is one line and a non-zero
+/// exit, with no output written.
+#[test]
+fn set_changes_one_field_and_rejects_what_is_not_one() {
+    let d = tmp("set");
+    let demos = fixture("lin-5x3");
+    let out = d.join("set.json");
+    let (ok, _, err) = swirl(&[
+        "segment",
+        &demos,
+        "--merge-threshold",
+        "5",
+        "--set",
+        "merge_threshold=3.2",
+        "--set",
+        "pause_min_steps=null",
+        "--set",
+        "time_split=always",
+        "--out",
+        &p(&out),
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let prm = &v["diagnostics"]["params"];
+    assert_eq!(prm["merge_threshold"], serde_json::json!(3.2));
+    assert!(prm["pause_min_steps"].is_null());
+    assert_eq!(prm["time_split"], serde_json::json!("always"));
+    // The same parameters from a file give the same segmentation.
+    let file = d.join("params.json");
+    std::fs::write(&file, serde_json::to_string(prm).unwrap()).unwrap();
+    let out2 = d.join("file.json");
+    let (ok, _, err) = swirl(&["segment", &demos, "--params", &p(&file), "--out", &p(&out2)]);
+    assert!(ok, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        std::fs::read_to_string(&out2).unwrap()
+    );
+    for (arg, says) in [
+        ("no_such_field=1", "`no_such_field` is not a field"),
+        ("merge_threshold=abc", "invalid --set `merge_threshold=abc`"),
+        ("merge_threshold", "expected FIELD=VALUE"),
+        ("window=0", "window"),
+    ] {
+        let bad = d.join("bad.json");
+        let (ok, _, err) = swirl(&["segment", &demos, "--set", arg, "--out", &p(&bad)]);
+        assert!(!ok, "{arg}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains(says), "{arg}: {err}");
+        assert!(!bad.exists(), "{arg}");
+    }
+}
