@@ -798,6 +798,11 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        // `corner0.5`: the time at a corner, (5, 15, 0.5) (forty-first round).
+        v if v.starts_with("corner") => SegmentParams {
+            corner_time: Some((5, 15, v[6..].parse().ok()?)),
+            ..d
+        },
         // `wr3`: three fits of the window DP-GMM, the best bound kept.
         v if v.starts_with("wr") => SegmentParams {
             window_restarts: v[2..].parse().ok()?,

@@ -422,6 +422,14 @@ pub struct SegmentParams {
     /// residuals of the steps before under the first cluster's law and after
     /// under the second's are smallest. `None`: off.
     pub refine_boundaries: Option<usize>,
+    /// The time at a corner (`Some((k, m, c))`, forty-first round): at an
+    /// intermediate region, before the pause tests, a demonstration's time
+    /// `t` moves to the step `u` within `m` steps of it (after the previous
+    /// time, `k` steps on both sides) where the cosine between the net
+    /// displacements over the `k` steps before and after `u` is smallest,
+    /// when that cosine is at most `c` (ties: the step nearest `t`). Not on
+    /// lattice states or with one kept column. `None`: off.
+    pub corner_time: Option<(usize, usize, f64)>,
     /// Count the last step of every demonstration as a transition.
     pub end_transitions: bool,
     /// Covariance shape of the transition-state clusters.
@@ -692,6 +700,7 @@ impl Default for SegmentParams {
             end_arrival_sustain_noisy: true,
             min_segment: 0,
             refine_boundaries: None,
+            corner_time: None,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
             denoise_edges: DenoiseEdges::Cut,
@@ -828,6 +837,14 @@ impl SegmentParams {
         }
         if self.window > 64 {
             return Err(SegmentError::param("window", "must be at most 64"));
+        }
+        if let Some((k, _, c)) = self.corner_time
+            && (k == 0 || !(-1.0..=1.0).contains(&c))
+        {
+            return Err(SegmentError::param(
+                "corner_time",
+                "needs k ≥ 1 steps and a cosine c in [-1, 1]",
+            ));
         }
         if !(self.velocity_r2 > 0.0 && self.velocity_r2 <= 1.0) {
             return Err(SegmentError::param("velocity_r2", "must be in (0, 1]"));

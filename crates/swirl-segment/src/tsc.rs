@@ -1851,6 +1851,13 @@ impl TscSegmenter {
                                 .unwrap_or(len - 1)
                         })
                 });
+                // The sharpest turn near this time (`corner_time`).
+                let t = match prm.corner_time {
+                    Some((k, m, c)) if q >= 2 && !lattice && out.len() + 1 < drafts.len() => {
+                        corner_near(&cols.z[i], q, t, after, (k, m, c))
+                    }
+                    _ => t,
+                };
                 // A pause before this time: report the arrival, the first
                 // step of the still run that ends here.
                 let t = if prm.trim_dwell
@@ -2843,6 +2850,47 @@ fn arrival_within(r: f64, sd: Option<f64>, f: Option<f64>) -> f64 {
     }
 }
 
+/// The step near `t` where a row-major `T × q` series turns most
+/// (`corner_time`): among the steps `u` within `m` of `t`, from `lo` on and
+/// with `k` steps on both sides, the one whose net displacements over the
+/// `k` steps before and after have the smallest cosine, when that cosine
+/// is at most `c` (ties: the step nearest `t`, the earlier first);
+/// otherwise `t`. A step with no motion on either side has no angle.
+fn corner_near(z: &[f64], q: usize, t: usize, lo: usize, (k, m, c): (usize, usize, f64)) -> usize {
+    let len = z.len() / q.max(1);
+    if q == 0 || k == 0 || len < 2 * k + 1 {
+        return t;
+    }
+    let first = t.saturating_sub(m).max(lo).max(k);
+    let last = (t + m).min(len - 1 - k);
+    let cosine = |u: usize| -> Option<f64> {
+        let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+        for j in 0..q {
+            let a = z[u * q + j] - z[(u - k) * q + j];
+            let b = z[(u + k) * q + j] - z[u * q + j];
+            ab += a * b;
+            aa += a * a;
+            bb += b * b;
+        }
+        (aa > 0.0 && bb > 0.0).then(|| ab / (aa * bb).sqrt())
+    };
+    let mut best: Option<(f64, usize)> = None;
+    for u in first..=last {
+        let Some(v) = cosine(u) else { continue };
+        let better = match best {
+            None => true,
+            Some((bv, bu)) => v < bv || (v == bv && u.abs_diff(t) < bu.abs_diff(t)),
+        };
+        if better {
+            best = Some((v, u));
+        }
+    }
+    match best {
+        Some((v, u)) if v <= c => u,
+        _ => t,
+    }
+}
+
 /// The radius of the ball a pause stays in, as a share of the arrival
 /// radius: an approach crosses it in a few steps.
 const PAUSE_BALL_SHARE: f64 = 0.5;
@@ -3574,6 +3622,34 @@ mod tests {
         // A one-step demonstration does not divide by zero.
         let c = Transition { demo: 2, t: 0 };
         assert_eq!(split_time(&c, &lens, true), 0.0);
+    }
+
+    #[test]
+    fn a_corner_is_found_where_the_path_turns_most() {
+        // An L: 20 unit steps along x, then 20 along y; the corner is step
+        // 20, where the displacements before and after are orthogonal
+        // (cosine 0), and a straight step has cosine 1.
+        let mut z = Vec::new();
+        for t in 0..=20 {
+            z.extend([t as f64, 0.0]);
+        }
+        for t in 1..=20 {
+            z.extend([20.0, t as f64]);
+        }
+        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, 0.5)), 20);
+        assert_eq!(corner_near(&z, 2, 26, 0, (5, 10, 0.5)), 20);
+        // Out of reach (the smallest cosine within 10 steps of 8 is 0.55,
+        // at 18), above the cosine bound, or the corner before `lo`:
+        // unchanged.
+        assert_eq!(corner_near(&z, 2, 8, 0, (5, 10, 0.5)), 8);
+        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, -0.1)), 14);
+        assert_eq!(corner_near(&z, 2, 30, 26, (5, 10, 0.5)), 30);
+        // Within k steps of the corner the cosine is 1 − share of the
+        // turn: steps 16–24 are all below 1, 20 is the smallest.
+        assert_eq!(corner_near(&z, 2, 18, 0, (2, 3, 0.9)), 20);
+        // No motion on one side: no angle, the time stays.
+        let still = vec![1.0; 2 * 30];
+        assert_eq!(corner_near(&still, 2, 15, 0, (5, 10, 1.0)), 15);
     }
 
     #[test]
