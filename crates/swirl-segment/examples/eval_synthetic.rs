@@ -798,6 +798,13 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
+        // `hinge`, `hinge-all`: the end arrival as the knee of the approach,
+        // at high noise or at any noise (forty-second round).
+        "hinge" | "hinge-all" => SegmentParams {
+            end_arrival_hinge: true,
+            end_arrival_hinge_noisy: name == "hinge",
+            ..d
+        },
         // `corner0.5`: the time at a corner, (5, 15, 0.5) (forty-first round).
         v if v.starts_with("corner") => SegmentParams {
             corner_time: Some((5, 15, v[6..].parse().ok()?)),

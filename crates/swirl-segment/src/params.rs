@@ -613,6 +613,18 @@ pub struct SegmentParams {
     /// Apply `end_arrival_sustain` only when the demonstrations are noisy
     /// by `denoise_ratio`'s condition (before any dwell is left out).
     pub end_arrival_sustain_noisy: bool,
+    /// The end arrival as the knee of the approach (forty-second round):
+    /// for a demonstration whose end dwells, the distance of each state to
+    /// the hold's centre (the mean of its last `dwell_min_steps` states) is
+    /// fitted by least squares as a hinge `a + s · max(0, τ − u)`, `s > 0`,
+    /// over the steps from `b − max(T − b, dwell_min_steps)` on (`b` the end
+    /// arrival, `T` the length); the knee `τ` of least squared error
+    /// replaces the last region's time (when after the previous one). The
+    /// kept span the clustering sees stays as it is. Not on lattice states.
+    pub end_arrival_hinge: bool,
+    /// Apply `end_arrival_hinge` only when the demonstrations are noisy by
+    /// `denoise_ratio`'s condition (before any dwell is left out).
+    pub end_arrival_hinge_noisy: bool,
     /// Widen the end arrival radius to this many deviations `s` of the
     /// demonstration's end dwell (`max(arrival_radius, f · s)`): a noisy
     /// hold is reached when the state comes within its spread. `None`: the
@@ -698,6 +710,8 @@ impl Default for SegmentParams {
             merge_fixed_point_damping: Some((0.03, false)),
             end_arrival_sustain: None,
             end_arrival_sustain_noisy: true,
+            end_arrival_hinge: false,
+            end_arrival_hinge_noisy: true,
             min_segment: 0,
             refine_boundaries: None,
             corner_time: None,

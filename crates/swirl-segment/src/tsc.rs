@@ -1115,6 +1115,8 @@ impl TscSegmenter {
             .end_arrival_sustain
             .filter(|_| !prm.end_arrival_sustain_noisy || noisy());
         let mut end_times: Vec<Option<usize>> = vec![None; n_demos];
+        // The end arrival as the knee of the approach (`end_arrival_hinge`).
+        let hinge = prm.end_arrival_hinge && !lattice && (!prm.end_arrival_hinge_noisy || noisy());
         let trims: Vec<(usize, usize)> = cols
             .z
             .iter()
@@ -1141,7 +1143,7 @@ impl TscSegmenter {
                         )
                     };
                     let kept = bounds_with(z, ends[i], ends[i]);
-                    match (end_smooth, ends[i]) {
+                    let kept = match (end_smooth, ends[i]) {
                         (Some(w), Some(_)) => {
                             let zs = moving_average(z, q, w, DenoiseEdges::Cut);
                             // The hold's deviation on the smoothed states.
@@ -1165,7 +1167,12 @@ impl TscSegmenter {
                             }
                         }
                         _ => kept,
+                    };
+                    if hinge && ends[i].is_some() {
+                        let knee = end_knee(z, q, kept.1, prm.dwell_min_steps);
+                        end_times[i] = knee.checked_sub(kept.0);
                     }
+                    kept
                 } else {
                     (0, lens0[i] - 1)
                 }
@@ -3194,6 +3201,44 @@ fn end_arrival_sustained(
     (w..t).find(|&u| within(u) && held(u)).unwrap_or(w)
 }
 
+/// The knee of the approach to the hold at the end of a row-major `T × q`
+/// series (`end_arrival_hinge`): the distances `d_u` of the states to the
+/// centre of the last `n` states, for `u` from `b − max(T − b, n)` on,
+/// fitted by least squares as `a + s · max(0, τ − u)` with `s > 0`; the knee
+/// `τ` (from two steps into that span to `n` steps before the end) of least
+/// squared error, the earliest on a tie. `b` when no knee has `s > 0`.
+fn end_knee(z: &[f64], q: usize, b: usize, n: usize) -> usize {
+    let t = z.len() / q;
+    let n = n.clamp(1, t);
+    let c = mean_rows(z, q, t - n..t);
+    let lo = b.saturating_sub((t - b.min(t)).max(n));
+    let d: Vec<f64> = (lo..t).map(|u| row_dist2(z, q, u, &c).sqrt()).collect();
+    let m = d.len() as f64;
+    let sd: f64 = d.iter().sum();
+    let sdd: f64 = d.iter().map(|v| v * v).sum();
+    let mut best: Option<(f64, usize)> = None;
+    for tau in lo + 2..=t.saturating_sub(n) {
+        // The regressor x_u = τ − u before the knee, 0 from it on.
+        let (mut sx, mut sxx, mut sxd) = (0.0, 0.0, 0.0);
+        for (u, &du) in (lo..tau).zip(&d) {
+            let x = (tau - u) as f64;
+            sx += x;
+            sxx += x * x;
+            sxd += x * du;
+        }
+        let vxx = sxx - sx * sx / m;
+        let vxd = sxd - sx * sd / m;
+        if vxx <= 0.0 || vxd <= 0.0 {
+            continue;
+        }
+        let sse = (sdd - sd * sd / m) - vxd * vxd / vxx;
+        if best.is_none_or(|(e, _)| sse < e) {
+            best = Some((sse, tau));
+        }
+    }
+    best.map_or(b, |(_, tau)| tau)
+}
+
 /// Smooth single-step flips `a, b, a → a, a, a` (one left-to-right pass).
 /// One pick per region, in region order, with strictly increasing times:
 /// `cands[j]` holds region `j`'s candidates `(id, time, cost)`; a region may
@@ -3650,6 +3695,33 @@ mod tests {
         // No motion on one side: no angle, the time stays.
         let still = vec![1.0; 2 * 30];
         assert_eq!(corner_near(&still, 2, 15, 0, (5, 10, 1.0)), 15);
+    }
+
+    #[test]
+    fn the_knee_of_a_steady_approach_is_its_arrival() {
+        // 2-d: a straight approach to (0, 0) of 0.1 per step for 30 steps
+        // (steps 0..=29, distance 3.0 down to 0.1), then a hold at (0, 0)
+        // with a deterministic alternating wobble of ±0.05 for 25 steps.
+        let mut z = Vec::new();
+        for u in 0..30 {
+            z.extend([0.1 * (30 - u) as f64, 0.0]);
+        }
+        for u in 0..25 {
+            let w = if u % 2 == 0 { 0.05 } else { -0.05 };
+            z.extend([0.0, w]);
+        }
+        // The hinge is exact but for the wobble: the knee is the first
+        // step of the hold, whatever the present arrival it starts from.
+        for b in [18, 30, 40] {
+            assert_eq!(end_knee(&z, 2, b, 8), 30, "from {b}");
+        }
+        // An approach with no hold at all: the distances fall to the
+        // end, every knee has s > 0 and the latest allowed one fits best.
+        let ramp: Vec<f64> = (0..40).map(|u| 0.1 * (40 - u) as f64).collect();
+        assert_eq!(end_knee(&ramp, 1, 30, 8), 32);
+        // Nothing approaches (a flat series): no knee with s > 0, `b` stays.
+        let flat = vec![1.0; 40];
+        assert_eq!(end_knee(&flat, 1, 25, 8), 25);
     }
 
     #[test]
