@@ -22,6 +22,10 @@
 //! `+white`, `+own`, `+spherical`, `+end`, `+repr`, `+trunc20` (= `default`),
 //! leave-one-out variants (see `variant`), and `field=JSON`: the defaults
 //! with one field of `SegmentParams` set (`merge_threshold=3.2`).
+//! Every variant after the first is also compared with the first, case by
+//! case at every seed, on each half it ran (`| V vs REF | half | dF1 …`):
+//! the mean change of F1 with its paired standard error, the case-seeds
+//! whose F1 rises and falls, and those that gain and lose the right k.
 use swirl_core::{Demonstration, as_dyn};
 use swirl_segment::dpgmm::CovarianceType;
 use swirl_segment::synthetic::{
@@ -1135,10 +1139,15 @@ fn run_split(
         suite.len(),
         seed
     );
+    // The first variant's per-case F1s and right k, per half, in the order
+    // every variant runs them (seeds, then cases): the reference of the
+    // paired comparison.
+    let mut reference: Option<(String, [(Vec<f64>, Vec<bool>); 2])> = None;
     for base in names {
         let params = variant(base).unwrap_or_else(|| panic!("unknown variant {base}"));
         // Per half, over every seed: the F1s and the right-k count.
         let mut pooled: [(Vec<f64>, usize); 2] = Default::default();
+        let mut each: [(Vec<f64>, Vec<bool>); 2] = Default::default();
         for s in 0..seeds.max(1) {
             let name = if seeds > 1 {
                 format!("{base}@{s}")
@@ -1161,6 +1170,7 @@ fn run_split(
                 let half = if held { "held-out" } else { "development" };
                 let mut f1s = Vec::new();
                 let mut right = 0;
+                let mut rights = Vec::new();
                 let mut secs = 0.0;
                 for (c, case) in suite.iter().zip(&generated).filter(|(c, _)| {
                     c.held_out == held
@@ -1181,6 +1191,7 @@ fn run_split(
                             f1s.push(if valid { sc.f1 } else { 0.0 });
                             let ok = s.len() == c.spec.subgoals;
                             right += ok as usize;
+                            rights.push(ok);
                             if !brief {
                                 println!(
                                     "  {name} {half} {:44} k={} found={} F1={:.3} P={:.2} R={:.2}{} {dt:.3}s",
@@ -1210,6 +1221,7 @@ fn run_split(
                         }
                         Err(e) => {
                             f1s.push(0.0);
+                            rights.push(false);
                             println!("  {name} {half} {}: error {e}", c.tag());
                         }
                     }
@@ -1233,6 +1245,9 @@ fn run_split(
                 let p = &mut pooled[usize::from(held)];
                 p.0.extend(&f1s);
                 p.1 += right;
+                let e = &mut each[usize::from(held)];
+                e.0.extend(&f1s);
+                e.1.extend(rights);
             }
         }
         // Over the seeds `s, s + 1, …` (`--seeds N`): every case at every
@@ -1248,6 +1263,36 @@ fn run_split(
                     f1s.iter().sum::<f64>() / f1s.len() as f64,
                     f1s.len(),
                 );
+            }
+        }
+        // Paired with the first variant, case-seed by case-seed: the mean
+        // change of F1 and its standard error, the case-seeds whose F1 rises
+        // / falls (by more than 1e-9), and those that gain / lose the right k.
+        match &reference {
+            None => reference = Some((base.clone(), each)),
+            Some((rname, r)) => {
+                for (held, ((f, k), (rf, rk))) in each.iter().zip(r).enumerate() {
+                    if f.is_empty() || f.len() != rf.len() {
+                        continue;
+                    }
+                    let half = if held == 1 { "held-out" } else { "development" };
+                    let d: Vec<f64> = f.iter().zip(rf).map(|(a, b)| a - b).collect();
+                    let n = d.len() as f64;
+                    let mean = d.iter().sum::<f64>() / n;
+                    let se = if n > 1.0 {
+                        (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
+                    } else {
+                        0.0
+                    };
+                    let up = d.iter().filter(|&&x| x > 1e-9).count();
+                    let down = d.iter().filter(|&&x| x < -1e-9).count();
+                    let gain = k.iter().zip(rk).filter(|(a, b)| **a && !**b).count();
+                    let loss = k.iter().zip(rk).filter(|(a, b)| !**a && **b).count();
+                    println!(
+                        "| {base} vs {rname} | {half} | dF1 {mean:+.5} (paired se {se:.5}) | F1 up {up} / down {down} of {} | right k +{gain} / -{loss} |",
+                        d.len()
+                    );
+                }
             }
         }
     }
