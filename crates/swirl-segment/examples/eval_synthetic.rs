@@ -1096,6 +1096,9 @@ enum Suite {
     MinJerk,
 }
 
+/// One half's F1 and whether the number of regions is right, per case-seed.
+type PerCase = (Vec<f64>, Vec<bool>);
+
 /// A suite, both halves (or one), per variant.
 fn run_split(
     names: &[String],
@@ -1142,12 +1145,12 @@ fn run_split(
     // The first variant's per-case F1s and right k, per half, in the order
     // every variant runs them (seeds, then cases): the reference of the
     // paired comparison.
-    let mut reference: Option<(String, [(Vec<f64>, Vec<bool>); 2])> = None;
+    let mut reference: Option<(String, [PerCase; 2])> = None;
     for base in names {
         let params = variant(base).unwrap_or_else(|| panic!("unknown variant {base}"));
         // Per half, over every seed: the F1s and the right-k count.
         let mut pooled: [(Vec<f64>, usize); 2] = Default::default();
-        let mut each: [(Vec<f64>, Vec<bool>); 2] = Default::default();
+        let mut each: [PerCase; 2] = Default::default();
         for s in 0..seeds.max(1) {
             let name = if seeds > 1 {
                 format!("{base}@{s}")
