@@ -896,12 +896,25 @@ fn main() {
     let mut verbose = false;
     let mut seeds = 1u64;
     let mut names = Vec::new();
+    // A bad argument is one line and exit status 2, not a panic.
+    let usage = |what: String| -> ! {
+        eprintln!(
+            "eval_synthetic: {what} (usage: the top of crates/swirl-segment/examples/eval_synthetic.rs)"
+        );
+        std::process::exit(2)
+    };
+    let count = |args: &[String], i: usize, flag: &str| -> u64 {
+        match args.get(i).map(|v| v.parse::<u64>()) {
+            Some(Ok(n)) => n,
+            _ => usage(format!("{flag} needs a whole number")),
+        }
+    };
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
             "--random" => {
                 i += 1;
-                random = args[i].parse().expect("--random N");
+                random = count(&args, i, "--random") as usize;
             }
             "--suite" => split = true,
             "--noise-probe" => probe = true,
@@ -924,11 +937,22 @@ fn main() {
             "--verbose" => verbose = true,
             "--seeds" => {
                 i += 1;
-                seeds = args[i].parse().expect("--seeds N");
+                seeds = count(&args, i, "--seeds");
             }
+            v if v.starts_with("--") => usage(format!("unknown flag `{v}`")),
             v => names.push(v.to_string()),
         }
         i += 1;
+    }
+    for name in &names {
+        match variant(name) {
+            None => usage(format!("unknown variant `{name}`")),
+            Some(p) => {
+                if let Err(e) = p.validate() {
+                    usage(format!("variant `{name}`: {e}"))
+                }
+            }
+        }
     }
     if std::env::var_os("EVAL_BENCH").is_some() {
         for (n, t, p) in [(5, 200, 4), (20, 1000, 6)] {
