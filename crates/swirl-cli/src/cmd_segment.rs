@@ -191,17 +191,8 @@ fn set_field(p: SegmentParams, arg: &str) -> Result<SegmentParams, String> {
     let Some((field, value)) = arg.split_once('=') else {
         return Err(format!("invalid --set `{arg}`: expected FIELD=VALUE"));
     };
-    let field = field.trim();
-    let mut all = serde_json::to_value(&p).map_err(|e| e.to_string())?;
-    let Some(slot) = all.as_object_mut().and_then(|o| o.get_mut(field)) else {
-        return Err(format!(
-            "invalid --set `{arg}`: `{field}` is not a field of the Phase I parameters"
-        ));
-    };
-    let value = value.trim();
-    *slot = serde_json::from_str(value)
-        .unwrap_or_else(|_| serde_json::Value::String(value.to_string()));
-    serde_json::from_value(all).map_err(|e| format!("invalid --set `{arg}`: {e}"))
+    p.with_field(field.trim(), value.trim())
+        .map_err(|e| format!("invalid --set `{arg}`: {e}"))
 }
 
 /// Run `swirl segment`.

@@ -55,11 +55,7 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
     // `field=JSON`: the defaults with one field set (`merge_threshold=3.2`,
     // `merge_smooth_pass=[0.85,0.4]`, `pause_min_steps=null`).
     if let Some((field, value)) = name.split_once('=') {
-        let mut out = serde_json::to_value(SegmentParams::default()).ok()?;
-        let value: serde_json::Value = serde_json::from_str(value).ok()?;
-        let slot = out.as_object_mut()?.get_mut(field)?;
-        *slot = value;
-        return serde_json::from_value(out).ok();
+        return SegmentParams::default().with_field(field, value).ok();
     }
     let plain = SegmentParams::plain();
     let merge = SegmentParams {
@@ -1120,6 +1116,18 @@ enum Suite {
     MinJerk,
 }
 
+/// The mean of `x` and its standard error (0 for fewer than two values).
+fn mean_se(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n.max(1.0);
+    let se = if n > 1.0 {
+        (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
+    } else {
+        0.0
+    };
+    (mean, se)
+}
+
 /// One half's F1 and whether the number of regions is right, per case-seed.
 type PerCase = (Vec<f64>, Vec<bool>);
 
@@ -1253,17 +1261,11 @@ fn run_split(
                         }
                     }
                 }
-                let mean = f1s.iter().sum::<f64>() / f1s.len().max(1) as f64;
                 let min = f1s.iter().cloned().fold(1.0, f64::min);
                 // The standard error of the mean F1 over the half's cases: what
                 // a difference between two variants must exceed to be more than
                 // the draw of the cases.
-                let n = f1s.len() as f64;
-                let se = if n > 1.0 {
-                    (f1s.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
-                } else {
-                    0.0
-                };
+                let (mean, se) = mean_se(&f1s);
                 println!(
                     "| {name} | {half} | {mean:.3} | {right}/{} ({:.0}%) | {min:.3} | {secs:.2} | se {se:.3} |",
                     f1s.len(),
@@ -1304,13 +1306,7 @@ fn run_split(
                     }
                     let half = if held == 1 { "held-out" } else { "development" };
                     let d: Vec<f64> = f.iter().zip(rf).map(|(a, b)| a - b).collect();
-                    let n = d.len() as f64;
-                    let mean = d.iter().sum::<f64>() / n;
-                    let se = if n > 1.0 {
-                        (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
-                    } else {
-                        0.0
-                    };
+                    let (mean, se) = mean_se(&d);
                     let up = d.iter().filter(|&&x| x > 1e-9).count();
                     let down = d.iter().filter(|&&x| x < -1e-9).count();
                     let gain = k.iter().zip(rk).filter(|(a, b)| **a && !**b).count();

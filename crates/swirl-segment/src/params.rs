@@ -836,6 +836,23 @@ impl SegmentParams {
         (rho, need.min(n).max(1))
     }
 
+    /// These parameters with one field set from text (`swirl segment --set
+    /// FIELD=VALUE`): the value is JSON (`3.2`, `null`, `[0.85, 0.4]`), and
+    /// a bare word that is not JSON is a string (`always`). The error is one
+    /// line: the field is unknown, or the value does not fit it. Does not
+    /// [`validate`](Self::validate).
+    pub fn with_field(self, field: &str, value: &str) -> std::result::Result<Self, String> {
+        let mut all = serde_json::to_value(self).map_err(|e| e.to_string())?;
+        let Some(slot) = all.as_object_mut().and_then(|o| o.get_mut(field)) else {
+            return Err(format!(
+                "`{field}` is not a field of the Phase I parameters"
+            ));
+        };
+        *slot = serde_json::from_str(value)
+            .unwrap_or_else(|_| serde_json::Value::String(value.to_string()));
+        serde_json::from_value(all).map_err(|e| e.to_string())
+    }
+
     /// Check every field; called by [`TscSegmenter::new`](crate::TscSegmenter::new).
     pub fn validate(&self) -> Result<()> {
         let pos = SegmentError::require_positive;
@@ -1133,6 +1150,33 @@ mod tests {
         let k: SegmentParams =
             serde_json::from_str("{\"kernel\": {\"rbf\": {\"gamma\": 0.5}}}").unwrap();
         assert_eq!(k.kernel, Kernel::Rbf { gamma: Some(0.5) });
+    }
+
+    #[test]
+    fn one_field_is_set_from_text() {
+        let d = SegmentParams::default();
+        let p = d.clone().with_field("merge_threshold", "3.2").unwrap();
+        assert_eq!(p.merge_threshold, 3.2);
+        assert_eq!(
+            SegmentParams {
+                merge_threshold: 4.0,
+                ..p.clone()
+            },
+            d
+        );
+        let p = d.clone().with_field("pause_min_steps", "null").unwrap();
+        assert_eq!(p.pause_min_steps, None);
+        let p = d
+            .clone()
+            .with_field("merge_smooth_pass", "[0.85, 0.4]")
+            .unwrap();
+        assert_eq!(p.merge_smooth_pass, Some((0.85, 0.4)));
+        let p = d.clone().with_field("time_split", "always").unwrap();
+        assert_eq!(p.time_split, TimeSplit::Always);
+        let e = d.clone().with_field("no_such_field", "1").unwrap_err();
+        assert!(e.contains("`no_such_field` is not a field"), "{e}");
+        assert!(d.clone().with_field("merge_threshold", "abc").is_err());
+        assert!(d.with_field("window", "[1, 2]").is_err());
     }
 
     #[test]
