@@ -6,6 +6,7 @@
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --noisy-suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --minjerk-suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite --dev --brief --seeds 5 [VARIANT ...]
+//! cargo run --release -p swirl-segment --example eval_synthetic -- --suite --dev --brief --seeds 5 --by-feature [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --noise-probe [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --fixtures [--verbose] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --random N [--verbose] [VARIANT ...]
@@ -26,6 +27,11 @@
 //! case at every seed, on each half it ran (`| V vs REF | half | dF1 …`):
 //! the mean change of F1 with its paired standard error, the case-seeds
 //! whose F1 rises and falls, and those that gain and lose the right k.
+//! `--by-feature`: per half and variant, over every seed, the cases with
+//! and without each property of the generator (dynamics, dimensions,
+//! number of sub-goals and of demonstrations, each optional part such as
+//! pauses) and the share of the half's F1 loss in the cases with it: where
+//! the errors are.
 use swirl_core::{Demonstration, as_dyn};
 use swirl_segment::dpgmm::CovarianceType;
 use swirl_segment::synthetic::{
@@ -891,6 +897,7 @@ fn main() {
     let mut brief = false;
     let mut verbose = false;
     let mut seeds = 1u64;
+    let mut by_feature = false;
     let mut names = Vec::new();
     // A bad argument is one line and exit status 2, not a panic.
     let usage = |what: String| -> ! {
@@ -931,6 +938,7 @@ fn main() {
             "--brief" => brief = true,
             "--fixtures" => fixtures = true,
             "--verbose" => verbose = true,
+            "--by-feature" => by_feature = true,
             "--seeds" => {
                 i += 1;
                 seeds = count(&args, i, "--seeds");
@@ -1018,7 +1026,7 @@ fn main() {
         return;
     }
     if split {
-        run_split(&names, halves, (brief, verbose), which, seeds);
+        run_split(&names, halves, (brief, verbose, by_feature), which, seeds);
         return;
     }
     let cases: Vec<(String, SyntheticSpec)> = if fixtures {
@@ -1131,11 +1139,120 @@ fn mean_se(x: &[f64]) -> (f64, f64) {
 /// One half's F1 and whether the number of regions is right, per case-seed.
 type PerCase = (Vec<f64>, Vec<bool>);
 
+/// The properties of a generated case that `--by-feature` groups by: its
+/// dynamics, position dimensions, number of sub-goals, a band of the
+/// number of demonstrations, and each optional part it was generated with
+/// (the letters of its tag: `p` pauses, `n` pure-noise columns, …).
+fn features(s: &SyntheticSpec) -> Vec<String> {
+    let mut f = vec![
+        match s.dynamics {
+            Dynamics::Arc => "arc",
+            Dynamics::Linear => "lin",
+            Dynamics::MinJerk => "mj",
+        }
+        .to_string(),
+        format!("{}d", s.position_dims),
+        format!("k{}", s.subgoals),
+        match s.demos {
+            0..=5 => "3-5 demos",
+            6..=12 => "6-12 demos",
+            _ => "15-20 demos",
+        }
+        .to_string(),
+    ];
+    let on = [
+        s.noise_columns > 0,
+        s.constant_columns > 0,
+        s.velocity_columns,
+        s.time_warp > 0.0,
+        s.start_hold_spread > 0,
+        s.hold + s.hold_spread > 0,
+        s.pause_probability > 0.0,
+        s.speed_change > 0.0,
+        s.demo_gain_spread > 0.0,
+        s.demo_rotation_spread > 0.0,
+    ];
+    f.extend(
+        PARTS
+            .iter()
+            .zip(on)
+            .filter(|(_, on)| *on)
+            .map(|(p, _)| p.to_string()),
+    );
+    f
+}
+
+/// The optional parts of a generated case, by the letter of its tag.
+const PARTS: [&str; 10] = [
+    "n pure-noise columns",
+    "c constant columns",
+    "v velocity columns",
+    "w time warp",
+    "ds start dwell",
+    "de end dwell",
+    "p pauses",
+    "sc speed changes",
+    "g gains",
+    "r rotations",
+];
+
+/// `--by-feature`: for each property, the case-seeds with and without it,
+/// their mean F1 and right k, and the share of the half's F1 loss
+/// (`Σ (1 − F1)`) that falls in the cases with it.
+fn print_by_feature(name: &str, half: &str, rows: &[(Vec<String>, f64, bool)]) {
+    // In the order `features` gives them: each case's first four are one
+    // per kind (dynamics, dimensions, sub-goals, demonstrations), the rest
+    // the optional parts in a fixed order.
+    let mut all: Vec<(usize, &String)> = rows
+        .iter()
+        .flat_map(|r| r.0.iter().enumerate().map(|(i, f)| (i.min(4), f)))
+        .collect();
+    all.sort_by(|a, b| {
+        let rank = |x: &(usize, &String)| {
+            (
+                x.0,
+                PARTS.iter().position(|p| p == x.1).unwrap_or(0),
+                x.1.to_string(),
+            )
+        };
+        rank(a).cmp(&rank(b))
+    });
+    all.dedup();
+    let all = all.into_iter().map(|(_, f)| f);
+    let loss: f64 = rows.iter().map(|r| 1.0 - r.1).sum();
+    println!(
+        "| {name} | {half}: feature | case-seeds with | mean F1 with | right k with | mean F1 without | right k without | share of the F1 loss |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for feat in all {
+        let (with, without): (Vec<_>, Vec<_>) = rows.iter().partition(|r| r.0.contains(feat));
+        let f1 = |v: &[&(Vec<String>, f64, bool)]| {
+            if v.is_empty() {
+                "-".to_string()
+            } else {
+                format!("{:.4}", v.iter().map(|r| r.1).sum::<f64>() / v.len() as f64)
+            }
+        };
+        let k = |v: &[&(Vec<String>, f64, bool)]| {
+            format!("{}/{}", v.iter().filter(|r| r.2).count(), v.len())
+        };
+        let share: f64 = with.iter().map(|r| 1.0 - r.1).sum::<f64>() / loss.max(1e-12);
+        println!(
+            "| {name} | {feat} | {} | {} | {} | {} | {} | {share:.2} |",
+            with.len(),
+            f1(&with),
+            k(&with),
+            f1(&without),
+            k(&without),
+        );
+    }
+}
+
 /// A suite, both halves (or one), per variant.
 fn run_split(
     names: &[String],
     halves: (bool, bool),
-    (brief, verbose): (bool, bool),
+    (brief, verbose, by_feature): (bool, bool, bool),
     which: Suite,
     seeds: u64,
 ) {
@@ -1183,6 +1300,9 @@ fn run_split(
         // Per half, over every seed: the F1s and the right-k count.
         let mut pooled: [(Vec<f64>, usize); 2] = Default::default();
         let mut each: [PerCase; 2] = Default::default();
+        // Per half, over every seed: each case-seed's properties, F1 and
+        // right k (`--by-feature`).
+        let mut tagged: [Vec<(Vec<String>, f64, bool)>; 2] = Default::default();
         for s in 0..seeds.max(1) {
             let name = if seeds > 1 {
                 format!("{base}@{s}")
@@ -1227,6 +1347,11 @@ fn run_split(
                             let ok = s.len() == c.spec.subgoals;
                             right += ok as usize;
                             rights.push(ok);
+                            tagged[usize::from(held)].push((
+                                features(&c.spec),
+                                if valid { sc.f1 } else { 0.0 },
+                                ok,
+                            ));
                             if !brief {
                                 println!(
                                     "  {name} {half} {:44} k={} found={} F1={:.3} P={:.2} R={:.2}{} {dt:.3}s",
@@ -1257,6 +1382,7 @@ fn run_split(
                         Err(e) => {
                             f1s.push(0.0);
                             rights.push(false);
+                            tagged[usize::from(held)].push((features(&c.spec), 0.0, false));
                             println!("  {name} {half} {}: error {e}", c.tag());
                         }
                     }
@@ -1292,6 +1418,14 @@ fn run_split(
                     f1s.iter().sum::<f64>() / f1s.len() as f64,
                     f1s.len(),
                 );
+            }
+        }
+        if by_feature {
+            for (held, rows) in tagged.iter().enumerate() {
+                if !rows.is_empty() {
+                    let half = if held == 1 { "held-out" } else { "development" };
+                    print_by_feature(base, half, rows);
+                }
             }
         }
         // Paired with the first variant, case-seed by case-seed: the mean
