@@ -811,6 +811,13 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
             end_arrival_hinge_noisy: name == "hinge",
             ..d
         },
+        // `csteady0.5`: the time at a corner, (5, 15, 0.5), at steps passed
+        // at speed (forty-third round).
+        v if v.starts_with("csteady") => SegmentParams {
+            corner_time: Some((5, 15, 0.5)),
+            corner_steady: Some(v[7..].parse().ok()?),
+            ..d
+        },
         // `corner0.5`: the time at a corner, (5, 15, 0.5) (forty-first round).
         v if v.starts_with("corner") => SegmentParams {
             corner_time: Some((5, 15, v[6..].parse().ok()?)),

@@ -430,6 +430,11 @@ pub struct SegmentParams {
     /// when that cosine is at most `c` (ties: the step nearest `t`). Not on
     /// lattice states or with one kept column. `None`: off.
     pub corner_time: Option<(usize, usize, f64)>,
+    /// With `corner_time`: a step is a corner's candidate only when both
+    /// its net displacements are at least this share of the largest net
+    /// displacement over `k` steps that ends within the 30 steps before it
+    /// (forty-third round). `None`: every step is a candidate.
+    pub corner_steady: Option<f64>,
     /// Count the last step of every demonstration as a transition.
     pub end_transitions: bool,
     /// Covariance shape of the transition-state clusters.
@@ -715,6 +720,7 @@ impl Default for SegmentParams {
             min_segment: 0,
             refine_boundaries: None,
             corner_time: None,
+            corner_steady: None,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
             denoise_edges: DenoiseEdges::Cut,
@@ -876,6 +882,11 @@ impl SegmentParams {
                 "corner_time",
                 "needs k ≥ 1 steps and a cosine c in [-1, 1]",
             ));
+        }
+        if let Some(rho) = self.corner_steady
+            && !(0.0..=1.0).contains(&rho)
+        {
+            return Err(SegmentError::param("corner_steady", "must be in [0, 1]"));
         }
         if !(self.velocity_r2 > 0.0 && self.velocity_r2 <= 1.0) {
             return Err(SegmentError::param("velocity_r2", "must be in (0, 1]"));

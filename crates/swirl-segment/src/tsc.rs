@@ -1861,7 +1861,7 @@ impl TscSegmenter {
                 // The sharpest turn near this time (`corner_time`).
                 let t = match prm.corner_time {
                     Some((k, m, c)) if q >= 2 && !lattice && out.len() + 1 < drafts.len() => {
-                        corner_near(&cols.z[i], q, t, after, (k, m, c))
+                        corner_near(&cols.z[i], q, t, after, (k, m, c), prm.corner_steady)
                     }
                     _ => t,
                 };
@@ -2863,13 +2863,27 @@ fn arrival_within(r: f64, sd: Option<f64>, f: Option<f64>) -> f64 {
 /// `k` steps before and after have the smallest cosine, when that cosine
 /// is at most `c` (ties: the step nearest `t`, the earlier first);
 /// otherwise `t`. A step with no motion on either side has no angle.
-fn corner_near(z: &[f64], q: usize, t: usize, lo: usize, (k, m, c): (usize, usize, f64)) -> usize {
+/// With `steady = Some(ρ)` (`corner_steady`) a step is a candidate only
+/// when both displacements are at least `ρ` times the largest net
+/// displacement over `k` steps that ends within the
+/// [`CORNER_STEADY_SPAN`] steps before it: the demonstration passes it at
+/// speed, where a slow stretch's displacements are short and turn at
+/// random.
+fn corner_near(
+    z: &[f64],
+    q: usize,
+    t: usize,
+    lo: usize,
+    (k, m, c): (usize, usize, f64),
+    steady: Option<f64>,
+) -> usize {
     let len = z.len() / q.max(1);
     if q == 0 || k == 0 || len < 2 * k + 1 {
         return t;
     }
     let first = t.saturating_sub(m).max(lo).max(k);
     let last = (t + m).min(len - 1 - k);
+    let disp = |a: usize, b: usize| row_dist2(z, q, b, &z[a * q..(a + 1) * q]).sqrt();
     let cosine = |u: usize| -> Option<f64> {
         let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
         for j in 0..q {
@@ -2878,6 +2892,14 @@ fn corner_near(z: &[f64], q: usize, t: usize, lo: usize, (k, m, c): (usize, usiz
             ab += a * b;
             aa += a * a;
             bb += b * b;
+        }
+        if let Some(rho) = steady {
+            let top = (u.saturating_sub(CORNER_STEADY_SPAN).max(k)..=u)
+                .map(|v| disp(v - k, v))
+                .fold(0.0, f64::max);
+            if aa.sqrt().min(bb.sqrt()) < rho * top {
+                return None;
+            }
         }
         (aa > 0.0 && bb > 0.0).then(|| ab / (aa * bb).sqrt())
     };
@@ -2897,6 +2919,10 @@ fn corner_near(z: &[f64], q: usize, t: usize, lo: usize, (k, m, c): (usize, usiz
         _ => t,
     }
 }
+
+/// How many steps before a corner's candidate step `corner_steady` looks
+/// back for the demonstration's largest displacement over `k` steps.
+const CORNER_STEADY_SPAN: usize = 30;
 
 /// The radius of the ball a pause stays in, as a share of the arrival
 /// radius: an approach crosses it in a few steps.
@@ -3681,20 +3707,35 @@ mod tests {
         for t in 1..=20 {
             z.extend([20.0, t as f64]);
         }
-        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, 0.5)), 20);
-        assert_eq!(corner_near(&z, 2, 26, 0, (5, 10, 0.5)), 20);
+        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, 0.5), None), 20);
+        assert_eq!(corner_near(&z, 2, 26, 0, (5, 10, 0.5), None), 20);
         // Out of reach (the smallest cosine within 10 steps of 8 is 0.55,
         // at 18), above the cosine bound, or the corner before `lo`:
         // unchanged.
-        assert_eq!(corner_near(&z, 2, 8, 0, (5, 10, 0.5)), 8);
-        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, -0.1)), 14);
-        assert_eq!(corner_near(&z, 2, 30, 26, (5, 10, 0.5)), 30);
+        assert_eq!(corner_near(&z, 2, 8, 0, (5, 10, 0.5), None), 8);
+        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, -0.1), None), 14);
+        assert_eq!(corner_near(&z, 2, 30, 26, (5, 10, 0.5), None), 30);
         // Within k steps of the corner the cosine is 1 − share of the
         // turn: steps 16–24 are all below 1, 20 is the smallest.
-        assert_eq!(corner_near(&z, 2, 18, 0, (2, 3, 0.9)), 20);
+        assert_eq!(corner_near(&z, 2, 18, 0, (2, 3, 0.9), None), 20);
         // No motion on one side: no angle, the time stays.
         let still = vec![1.0; 2 * 30];
-        assert_eq!(corner_near(&still, 2, 15, 0, (5, 10, 1.0)), 15);
+        assert_eq!(corner_near(&still, 2, 15, 0, (5, 10, 1.0), None), 15);
+        // At speed through the corner, the steady gate admits it; where
+        // the demonstration slows to a crawl into the corner (steps of
+        // 0.1 over its last 6 steps, against 1 before) it does not.
+        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, 0.5), Some(0.5)), 20);
+        let mut slow = Vec::new();
+        let mut x = 0.0;
+        for t in 0..=20 {
+            slow.extend([x, 0.0]);
+            x += if t < 14 { 1.0 } else { 0.1 };
+        }
+        for t in 1..=20 {
+            slow.extend([x - 0.1, t as f64 * 0.1]);
+        }
+        assert_eq!(corner_near(&slow, 2, 18, 0, (5, 10, 0.5), None), 20);
+        assert_eq!(corner_near(&slow, 2, 18, 0, (5, 10, 0.5), Some(0.5)), 18);
     }
 
     #[test]
