@@ -818,6 +818,15 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
             corner_steady: Some(v[7..].parse().ok()?),
             ..d
         },
+        // `cspeed0.5`: as `csteady0.5`, the time itself passed at speed and
+        // not when the smoothing is on (forty-fourth round).
+        v if v.starts_with("cspeed") => SegmentParams {
+            corner_time: Some((5, 15, 0.5)),
+            corner_steady: Some(v[6..].parse().ok()?),
+            corner_at_speed: true,
+            corner_quiet: true,
+            ..d
+        },
         // `corner0.5`: the time at a corner, (5, 15, 0.5) (forty-first round).
         v if v.starts_with("corner") => SegmentParams {
             corner_time: Some((5, 15, v[6..].parse().ok()?)),

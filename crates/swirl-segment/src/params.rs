@@ -435,6 +435,13 @@ pub struct SegmentParams {
     /// displacement over `k` steps that ends within the 30 steps before it
     /// (forty-third round). `None`: every step is a candidate.
     pub corner_steady: Option<f64>,
+    /// With `corner_time` and `corner_steady`: a time moves only when it
+    /// passes the steady test itself (a switch at rest or at a slowdown is
+    /// no corner; forty-fourth round).
+    pub corner_at_speed: bool,
+    /// `corner_time` not when the smoothing of high noise is on
+    /// (`denoise_ratio`; forty-fourth round).
+    pub corner_quiet: bool,
     /// Count the last step of every demonstration as a transition.
     pub end_transitions: bool,
     /// Covariance shape of the transition-state clusters.
@@ -721,6 +728,8 @@ impl Default for SegmentParams {
             refine_boundaries: None,
             corner_time: None,
             corner_steady: None,
+            corner_at_speed: false,
+            corner_quiet: false,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
             denoise_edges: DenoiseEdges::Cut,

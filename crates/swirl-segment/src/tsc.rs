@@ -1860,8 +1860,21 @@ impl TscSegmenter {
                 });
                 // The sharpest turn near this time (`corner_time`).
                 let t = match prm.corner_time {
-                    Some((k, m, c)) if q >= 2 && !lattice && out.len() + 1 < drafts.len() => {
-                        corner_near(&cols.z[i], q, t, after, (k, m, c), prm.corner_steady)
+                    Some((k, m, c))
+                        if q >= 2
+                            && !lattice
+                            && out.len() + 1 < drafts.len()
+                            && !(prm.corner_quiet && denoised) =>
+                    {
+                        corner_near(
+                            &cols.z[i],
+                            q,
+                            t,
+                            after,
+                            (k, m, c),
+                            prm.corner_steady,
+                            prm.corner_at_speed,
+                        )
                     }
                     _ => t,
                 };
@@ -2868,7 +2881,8 @@ fn arrival_within(r: f64, sd: Option<f64>, f: Option<f64>) -> f64 {
 /// displacement over `k` steps that ends within the
 /// [`CORNER_STEADY_SPAN`] steps before it: the demonstration passes it at
 /// speed, where a slow stretch's displacements are short and turn at
-/// random.
+/// random; with `at_speed` (`corner_at_speed`) `t` itself must pass that
+/// test too, or it stays (a switch at rest or at a slowdown is no corner).
 fn corner_near(
     z: &[f64],
     q: usize,
@@ -2876,6 +2890,7 @@ fn corner_near(
     lo: usize,
     (k, m, c): (usize, usize, f64),
     steady: Option<f64>,
+    at_speed: bool,
 ) -> usize {
     let len = z.len() / q.max(1);
     if q == 0 || k == 0 || len < 2 * k + 1 {
@@ -2884,6 +2899,19 @@ fn corner_near(
     let first = t.saturating_sub(m).max(lo).max(k);
     let last = (t + m).min(len - 1 - k);
     let disp = |a: usize, b: usize| row_dist2(z, q, b, &z[a * q..(a + 1) * q]).sqrt();
+    // Both net displacements at `u` at least `ρ` times the largest over
+    // `k` steps ending within the span before it (`k ≤ u ≤ len − 1 − k`).
+    let steady_at = |u: usize, rho: f64| -> bool {
+        let top = (u.saturating_sub(CORNER_STEADY_SPAN).max(k)..=u)
+            .map(|v| disp(v - k, v))
+            .fold(0.0, f64::max);
+        disp(u - k, u).min(disp(u, u + k)) >= rho * top
+    };
+    if let (true, Some(rho)) = (at_speed, steady)
+        && (t < k || t + k > len - 1 || !steady_at(t, rho))
+    {
+        return t;
+    }
     let cosine = |u: usize| -> Option<f64> {
         let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
         for j in 0..q {
@@ -2893,13 +2921,10 @@ fn corner_near(
             aa += a * a;
             bb += b * b;
         }
-        if let Some(rho) = steady {
-            let top = (u.saturating_sub(CORNER_STEADY_SPAN).max(k)..=u)
-                .map(|v| disp(v - k, v))
-                .fold(0.0, f64::max);
-            if aa.sqrt().min(bb.sqrt()) < rho * top {
-                return None;
-            }
+        if let Some(rho) = steady
+            && !steady_at(u, rho)
+        {
+            return None;
         }
         (aa > 0.0 && bb > 0.0).then(|| ab / (aa * bb).sqrt())
     };
@@ -3707,24 +3732,27 @@ mod tests {
         for t in 1..=20 {
             z.extend([20.0, t as f64]);
         }
-        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, 0.5), None), 20);
-        assert_eq!(corner_near(&z, 2, 26, 0, (5, 10, 0.5), None), 20);
+        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, 0.5), None, false), 20);
+        assert_eq!(corner_near(&z, 2, 26, 0, (5, 10, 0.5), None, false), 20);
         // Out of reach (the smallest cosine within 10 steps of 8 is 0.55,
         // at 18), above the cosine bound, or the corner before `lo`:
         // unchanged.
-        assert_eq!(corner_near(&z, 2, 8, 0, (5, 10, 0.5), None), 8);
-        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, -0.1), None), 14);
-        assert_eq!(corner_near(&z, 2, 30, 26, (5, 10, 0.5), None), 30);
+        assert_eq!(corner_near(&z, 2, 8, 0, (5, 10, 0.5), None, false), 8);
+        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, -0.1), None, false), 14);
+        assert_eq!(corner_near(&z, 2, 30, 26, (5, 10, 0.5), None, false), 30);
         // Within k steps of the corner the cosine is 1 − share of the
         // turn: steps 16–24 are all below 1, 20 is the smallest.
-        assert_eq!(corner_near(&z, 2, 18, 0, (2, 3, 0.9), None), 20);
+        assert_eq!(corner_near(&z, 2, 18, 0, (2, 3, 0.9), None, false), 20);
         // No motion on one side: no angle, the time stays.
         let still = vec![1.0; 2 * 30];
-        assert_eq!(corner_near(&still, 2, 15, 0, (5, 10, 1.0), None), 15);
+        assert_eq!(corner_near(&still, 2, 15, 0, (5, 10, 1.0), None, false), 15);
         // At speed through the corner, the steady gate admits it; where
         // the demonstration slows to a crawl into the corner (steps of
         // 0.1 over its last 6 steps, against 1 before) it does not.
-        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, 0.5), Some(0.5)), 20);
+        assert_eq!(
+            corner_near(&z, 2, 14, 0, (5, 10, 0.5), Some(0.5), false),
+            20
+        );
         let mut slow = Vec::new();
         let mut x = 0.0;
         for t in 0..=20 {
@@ -3734,8 +3762,28 @@ mod tests {
         for t in 1..=20 {
             slow.extend([x - 0.1, t as f64 * 0.1]);
         }
-        assert_eq!(corner_near(&slow, 2, 18, 0, (5, 10, 0.5), None), 20);
-        assert_eq!(corner_near(&slow, 2, 18, 0, (5, 10, 0.5), Some(0.5)), 18);
+        assert_eq!(corner_near(&slow, 2, 18, 0, (5, 10, 0.5), None, false), 20);
+        assert_eq!(
+            corner_near(&slow, 2, 18, 0, (5, 10, 0.5), Some(0.5), false),
+            18
+        );
+        // With `at_speed`, a time on the fast leg of the L moves to the
+        // corner; a time where the demonstration slows to a crawl (10 unit
+        // steps after the corner, then steps of 0.1) stays, though the
+        // corner 10 steps before it is taken without `at_speed`.
+        assert_eq!(corner_near(&z, 2, 14, 0, (5, 10, 0.5), Some(0.5), true), 20);
+        let mut crawl = z[..2 * 31].to_vec();
+        for t in 1..=10 {
+            crawl.extend([20.0, 10.0 + t as f64 * 0.1]);
+        }
+        assert_eq!(
+            corner_near(&crawl, 2, 30, 0, (5, 10, 0.5), Some(0.5), false),
+            20
+        );
+        assert_eq!(
+            corner_near(&crawl, 2, 30, 0, (5, 10, 0.5), Some(0.5), true),
+            30
+        );
     }
 
     #[test]
