@@ -35,8 +35,8 @@
 use swirl_core::{Demonstration, as_dyn};
 use swirl_segment::dpgmm::CovarianceType;
 use swirl_segment::synthetic::{
-    DEVELOPMENT_SUITE_SEED, Dynamics, SyntheticSpec, development_suite, fixture_specs, generate,
-    random_suite,
+    DEVELOPMENT_SUITE_SEED, Dynamics, SPEC_PARTS, SyntheticSpec, development_suite, fixture_specs,
+    generate, random_suite,
 };
 use swirl_segment::{Dof, Kernel, Representation, SegmentParams, TimeSplit, TscSegmenter, score};
 
@@ -1158,15 +1158,10 @@ type PerCase = (Vec<f64>, Vec<bool>);
 /// The properties of a generated case that `--by-feature` groups by: its
 /// dynamics, position dimensions, number of sub-goals, a band of the
 /// number of demonstrations, and each optional part it was generated with
-/// (the letters of its tag: `p` pauses, `n` pure-noise columns, …).
+/// (the letters of its tag, `SyntheticSpec::parts`: `p` pauses, …).
 fn features(s: &SyntheticSpec) -> Vec<String> {
     let mut f = vec![
-        match s.dynamics {
-            Dynamics::Arc => "arc",
-            Dynamics::Linear => "lin",
-            Dynamics::MinJerk => "mj",
-        }
-        .to_string(),
+        s.dynamics.short_name().to_string(),
         format!("{}d", s.position_dims),
         format!("k{}", s.subgoals),
         match s.demos {
@@ -1176,65 +1171,29 @@ fn features(s: &SyntheticSpec) -> Vec<String> {
         }
         .to_string(),
     ];
-    let on = [
-        s.noise_columns > 0,
-        s.constant_columns > 0,
-        s.velocity_columns,
-        s.time_warp > 0.0,
-        s.start_hold_spread > 0,
-        s.hold + s.hold_spread > 0,
-        s.pause_probability > 0.0,
-        s.speed_change > 0.0,
-        s.demo_gain_spread > 0.0,
-        s.demo_rotation_spread > 0.0,
-    ];
-    f.extend(
-        PARTS
-            .iter()
-            .zip(on)
-            .filter(|(_, on)| *on)
-            .map(|(p, _)| p.to_string()),
-    );
+    f.extend(s.parts().iter().map(|(l, what)| format!("{l} {what}")));
     f
 }
-
-/// The optional parts of a generated case, by the letter of its tag.
-const PARTS: [&str; 10] = [
-    "n pure-noise columns",
-    "c constant columns",
-    "v velocity columns",
-    "w time warp",
-    "ds start dwell",
-    "de end dwell",
-    "p pauses",
-    "sc speed changes",
-    "g gains",
-    "r rotations",
-];
 
 /// `--by-feature`: for each property, the case-seeds with and without it,
 /// their mean F1 and right k, and the share of the half's F1 loss
 /// (`Σ (1 − F1)`) that falls in the cases with it.
 fn print_by_feature(name: &str, half: &str, rows: &[(Vec<String>, f64, bool)]) {
-    // In the order `features` gives them: each case's first four are one
-    // per kind (dynamics, dimensions, sub-goals, demonstrations), the rest
-    // the optional parts in a fixed order.
-    let mut all: Vec<(usize, &String)> = rows
+    // In the order `features` gives them: the first four of a case are one
+    // of each kind (dynamics, dimensions, sub-goals, demonstrations), then
+    // its optional parts, in `SPEC_PARTS` order.
+    let part = |f: &str| SPEC_PARTS.iter().position(|(l, w)| format!("{l} {w}") == f);
+    let mut all: Vec<(usize, usize, &String)> = rows
         .iter()
-        .flat_map(|r| r.0.iter().enumerate().map(|(i, f)| (i.min(4), f)))
+        .flat_map(|r| {
+            r.0.iter()
+                .enumerate()
+                .map(|(i, f)| (i.min(4), part(f).unwrap_or(0), f))
+        })
         .collect();
-    all.sort_by(|a, b| {
-        let rank = |x: &(usize, &String)| {
-            (
-                x.0,
-                PARTS.iter().position(|p| p == x.1).unwrap_or(0),
-                x.1.to_string(),
-            )
-        };
-        rank(a).cmp(&rank(b))
-    });
+    all.sort();
     all.dedup();
-    let all = all.into_iter().map(|(_, f)| f);
+    let all = all.into_iter().map(|(_, _, f)| f);
     let loss: f64 = rows.iter().map(|r| 1.0 - r.1).sum();
     println!(
         "| {name} | {half}: feature | case-seeds with | mean F1 with | right k with | mean F1 without | right k without | share of the F1 loss |"

@@ -897,6 +897,12 @@ impl SegmentParams {
         {
             return Err(SegmentError::param("corner_steady", "must be in [0, 1]"));
         }
+        if self.corner_at_speed && self.corner_steady.is_none() {
+            return Err(SegmentError::param(
+                "corner_at_speed",
+                "needs corner_steady (the share the time's displacements are tested against)",
+            ));
+        }
         if !(self.velocity_r2 > 0.0 && self.velocity_r2 <= 1.0) {
             return Err(SegmentError::param("velocity_r2", "must be in (0, 1]"));
         }
@@ -1197,6 +1203,21 @@ mod tests {
         assert!(e.contains("`no_such_field` is not a field"), "{e}");
         assert!(d.clone().with_field("merge_threshold", "abc").is_err());
         assert!(d.with_field("window", "[1, 2]").is_err());
+    }
+
+    #[test]
+    fn corner_at_speed_needs_its_share() {
+        let p = SegmentParams {
+            corner_at_speed: true,
+            ..Default::default()
+        };
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.contains("corner_at_speed"), "{e}");
+        let p = SegmentParams {
+            corner_steady: Some(0.5),
+            ..p
+        };
+        assert!(p.validate().is_ok());
     }
 
     #[test]

@@ -52,6 +52,32 @@ pub enum Dynamics {
     MinJerk,
 }
 
+impl Dynamics {
+    /// The short name a suite case's tag gives it (`lin`, `arc`, `mj`).
+    pub fn short_name(self) -> &'static str {
+        match self {
+            Dynamics::Arc => "arc",
+            Dynamics::Linear => "lin",
+            Dynamics::MinJerk => "mj",
+        }
+    }
+}
+
+/// The optional parts of a spec, in the order of a suite case's tag: the
+/// tag's letters and what each stands for ([`SyntheticSpec::parts`]).
+pub const SPEC_PARTS: [(&str, &str); 10] = [
+    ("n", "pure-noise columns"),
+    ("c", "constant columns"),
+    ("v", "velocity columns"),
+    ("w", "time warp"),
+    ("ds", "start dwell"),
+    ("de", "end dwell"),
+    ("p", "pauses"),
+    ("sc", "speed changes"),
+    ("g", "gains"),
+    ("r", "rotations"),
+];
+
 /// What to generate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -172,6 +198,28 @@ pub struct Truth {
 }
 
 impl SyntheticSpec {
+    /// The optional parts this spec generates, as entries of
+    /// [`SPEC_PARTS`] in its order.
+    pub fn parts(&self) -> Vec<(&'static str, &'static str)> {
+        let on = [
+            self.noise_columns > 0,
+            self.constant_columns > 0,
+            self.velocity_columns,
+            self.time_warp > 0.0,
+            self.start_hold_spread > 0,
+            self.hold + self.hold_spread > 0,
+            self.pause_probability > 0.0,
+            self.speed_change > 0.0,
+            self.demo_gain_spread > 0.0,
+            self.demo_rotation_spread > 0.0,
+        ];
+        SPEC_PARTS
+            .into_iter()
+            .zip(on)
+            .filter_map(|(p, on)| on.then_some(p))
+            .collect()
+    }
+
     /// Check the spec.
     pub fn validate(&self) -> Result<()> {
         if self.demos == 0 {
@@ -803,32 +851,15 @@ impl SuiteCase {
             "{}{:03}-{}{}x{}-{}d-s{:.3}",
             if self.held_out { "h" } else { "d" },
             self.index,
-            match s.dynamics {
-                Dynamics::Arc => "arc",
-                Dynamics::Linear => "lin",
-                Dynamics::MinJerk => "mj",
-            },
+            s.dynamics.short_name(),
             s.demos,
             s.subgoals,
             s.position_dims,
             s.noise
         );
-        for (on, name) in [
-            (s.noise_columns > 0, "n"),
-            (s.constant_columns > 0, "c"),
-            (s.velocity_columns, "v"),
-            (s.time_warp > 0.0, "w"),
-            (s.start_hold_spread > 0, "ds"),
-            (s.hold + s.hold_spread > 0, "de"),
-            (s.pause_probability > 0.0, "p"),
-            (s.speed_change > 0.0, "sc"),
-            (s.demo_gain_spread > 0.0, "g"),
-            (s.demo_rotation_spread > 0.0, "r"),
-        ] {
-            if on {
-                t.push('-');
-                t.push_str(name);
-            }
+        for (letter, _) in s.parts() {
+            t.push('-');
+            t.push_str(letter);
         }
         t
     }
