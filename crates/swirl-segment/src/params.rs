@@ -442,6 +442,19 @@ pub struct SegmentParams {
     /// `corner_time` not when the smoothing of high noise is on
     /// (`denoise_ratio`; forty-fourth round).
     pub corner_quiet: bool,
+    /// The time between two laws (`Some(m)`, forty-fifth round): at an
+    /// intermediate region, a demonstration's time `t` that no pause or
+    /// ramp test moved moves to the step `u` within `m` steps of it, between
+    /// its previous and next times, where one affine law fitted to the
+    /// demonstration's own steps from its previous time to `u` and another
+    /// from `u` to its next time leave the smallest summed squared
+    /// residuals (ties: the step nearest `t`). Each piece needs at least
+    /// `2 (q + 1)` steps for `q` kept columns. Not on lattice states.
+    /// `None`: off.
+    pub two_law_time: Option<usize>,
+    /// `two_law_time` not when the smoothing of high noise is on
+    /// (`denoise_ratio`).
+    pub two_law_quiet: bool,
     /// Count the last step of every demonstration as a transition.
     pub end_transitions: bool,
     /// Covariance shape of the transition-state clusters.
@@ -730,6 +743,8 @@ impl Default for SegmentParams {
             corner_steady: None,
             corner_at_speed: false,
             corner_quiet: false,
+            two_law_time: None,
+            two_law_quiet: false,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
             denoise_edges: DenoiseEdges::Cut,
@@ -890,6 +905,12 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "corner_time",
                 "needs k ≥ 1 steps and a cosine c in [-1, 1]",
+            ));
+        }
+        if self.two_law_time == Some(0) {
+            return Err(SegmentError::param(
+                "two_law_time",
+                "must be at least 1 step",
             ));
         }
         if let Some(rho) = self.corner_steady

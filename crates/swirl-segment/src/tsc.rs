@@ -1830,6 +1830,8 @@ impl TscSegmenter {
             let len = d.len();
             let mut out = Vec::with_capacity(regions.len());
             let mut prev: Option<usize> = None;
+            // Per time: whether the pause and ramp tests left it as it was.
+            let mut untested: Vec<bool> = Vec::with_capacity(regions.len());
             // The state as the entry test sees it (a copy only for the marginals).
             let sub = |t: usize| -> std::borrow::Cow<'_, [f64]> {
                 let s = d.state(t);
@@ -1878,6 +1880,7 @@ impl TscSegmenter {
                     }
                     _ => t,
                 };
+                let t_raw = t;
                 // A pause before this time: report the arrival, the first
                 // step of the still run that ends here.
                 let t = if prm.trim_dwell
@@ -1957,7 +1960,21 @@ impl TscSegmenter {
                     _ => t,
                 };
                 out.push(t);
+                untested.push(t == t_raw);
                 prev = Some(t);
+            }
+            // The time between two laws (`two_law_time`), where no pause or
+            // ramp test moved it.
+            if let Some(m) = prm
+                .two_law_time
+                .filter(|_| q > 0 && !lattice && !(prm.two_law_quiet && denoised))
+            {
+                for j in 0..out.len().saturating_sub(1) {
+                    if untested[j] {
+                        let lo = if j == 0 { 0 } else { out[j - 1] };
+                        out[j] = two_law_split(&cols.z[i], q, lo, out[j + 1], out[j], m);
+                    }
+                }
             }
             transitions.push(out);
         }
@@ -2870,6 +2887,47 @@ fn arrival_within(r: f64, sd: Option<f64>, f: Option<f64>) -> f64 {
     }
 }
 
+/// The summed squared residuals of one affine law `z_e − z_{e−1} = A z_{e−1}
+/// + b` fitted to the steps `e` in `a + 1 ..= b` of a row-major `T × q`
+/// series (ridge 1e-6, the merge's).
+fn piece_sse(z: &[f64], q: usize, a: usize, b: usize) -> f64 {
+    let mut x = Vec::with_capacity((b - a) * q);
+    let mut y = Vec::with_capacity((b - a) * q);
+    for e in a + 1..=b {
+        x.extend_from_slice(&z[(e - 1) * q..e * q]);
+        y.extend((0..q).map(|j| z[e * q + j] - z[(e - 1) * q + j]));
+    }
+    affine_fit(&x, &y, q, q, 1e-6).1
+}
+
+/// The time between two laws (`two_law_time`): among the steps `u` within
+/// `m` of `t`, strictly between `lo` and `hi` with at least `2 (q + 1)`
+/// steps on each side, the one where an affine law fitted to the steps
+/// `lo + 1 ..= u` and another fitted to `u + 1 ..= hi` leave the smallest
+/// summed squared residuals (ties: the nearest to `t`, then the earlier);
+/// `t` itself when no step qualifies.
+fn two_law_split(z: &[f64], q: usize, lo: usize, hi: usize, t: usize, m: usize) -> usize {
+    let len = z.len() / q.max(1);
+    let hi = hi.min(len.saturating_sub(1));
+    let need = 2 * (q + 1);
+    if hi < lo + 2 * need {
+        return t;
+    }
+    let (first, last) = (t.saturating_sub(m).max(lo + need), (t + m).min(hi - need));
+    let mut best: Option<(usize, f64)> = None;
+    for u in first..=last {
+        let v = piece_sse(z, q, lo, u) + piece_sse(z, q, u, hi);
+        let better = match best {
+            None => true,
+            Some((b, bv)) => v < bv || (v == bv && u.abs_diff(t) < b.abs_diff(t)),
+        };
+        if better {
+            best = Some((u, v));
+        }
+    }
+    best.map_or(t, |(u, _)| u)
+}
+
 /// The step near `t` where a row-major `T × q` series turns most
 /// (`corner_time`): among the steps `u` within `m` of `t`, from `lo` on and
 /// with `k` steps on both sides, the one whose net displacements over the
@@ -3718,6 +3776,52 @@ mod tests {
         // A one-step demonstration does not divide by zero.
         let c = Transition { demo: 2, t: 0 };
         assert_eq!(split_time(&c, &lens, true), 0.0);
+    }
+
+    #[test]
+    fn the_time_between_two_laws_is_where_the_law_changes() {
+        // Two feedback laws in the plane: toward (1, 0) at gain 0.15 for 25
+        // steps, then toward (1, 1) at gain 0.25 for 25 steps. State 25 is
+        // the last one the first law produced: the split is there.
+        let law =
+            |x: [f64; 2], g: [f64; 2], k: f64| [x[0] + k * (g[0] - x[0]), x[1] + k * (g[1] - x[1])];
+        let mut x = [0.0, 0.0];
+        let mut z = vec![x[0], x[1]];
+        // A deterministic wobble of 1e-3 (a linear congruential draw), so
+        // that no fit is exact.
+        let mut r: u64 = 12345;
+        let mut wobble = || {
+            r = r
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((r >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 2e-3
+        };
+        for t in 1..=50 {
+            x = if t <= 25 {
+                law(x, [1.0, 0.0], 0.15)
+            } else {
+                law(x, [1.0, 1.0], 0.25)
+            };
+            z.extend([x[0] + wobble(), x[1] + wobble()]);
+        }
+        for t in [17, 20, 25, 30, 33] {
+            assert_eq!(two_law_split(&z, 2, 0, 50, t, 10), 25, "from {t}");
+        }
+        // From 22 with m = 3 the split is just within reach: found.
+        assert_eq!(two_law_split(&z, 2, 0, 50, 22, 3), 25);
+        // Without room for two pieces of 2 (q + 1) = 6 steps each, the time
+        // stays.
+        assert_eq!(two_law_split(&z, 2, 20, 31, 25, 10), 25);
+        assert_eq!(two_law_split(&z, 2, 20, 31, 27, 10), 27);
+        // The pieces never reach past the previous or next time: from 40
+        // with the next time at 45 the split stays within (lo + 6, 45 − 6).
+        let u = two_law_split(&z, 2, 0, 45, 40, 15);
+        assert!((6..=39).contains(&u), "{u}");
+        // One law throughout: every candidate fits about as well, and the
+        // result stays inside the reach of t.
+        let line: Vec<f64> = (0..=50).flat_map(|t| [t as f64, 0.5 * t as f64]).collect();
+        let u = two_law_split(&line, 2, 0, 50, 25, 5);
+        assert!((20..=30).contains(&u), "{u}");
     }
 
     #[test]
