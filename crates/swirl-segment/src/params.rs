@@ -455,6 +455,15 @@ pub struct SegmentParams {
     /// `two_law_time` not when the smoothing of high noise is on
     /// (`denoise_ratio`).
     pub two_law_quiet: bool,
+    /// With `two_law_time` (forty-sixth round): a time moves only when it
+    /// is itself a candidate (room for both pieces on its two sides), and
+    /// the moved time goes through the pause test at an intermediate
+    /// sub-goal (`pause_min_steps`, `arrival_radius`) as any time does.
+    pub two_law_guard: bool,
+    /// With `two_law_time`: each of the two pieces spans at most this many
+    /// steps from the split (forty-sixth round). `None`: from the previous
+    /// time to the next.
+    pub two_law_span: Option<usize>,
     /// Count the last step of every demonstration as a transition.
     pub end_transitions: bool,
     /// Covariance shape of the transition-state clusters.
@@ -745,6 +754,8 @@ impl Default for SegmentParams {
             corner_quiet: false,
             two_law_time: None,
             two_law_quiet: false,
+            two_law_guard: false,
+            two_law_span: None,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
             denoise_edges: DenoiseEdges::Cut,
@@ -905,6 +916,12 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "corner_time",
                 "needs k ≥ 1 steps and a cosine c in [-1, 1]",
+            ));
+        }
+        if self.two_law_span.is_some_and(|w| w < 2) {
+            return Err(SegmentError::param(
+                "two_law_span",
+                "must be at least 2 steps",
             ));
         }
         if self.two_law_time == Some(0) {

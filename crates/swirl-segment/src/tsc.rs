@@ -1972,7 +1972,37 @@ impl TscSegmenter {
                 for j in 0..out.len().saturating_sub(1) {
                     if untested[j] {
                         let lo = if j == 0 { 0 } else { out[j - 1] };
-                        out[j] = two_law_split(&cols.z[i], q, lo, out[j + 1], out[j], m);
+                        let u = two_law_split_within(
+                            &cols.z[i],
+                            q,
+                            (lo, out[j + 1]),
+                            out[j],
+                            m,
+                            (prm.two_law_guard, prm.two_law_span),
+                        );
+                        // The moved time through the pause test, as any
+                        // time at an intermediate sub-goal
+                        // (`two_law_guard`).
+                        out[j] = match (prm.pause_min_steps, prm.arrival_radius) {
+                            (Some(n), Some(r)) if prm.two_law_guard && u != out[j] => {
+                                let noise = match prm.denoise_pause_noise {
+                                    Some(f) if denoised => Some(f),
+                                    _ => prm.pause_noise,
+                                };
+                                let after = if j == 0 { 0 } else { out[j - 1] + 1 };
+                                pause_arrival(
+                                    &cols.z[i],
+                                    q,
+                                    u,
+                                    after,
+                                    r,
+                                    n,
+                                    noise,
+                                    prm.pause_smooth,
+                                )
+                            }
+                            _ => u,
+                        };
                     }
                 }
             }
@@ -2906,17 +2936,31 @@ fn piece_sse(z: &[f64], q: usize, a: usize, b: usize) -> f64 {
 /// `lo + 1 ..= u` and another fitted to `u + 1 ..= hi` leave the smallest
 /// summed squared residuals (ties: the nearest to `t`, then the earlier);
 /// `t` itself when no step qualifies.
-fn two_law_split(z: &[f64], q: usize, lo: usize, hi: usize, t: usize, m: usize) -> usize {
+/// With `own` (`two_law_guard`), `t` stays unless it is itself a
+/// candidate; with `Some(w)` (`two_law_span`), each piece spans at most `w`
+/// steps from the split.
+fn two_law_split_within(
+    z: &[f64],
+    q: usize,
+    (lo, hi): (usize, usize),
+    t: usize,
+    m: usize,
+    (own, span): (bool, Option<usize>),
+) -> usize {
     let len = z.len() / q.max(1);
     let hi = hi.min(len.saturating_sub(1));
     let need = 2 * (q + 1);
-    if hi < lo + 2 * need {
+    if hi < lo + 2 * need || (own && (t < lo + need || t + need > hi)) {
         return t;
     }
     let (first, last) = (t.saturating_sub(m).max(lo + need), (t + m).min(hi - need));
     let mut best: Option<(usize, f64)> = None;
     for u in first..=last {
-        let v = piece_sse(z, q, lo, u) + piece_sse(z, q, u, hi);
+        let (a, b) = match span {
+            Some(w) => (lo.max(u.saturating_sub(w)), hi.min(u + w)),
+            None => (lo, hi),
+        };
+        let v = piece_sse(z, q, a, u) + piece_sse(z, q, u, b);
         let better = match best {
             None => true,
             Some((b, bv)) => v < bv || (v == bv && u.abs_diff(t) < b.abs_diff(t)),
@@ -3805,22 +3849,56 @@ mod tests {
             z.extend([x[0] + wobble(), x[1] + wobble()]);
         }
         for t in [17, 20, 25, 30, 33] {
-            assert_eq!(two_law_split(&z, 2, 0, 50, t, 10), 25, "from {t}");
+            assert_eq!(
+                two_law_split_within(&z, 2, (0, 50), t, 10, (false, None)),
+                25,
+                "from {t}"
+            );
         }
         // From 22 with m = 3 the split is just within reach: found.
-        assert_eq!(two_law_split(&z, 2, 0, 50, 22, 3), 25);
+        assert_eq!(
+            two_law_split_within(&z, 2, (0, 50), 22, 3, (false, None)),
+            25
+        );
         // Without room for two pieces of 2 (q + 1) = 6 steps each, the time
         // stays.
-        assert_eq!(two_law_split(&z, 2, 20, 31, 25, 10), 25);
-        assert_eq!(two_law_split(&z, 2, 20, 31, 27, 10), 27);
+        assert_eq!(
+            two_law_split_within(&z, 2, (20, 31), 25, 10, (false, None)),
+            25
+        );
+        assert_eq!(
+            two_law_split_within(&z, 2, (20, 31), 27, 10, (false, None)),
+            27
+        );
         // The pieces never reach past the previous or next time: from 40
         // with the next time at 45 the split stays within (lo + 6, 45 − 6).
-        let u = two_law_split(&z, 2, 0, 45, 40, 15);
+        let u = two_law_split_within(&z, 2, (0, 45), 40, 15, (false, None));
         assert!((6..=39).contains(&u), "{u}");
+        // With the guard, a time without room for its own two pieces stays
+        // (26 is 5 steps from the next time 31: fewer than 6).
+        assert_eq!(
+            two_law_split_within(&z, 2, (0, 31), 26, 10, (false, None)),
+            25
+        );
+        assert_eq!(
+            two_law_split_within(&z, 2, (0, 31), 26, 10, (true, None)),
+            26
+        );
+        assert_eq!(
+            two_law_split_within(&z, 2, (0, 50), 20, 10, (true, None)),
+            25
+        );
+        // Pieces of at most 12 steps from the split find it when every
+        // candidate is within 12 steps of it; a candidate 12 or more steps
+        // away sees one law on each side, and fits as well.
+        assert_eq!(
+            two_law_split_within(&z, 2, (0, 50), 22, 5, (false, Some(12))),
+            25
+        );
         // One law throughout: every candidate fits about as well, and the
         // result stays inside the reach of t.
         let line: Vec<f64> = (0..=50).flat_map(|t| [t as f64, 0.5 * t as f64]).collect();
-        let u = two_law_split(&line, 2, 0, 50, 25, 5);
+        let u = two_law_split_within(&line, 2, (0, 50), 25, 5, (false, None));
         assert!((20..=30).contains(&u), "{u}");
     }
 
