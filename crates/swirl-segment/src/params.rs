@@ -464,6 +464,12 @@ pub struct SegmentParams {
     /// steps from the split (forty-sixth round). `None`: from the previous
     /// time to the next.
     pub two_law_span: Option<usize>,
+    /// With `two_law_time` and `arrival_radius` (forty-seventh round): the
+    /// first region's first piece starts where the demonstration has left
+    /// its first state (its last step within `arrival_radius` of it), and
+    /// a time does not move later when the demonstration stays within
+    /// `arrival_radius` of its state there for the next 3 steps (it held).
+    pub two_law_still: bool,
     /// Count the last step of every demonstration as a transition.
     pub end_transitions: bool,
     /// Covariance shape of the transition-state clusters.
@@ -756,6 +762,7 @@ impl Default for SegmentParams {
             two_law_quiet: false,
             two_law_guard: false,
             two_law_span: None,
+            two_law_still: false,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
             denoise_edges: DenoiseEdges::Cut,

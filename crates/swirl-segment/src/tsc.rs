@@ -1971,7 +1971,13 @@ impl TscSegmenter {
             {
                 for j in 0..out.len().saturating_sub(1) {
                     if untested[j] {
-                        let lo = if j == 0 { 0 } else { out[j - 1] };
+                        let t_before = out[j];
+                        let still = prm.arrival_radius.filter(|_| prm.two_law_still);
+                        let lo = match (j, still) {
+                            (0, Some(r)) => held_from_start(&cols.z[i], q, r),
+                            (0, None) => 0,
+                            _ => out[j - 1],
+                        };
                         let u = two_law_split_within(
                             &cols.z[i],
                             q,
@@ -2003,6 +2009,14 @@ impl TscSegmenter {
                             }
                             _ => u,
                         };
+                        // Not later from where the demonstration held
+                        // (`two_law_still`).
+                        if let Some(r) = still
+                            && out[j] > t_before
+                            && held_after(&cols.z[i], q, t_before, r, TWO_LAW_HELD_STEPS)
+                        {
+                            out[j] = t_before;
+                        }
                     }
                 }
             }
@@ -2915,6 +2929,28 @@ fn arrival_within(r: f64, sd: Option<f64>, f: Option<f64>) -> f64 {
         (Some(sd), Some(f)) if sd.is_finite() => r.max(f * sd),
         _ => r,
     }
+}
+
+/// Steps after a time over which a demonstration that stays within
+/// `arrival_radius` of its state held there (`two_law_still`).
+const TWO_LAW_HELD_STEPS: usize = 3;
+
+/// The last step `u` of a row-major `T × q` series such that every state
+/// up to `u` is within `r` of the first (`two_law_still`): where the
+/// demonstration leaves its start.
+fn held_from_start(z: &[f64], q: usize, r: f64) -> usize {
+    let len = z.len() / q.max(1);
+    let z0 = &z[..q];
+    (1..len)
+        .find(|&u| row_dist2(z, q, u, z0) > r * r)
+        .map_or(len.saturating_sub(1), |u| u - 1)
+}
+
+/// Whether the `n` states after `t` all stay within `r` of the state at
+/// `t` (false when the series ends before).
+fn held_after(z: &[f64], q: usize, t: usize, r: f64, n: usize) -> bool {
+    let len = z.len() / q.max(1);
+    t + n < len && (t + 1..=t + n).all(|u| row_dist2(z, q, u, &z[t * q..(t + 1) * q]) <= r * r)
 }
 
 /// The summed squared residuals of one affine law `z_e − z_{e−1} = A z_{e−1}
@@ -3900,6 +3936,25 @@ mod tests {
         let line: Vec<f64> = (0..=50).flat_map(|t| [t as f64, 0.5 * t as f64]).collect();
         let u = two_law_split_within(&line, 2, (0, 50), 25, 5, (false, None));
         assert!((20..=30).contains(&u), "{u}");
+    }
+
+    #[test]
+    fn a_hold_is_seen_at_the_start_and_after_a_time() {
+        // Still at 0 for 5 states (within 0.05), then unit steps along x.
+        let mut z: Vec<f64> = Vec::new();
+        for t in 0..5 {
+            z.extend([0.01 * t as f64, 0.0]);
+        }
+        for t in 1..=10 {
+            z.extend([t as f64, 0.0]);
+        }
+        assert_eq!(held_from_start(&z, 2, 0.1), 4);
+        assert_eq!(held_from_start(&z, 2, 100.0), 14);
+        // Held after 0 for 3 steps, not after 5 (the steps are 1 long), and
+        // not when the series ends within the 3 steps.
+        assert!(held_after(&z, 2, 0, 0.1, 3));
+        assert!(!held_after(&z, 2, 5, 0.1, 3));
+        assert!(!held_after(&z, 2, 13, 100.0, 3));
     }
 
     #[test]
