@@ -2953,9 +2953,9 @@ fn held_after(z: &[f64], q: usize, t: usize, r: f64, n: usize) -> bool {
     t + n < len && (t + 1..=t + n).all(|u| row_dist2(z, q, u, &z[t * q..(t + 1) * q]) <= r * r)
 }
 
-/// The summed squared residuals of one affine law `z_e − z_{e−1} = A z_{e−1}
-/// + b` fitted to the steps `e` in `a + 1 ..= b` of a row-major `T × q`
-/// series (ridge 1e-6, the merge's).
+/// The summed squared residuals of one affine law
+/// `z_e − z_{e−1} = A z_{e−1} + b` fitted to the steps `e` in
+/// `a + 1 ..= b` of a row-major `T × q` series (ridge 1e-6, the merge's).
 fn piece_sse(z: &[f64], q: usize, a: usize, b: usize) -> f64 {
     let mut x = Vec::with_capacity((b - a) * q);
     let mut y = Vec::with_capacity((b - a) * q);
