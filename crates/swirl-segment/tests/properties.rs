@@ -80,6 +80,33 @@ proptest! {
         }
     }
 
+    /// The time between two laws (`two_law_time`, off by default) moves
+    /// intermediate times only: the regions and every demonstration's last
+    /// time are those without it, and the times stay ordered and inside.
+    #[test]
+    fn the_two_law_time_moves_only_intermediate_times(seed in 0u64..1000, n in 2usize..6, k in 2usize..5, family in 0usize..3, extra in any::<bool>(), m in 1usize..20, still in any::<bool>()) {
+        let demos = case(seed, n, k, family, extra);
+        let base = seg(seed).run(&as_dyn(&demos)).unwrap();
+        let two = TscSegmenter::new(SegmentParams {
+            seed,
+            two_law_time: Some(m),
+            two_law_guard: true,
+            two_law_still: still,
+            ..Default::default()
+        })
+        .unwrap()
+        .run(&as_dyn(&demos))
+        .unwrap();
+        two.check_against(&as_dyn(&demos)).unwrap();
+        prop_assert_eq!(&base.regions, &two.regions);
+        for ((a, b), d) in base.transitions.iter().zip(&two.transitions).zip(&demos) {
+            prop_assert_eq!(a.len(), b.len());
+            prop_assert_eq!(a.last(), b.last());
+            prop_assert!(b.iter().all(|&t| t < d.len()));
+            prop_assert!(b.windows(2).all(|w| w[0] <= w[1]), "{:?}", b);
+        }
+    }
+
     #[test]
     fn permuting_demos_permutes_transitions(seed in 0u64..1000, n in 2usize..6, k in 2usize..4, family in 0usize..3, rot in 1usize..5) {
         let demos = case(seed, n, k, family, false);
