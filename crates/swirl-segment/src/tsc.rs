@@ -3884,53 +3884,42 @@ mod tests {
             };
             z.extend([x[0] + wobble(), x[1] + wobble()]);
         }
-        for t in [17, 20, 25, 30, 33] {
+        // (previous and next time, t, m, guard, span) and the split found.
+        let cases: &[((usize, usize), usize, usize, bool, Option<usize>, usize)] = &[
+            // From either side within m = 10 steps.
+            ((0, 50), 17, 10, false, None, 25),
+            ((0, 50), 20, 10, false, None, 25),
+            ((0, 50), 25, 10, false, None, 25),
+            ((0, 50), 30, 10, false, None, 25),
+            ((0, 50), 33, 10, false, None, 25),
+            // From 22 with m = 3 the split is just within reach.
+            ((0, 50), 22, 3, false, None, 25),
+            // Without room for two pieces of 2 (q + 1) = 6 steps each, the
+            // time stays.
+            ((20, 31), 25, 10, false, None, 25),
+            ((20, 31), 27, 10, false, None, 27),
+            // With the guard, a time without room for its own two pieces
+            // stays (26 is 5 steps from the next time 31: fewer than 6);
+            // without it, it moves. A time with room moves either way.
+            ((0, 31), 26, 10, false, None, 25),
+            ((0, 31), 26, 10, true, None, 26),
+            ((0, 50), 20, 10, true, None, 25),
+            // Pieces of at most 12 steps from the split find it when every
+            // candidate is within 12 steps of it (a candidate 12 or more
+            // steps away sees one law on each side, and fits as well).
+            ((0, 50), 22, 5, false, Some(12), 25),
+        ];
+        for &(range, t, m, guard, span, want) in cases {
             assert_eq!(
-                two_law_split_within(&z, 2, (0, 50), t, 10, (false, None)),
-                25,
-                "from {t}"
+                two_law_split_within(&z, 2, range, t, m, (guard, span)),
+                want,
+                "{range:?} from {t}, m {m}, guard {guard}, span {span:?}"
             );
         }
-        // From 22 with m = 3 the split is just within reach: found.
-        assert_eq!(
-            two_law_split_within(&z, 2, (0, 50), 22, 3, (false, None)),
-            25
-        );
-        // Without room for two pieces of 2 (q + 1) = 6 steps each, the time
-        // stays.
-        assert_eq!(
-            two_law_split_within(&z, 2, (20, 31), 25, 10, (false, None)),
-            25
-        );
-        assert_eq!(
-            two_law_split_within(&z, 2, (20, 31), 27, 10, (false, None)),
-            27
-        );
         // The pieces never reach past the previous or next time: from 40
         // with the next time at 45 the split stays within (lo + 6, 45 − 6).
         let u = two_law_split_within(&z, 2, (0, 45), 40, 15, (false, None));
         assert!((6..=39).contains(&u), "{u}");
-        // With the guard, a time without room for its own two pieces stays
-        // (26 is 5 steps from the next time 31: fewer than 6).
-        assert_eq!(
-            two_law_split_within(&z, 2, (0, 31), 26, 10, (false, None)),
-            25
-        );
-        assert_eq!(
-            two_law_split_within(&z, 2, (0, 31), 26, 10, (true, None)),
-            26
-        );
-        assert_eq!(
-            two_law_split_within(&z, 2, (0, 50), 20, 10, (true, None)),
-            25
-        );
-        // Pieces of at most 12 steps from the split find it when every
-        // candidate is within 12 steps of it; a candidate 12 or more steps
-        // away sees one law on each side, and fits as well.
-        assert_eq!(
-            two_law_split_within(&z, 2, (0, 50), 22, 5, (false, Some(12))),
-            25
-        );
         // One law throughout: every candidate fits about as well, and the
         // result stays inside the reach of t.
         let line: Vec<f64> = (0..=50).flat_map(|t| [t as f64, 0.5 * t as f64]).collect();
