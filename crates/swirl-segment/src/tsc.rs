@@ -3885,7 +3885,8 @@ mod tests {
             z.extend([x[0] + wobble(), x[1] + wobble()]);
         }
         // (previous and next time, t, m, guard, span) and the split found.
-        let cases: &[((usize, usize), usize, usize, bool, Option<usize>, usize)] = &[
+        type Case = ((usize, usize), usize, usize, bool, Option<usize>, usize);
+        let cases: &[Case] = &[
             // From either side within m = 10 steps.
             ((0, 50), 17, 10, false, None, 25),
             ((0, 50), 20, 10, false, None, 25),
