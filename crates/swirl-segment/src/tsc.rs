@@ -1826,6 +1826,13 @@ impl TscSegmenter {
             Vec::new()
         };
         let entry_regions: &[EllipsoidRegion] = if use_kept { &marginals } else { &regions };
+        // The pause test's widening at an intermediate sub-goal.
+        let pause_noise = match prm.denoise_pause_noise {
+            Some(f) if denoised => Some(f),
+            _ => prm.pause_noise,
+        };
+        // The hold radius of `two_law_still`.
+        let still = prm.arrival_radius.filter(|_| prm.two_law_still);
         for (i, d) in demos.iter().enumerate() {
             let len = d.len();
             let mut out = Vec::with_capacity(regions.len());
@@ -1905,11 +1912,7 @@ impl TscSegmenter {
                         let pause = |at: usize, noise: Option<f64>| {
                             pause_arrival(&cols.z[i], q, at, after, r, m, noise, prm.pause_smooth)
                         };
-                        let noise = match prm.denoise_pause_noise {
-                            Some(f) if denoised => Some(f),
-                            _ => prm.pause_noise,
-                        };
-                        let moved = pause(t, noise);
+                        let moved = pause(t, pause_noise);
                         // A pause before a start from rest: the test again
                         // at the state the demonstration started from, its
                         // ball widened with the noise when
@@ -1972,7 +1975,6 @@ impl TscSegmenter {
                 for j in 0..out.len().saturating_sub(1) {
                     if untested[j] {
                         let t_before = out[j];
-                        let still = prm.arrival_radius.filter(|_| prm.two_law_still);
                         let lo = match (j, still) {
                             (0, Some(r)) => held_from_start(&cols.z[i], q, r),
                             (0, None) => 0,
@@ -1991,10 +1993,6 @@ impl TscSegmenter {
                         // (`two_law_guard`).
                         out[j] = match (prm.pause_min_steps, prm.arrival_radius) {
                             (Some(n), Some(r)) if prm.two_law_guard && u != out[j] => {
-                                let noise = match prm.denoise_pause_noise {
-                                    Some(f) if denoised => Some(f),
-                                    _ => prm.pause_noise,
-                                };
                                 let after = if j == 0 { 0 } else { out[j - 1] + 1 };
                                 pause_arrival(
                                     &cols.z[i],
@@ -2003,7 +2001,7 @@ impl TscSegmenter {
                                     after,
                                     r,
                                     n,
-                                    noise,
+                                    pause_noise,
                                     prm.pause_smooth,
                                 )
                             }
