@@ -470,6 +470,14 @@ pub struct SegmentParams {
     /// a time does not move later when the demonstration stays within
     /// `arrival_radius` of its state there for the next 3 steps (it held).
     pub two_law_still: bool,
+    /// With `two_law_time` (forty-eighth round, `Some(p)`): a time `t`
+    /// moves to the split `u` only when the two laws split at `u` leave
+    /// less summed squared residuals than split at `t` by at least the `p`
+    /// quantile of a chi-square with `q` degrees of freedom (`q` kept
+    /// columns), in units of the residual variance at `u` (its sum over
+    /// its degrees of freedom): a split the noise alone prefers does not
+    /// move the time. `None`: any smaller sum moves it.
+    pub two_law_margin: Option<f64>,
     /// Count the last step of every demonstration as a transition.
     pub end_transitions: bool,
     /// Covariance shape of the transition-state clusters.
@@ -763,6 +771,7 @@ impl Default for SegmentParams {
             two_law_guard: false,
             two_law_span: None,
             two_law_still: false,
+            two_law_margin: None,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
             denoise_edges: DenoiseEdges::Cut,
@@ -929,6 +938,12 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "two_law_span",
                 "must be at least 2 steps",
+            ));
+        }
+        if self.two_law_margin.is_some_and(|p| !(p > 0.0 && p < 1.0)) {
+            return Err(SegmentError::param(
+                "two_law_margin",
+                "must be a probability strictly between 0 and 1",
             ));
         }
         if self.two_law_time == Some(0) {

@@ -1987,6 +1987,7 @@ impl TscSegmenter {
                             out[j],
                             m,
                             (prm.two_law_guard, prm.two_law_span),
+                            prm.two_law_margin,
                         );
                         // The moved time through the pause test, as any
                         // time at an intermediate sub-goal
@@ -2980,6 +2981,7 @@ fn two_law_split_within(
     t: usize,
     m: usize,
     (own, span): (bool, Option<usize>),
+    margin: Option<f64>,
 ) -> usize {
     let len = z.len() / q.max(1);
     let hi = hi.min(len.saturating_sub(1));
@@ -3003,7 +3005,38 @@ fn two_law_split_within(
             best = Some((u, v));
         }
     }
-    best.map_or(t, |(u, _)| u)
+    let Some((u, v)) = best else {
+        return t;
+    };
+    // The move must explain at least the `p` quantile of a chi-square
+    // with `q` degrees of freedom, in residual variances, more than the
+    // time it replaces (`two_law_margin`).
+    if let Some(p) = margin
+        && u != t
+    {
+        let c = swirl_core::stats::chi2_quantile(p, q);
+        if t < lo + need || t + need > hi {
+            return t;
+        }
+        let (a, b) = match span {
+            Some(w) => (lo.max(t.saturating_sub(w)), hi.min(t + w)),
+            None => (lo, hi),
+        };
+        let vt = piece_sse(z, q, a, t) + piece_sse(z, q, t, b);
+        let dof = ((hi - lo) * q).saturating_sub(2 * q * (q + 1)).max(1);
+        let s2 = v / dof as f64;
+        if std::env::var_os("SWIRL_DEBUG_TWO_LAW").is_some() {
+            eprintln!(
+                "two-law t {t} u {u} q {q} n {} gain {:.2}",
+                hi - lo,
+                (vt - v) / s2.max(f64::MIN_POSITIVE)
+            );
+        }
+        if vt - v < c * s2 {
+            return t;
+        }
+    }
+    u
 }
 
 /// The step near `t` where a row-major `T × q` series turns most
@@ -3910,19 +3943,19 @@ mod tests {
         ];
         for &(range, t, m, guard, span, want) in cases {
             assert_eq!(
-                two_law_split_within(&z, 2, range, t, m, (guard, span)),
+                two_law_split_within(&z, 2, range, t, m, (guard, span), None),
                 want,
                 "{range:?} from {t}, m {m}, guard {guard}, span {span:?}"
             );
         }
         // The pieces never reach past the previous or next time: from 40
         // with the next time at 45 the split stays within (lo + 6, 45 − 6).
-        let u = two_law_split_within(&z, 2, (0, 45), 40, 15, (false, None));
+        let u = two_law_split_within(&z, 2, (0, 45), 40, 15, (false, None), None);
         assert!((6..=39).contains(&u), "{u}");
         // One law throughout: every candidate fits about as well, and the
         // result stays inside the reach of t.
         let line: Vec<f64> = (0..=50).flat_map(|t| [t as f64, 0.5 * t as f64]).collect();
-        let u = two_law_split_within(&line, 2, (0, 50), 25, 5, (false, None));
+        let u = two_law_split_within(&line, 2, (0, 50), 25, 5, (false, None), None);
         assert!((20..=30).contains(&u), "{u}");
     }
 
