@@ -1340,6 +1340,15 @@ mod tests {
         .validate()
         .unwrap_err();
         assert!(e.to_string().contains("`dwell_max_drift`"), "{e}");
+        for p in [0.0, 1.0, f64::NAN] {
+            let e = SegmentParams {
+                two_law_margin: Some(p),
+                ..Default::default()
+            }
+            .validate()
+            .unwrap_err();
+            assert!(e.to_string().contains("`two_law_margin`"), "{p}: {e}");
+        }
     }
 
     #[test]

@@ -3957,6 +3957,31 @@ mod tests {
         let line: Vec<f64> = (0..=50).flat_map(|t| [t as f64, 0.5 * t as f64]).collect();
         let u = two_law_split_within(&line, 2, (0, 50), 25, 5, (false, None), None);
         assert!((20..=30).contains(&u), "{u}");
+        // With a margin (`two_law_margin`): the real switch gains far more
+        // than χ²₂(0.99) = 9.21 residual variances and still moves the
+        // time, from either side and without or with the guard.
+        for (t, guard) in [(17, false), (20, true), (33, false)] {
+            let u = two_law_split_within(&z, 2, (0, 50), t, 10, (guard, None), Some(0.99));
+            assert_eq!(u, 25, "from {t}, guard {guard}");
+        }
+        // One law and the wobble only: without a margin the noise picks a
+        // split away from the time; with it the time stays.
+        let mut x = [0.0, 0.0];
+        let mut one = vec![x[0], x[1]];
+        for _ in 1..=50 {
+            x = law(x, [1.0, 1.0], 0.05);
+            one.extend([x[0] + wobble(), x[1] + wobble()]);
+        }
+        let free = two_law_split_within(&one, 2, (0, 50), 25, 10, (false, None), None);
+        assert_ne!(free, 25, "the noise alone should move it");
+        for p in [0.95, 0.99] {
+            let u = two_law_split_within(&one, 2, (0, 50), 25, 10, (false, None), Some(p));
+            assert_eq!(u, 25, "margin {p}");
+        }
+        // A time without room for its own pieces cannot be compared, so
+        // with a margin it stays even without the guard.
+        let u = two_law_split_within(&z, 2, (0, 31), 26, 10, (false, None), Some(0.5));
+        assert_eq!(u, 26);
     }
 
     #[test]
