@@ -3,6 +3,7 @@
 //! ```text
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite-b [--dev | --held-out] [--brief] [VARIANT ...]
+//! cargo run --release -p swirl-segment --example eval_synthetic -- --suite-seed N [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --noisy-suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --minjerk-suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite --dev --brief --seeds 5 [VARIANT ...]
@@ -16,7 +17,8 @@
 //! cases): its development half (even indices, where defaults are chosen)
 //! and its held-out half (odd indices, reported only), each with its mean
 //! F1, right-k count and one line per case (`--suite-b`: a second draw of
-//! the same generator, `SECOND_SUITE_SEED`; `--brief`: summaries only;
+//! the same generator, `SECOND_SUITE_SEED`; `--suite-seed N`: a draw at
+//! the seed `N`; `--brief`: summaries only;
 //! `--dev` / `--held-out`: one half). `--fixtures` uses the committed
 //! fixture specs, `--random N` the older random suite of `N` cases.
 //! Variants: `plain`, the cumulative steps `+merge`, `+diff`, `+velocity`,
@@ -941,6 +943,11 @@ fn main() {
                 split = true;
                 which = Suite::Second;
             }
+            "--suite-seed" => {
+                i += 1;
+                split = true;
+                which = Suite::Draw(count(&args, i, "--suite-seed"));
+            }
             "--noisy-suite" => {
                 split = true;
                 which = Suite::Noisy;
@@ -1136,6 +1143,9 @@ fn main() {
 enum Suite {
     Development,
     Second,
+    /// A draw of the first suite's generator at another seed
+    /// (`--suite-seed N`).
+    Draw(u64),
     Noisy,
     MinJerk,
 }
@@ -1244,6 +1254,11 @@ fn run_split(
             development_suite(SUITE_CASES, SECOND_SUITE_SEED),
             "development (second draw)",
             SECOND_SUITE_SEED,
+        ),
+        Suite::Draw(seed) => (
+            development_suite(SUITE_CASES, seed),
+            "development (another draw)",
+            seed,
         ),
         Suite::Noisy => (
             noisy_suite(NOISY_SUITE_CASES, NOISY_SUITE_SEED),
