@@ -84,19 +84,26 @@ proptest! {
     /// intermediate times only: the regions and every demonstration's last
     /// time are those without it, and the times stay ordered and inside.
     #[test]
-    fn the_two_law_time_moves_only_intermediate_times(seed in 0u64..1000, n in 2usize..6, k in 2usize..5, family in 0usize..3, extra in any::<bool>(), m in 1usize..20, still in any::<bool>()) {
+    /// With a margin (`two_law_margin`) the first intermediate time is
+    /// either the one without the two-law time or the one the split
+    /// without a margin gives: the margin only keeps or lets a move go.
+    fn the_two_law_time_moves_only_intermediate_times(seed in 0u64..1000, n in 2usize..6, k in 2usize..5, family in 0usize..3, extra in any::<bool>(), m in 1usize..20, still in any::<bool>(), margin in proptest::option::of(0.5f64..0.999)) {
         let demos = case(seed, n, k, family, extra);
         let base = seg(seed).run(&as_dyn(&demos)).unwrap();
-        let two = TscSegmenter::new(SegmentParams {
-            seed,
-            two_law_time: Some(m),
-            two_law_guard: true,
-            two_law_still: still,
-            ..Default::default()
-        })
-        .unwrap()
-        .run(&as_dyn(&demos))
-        .unwrap();
+        let run = |margin: Option<f64>| {
+            TscSegmenter::new(SegmentParams {
+                seed,
+                two_law_time: Some(m),
+                two_law_guard: true,
+                two_law_still: still,
+                two_law_margin: margin,
+                ..Default::default()
+            })
+            .unwrap()
+            .run(&as_dyn(&demos))
+            .unwrap()
+        };
+        let two = run(margin);
         two.check_against(&as_dyn(&demos)).unwrap();
         prop_assert_eq!(&base.regions, &two.regions);
         for ((a, b), d) in base.transitions.iter().zip(&two.transitions).zip(&demos) {
@@ -104,6 +111,14 @@ proptest! {
             prop_assert_eq!(a.last(), b.last());
             prop_assert!(b.iter().all(|&t| t < d.len()));
             prop_assert!(b.windows(2).all(|w| w[0] <= w[1]), "{:?}", b);
+        }
+        if margin.is_some() {
+            let free = run(None);
+            for ((a, b), f) in base.transitions.iter().zip(&two.transitions).zip(&free.transitions) {
+                if a.len() >= 2 {
+                    prop_assert!(b[0] == a[0] || b[0] == f[0], "{} not {} or {}", b[0], a[0], f[0]);
+                }
+            }
         }
     }
 
