@@ -4,6 +4,7 @@
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite-b [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite-seed N [--dev | --held-out] [--brief] [VARIANT ...]
+//! cargo run --release -p swirl-segment --example eval_synthetic -- --noisy-suite --draw N [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --noisy-suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --minjerk-suite [--dev | --held-out] [--brief] [VARIANT ...]
 //! cargo run --release -p swirl-segment --example eval_synthetic -- --suite --dev --brief --seeds 5 [VARIANT ...]
@@ -18,7 +19,8 @@
 //! and its held-out half (odd indices, reported only), each with its mean
 //! F1, right-k count and one line per case (`--suite-b`: a second draw of
 //! the same generator, `SECOND_SUITE_SEED`; `--suite-seed N`: a draw at
-//! the seed `N`; `--brief`: summaries only;
+//! the seed `N`; `--draw N`: the chosen suite's generator at the seed `N`;
+//! `--brief`: summaries only;
 //! `--dev` / `--held-out`: one half). `--fixtures` uses the committed
 //! fixture specs, `--random N` the older random suite of `N` cases.
 //! Variants: `plain`, the cumulative steps `+merge`, `+diff`, `+velocity`,
@@ -910,6 +912,8 @@ fn main() {
     let mut fixtures = false;
     let mut split = false;
     let mut which = Suite::Development;
+    // Another draw of the chosen suite's generator (`--draw N`).
+    let mut draw: Option<u64> = None;
     let mut probe = false;
     let mut halves = (true, true);
     let mut brief = false;
@@ -946,7 +950,11 @@ fn main() {
             "--suite-seed" => {
                 i += 1;
                 split = true;
-                which = Suite::Draw(count(&args, i, "--suite-seed"));
+                draw = Some(count(&args, i, "--suite-seed"));
+            }
+            "--draw" => {
+                i += 1;
+                draw = Some(count(&args, i, "--draw"));
             }
             "--noisy-suite" => {
                 split = true;
@@ -1049,6 +1057,12 @@ fn main() {
         return;
     }
     if split {
+        let which = match (draw, which) {
+            (Some(seed), Suite::Development | Suite::Second) => Suite::Draw(seed),
+            (Some(seed), Suite::Noisy | Suite::NoisyDraw(_)) => Suite::NoisyDraw(seed),
+            (Some(seed), Suite::MinJerk | Suite::MinJerkDraw(_)) => Suite::MinJerkDraw(seed),
+            (_, w) => w,
+        };
         run_split(&names, halves, (brief, verbose, by_feature), which, seeds);
         return;
     }
@@ -1144,8 +1158,13 @@ enum Suite {
     Development,
     Second,
     /// A draw of the first suite's generator at another seed
-    /// (`--suite-seed N`).
+    /// (`--suite-seed N`, `--suite --draw N`).
     Draw(u64),
+    /// The noisy suite's generator at another seed (`--noisy-suite --draw N`).
+    NoisyDraw(u64),
+    /// The minimum-jerk suite's generator at another seed
+    /// (`--minjerk-suite --draw N`).
+    MinJerkDraw(u64),
     Noisy,
     MinJerk,
 }
@@ -1269,6 +1288,16 @@ fn run_split(
             minjerk_suite(MINJERK_SUITE_CASES, MINJERK_SUITE_SEED),
             "minimum-jerk",
             MINJERK_SUITE_SEED,
+        ),
+        Suite::NoisyDraw(seed) => (
+            noisy_suite(NOISY_SUITE_CASES, seed),
+            "noisy (another draw)",
+            seed,
+        ),
+        Suite::MinJerkDraw(seed) => (
+            minjerk_suite(MINJERK_SUITE_CASES, seed),
+            "minimum-jerk (another draw)",
+            seed,
         ),
     };
     let generated: Vec<_> = suite
