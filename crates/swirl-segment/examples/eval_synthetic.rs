@@ -1059,8 +1059,8 @@ fn main() {
     if split {
         let which = match (draw, which) {
             (Some(seed), Suite::Development | Suite::Second) => Suite::Draw(seed),
-            (Some(seed), Suite::Noisy | Suite::NoisyDraw(_)) => Suite::NoisyDraw(seed),
-            (Some(seed), Suite::MinJerk | Suite::MinJerkDraw(_)) => Suite::MinJerkDraw(seed),
+            (Some(seed), Suite::Noisy) => Suite::NoisyDraw(seed),
+            (Some(seed), Suite::MinJerk) => Suite::MinJerkDraw(seed),
             (_, w) => w,
         };
         run_split(&names, halves, (brief, verbose, by_feature), which, seeds);

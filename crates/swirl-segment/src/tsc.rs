@@ -2986,53 +2986,54 @@ fn two_law_split_within(
     let len = z.len() / q.max(1);
     let hi = hi.min(len.saturating_sub(1));
     let need = 2 * (q + 1);
-    if hi < lo + 2 * need || (own && (t < lo + need || t + need > hi)) {
+    let has_room = |u: usize| u >= lo + need && u + need <= hi;
+    if hi < lo + 2 * need || (own && !has_room(t)) {
         return t;
     }
-    let (first, last) = (t.saturating_sub(m).max(lo + need), (t + m).min(hi - need));
-    let mut best: Option<(usize, f64)> = None;
-    for u in first..=last {
+    // The two pieces' summed squared residuals split at `u`, and the
+    // number of steps they span.
+    let split_sse = |u: usize| {
         let (a, b) = match span {
             Some(w) => (lo.max(u.saturating_sub(w)), hi.min(u + w)),
             None => (lo, hi),
         };
-        let v = piece_sse(z, q, a, u) + piece_sse(z, q, u, b);
+        (piece_sse(z, q, a, u) + piece_sse(z, q, u, b), b - a)
+    };
+    let (first, last) = (t.saturating_sub(m).max(lo + need), (t + m).min(hi - need));
+    let mut best: Option<(usize, f64, usize)> = None;
+    for u in first..=last {
+        let (v, steps) = split_sse(u);
         let better = match best {
             None => true,
-            Some((b, bv)) => v < bv || (v == bv && u.abs_diff(t) < b.abs_diff(t)),
+            Some((b, bv, _)) => v < bv || (v == bv && u.abs_diff(t) < b.abs_diff(t)),
         };
         if better {
-            best = Some((u, v));
+            best = Some((u, v, steps));
         }
     }
-    let Some((u, v)) = best else {
+    let Some((u, v, steps)) = best else {
         return t;
     };
     // The move must explain at least the `p` quantile of a chi-square
     // with `q` degrees of freedom, in residual variances, more than the
-    // time it replaces (`two_law_margin`).
+    // time it replaces (`two_law_margin`); a time without room for its own
+    // pieces cannot be compared and stays.
     if let Some(p) = margin
         && u != t
     {
-        let c = swirl_core::stats::chi2_quantile(p, q);
-        if t < lo + need || t + need > hi {
+        if !has_room(t) {
             return t;
         }
-        let (a, b) = match span {
-            Some(w) => (lo.max(t.saturating_sub(w)), hi.min(t + w)),
-            None => (lo, hi),
-        };
-        let vt = piece_sse(z, q, a, t) + piece_sse(z, q, t, b);
-        let dof = ((hi - lo) * q).saturating_sub(2 * q * (q + 1)).max(1);
+        let vt = split_sse(t).0;
+        let dof = (steps * q).saturating_sub(2 * q * (q + 1)).max(1);
         let s2 = v / dof as f64;
         if std::env::var_os("SWIRL_DEBUG_TWO_LAW").is_some() {
             eprintln!(
-                "two-law t {t} u {u} q {q} n {} gain {:.2}",
-                hi - lo,
+                "two-law t {t} u {u} q {q} n {steps} gain {:.2}",
                 (vt - v) / s2.max(f64::MIN_POSITIVE)
             );
         }
-        if vt - v < c * s2 {
+        if vt - v < swirl_core::stats::chi2_quantile(p, q) * s2 {
             return t;
         }
     }
