@@ -710,6 +710,16 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
         },
         // `uer0.6`: the per-demonstration union test also above the noise
         // ratio 0.6, below the smoothing's gate.
+        // `r48`: the defaults before the forty-ninth round (no two-law
+        // time, the per-demonstration union test from the noise ratio 0.7).
+        "r48" => SegmentParams {
+            two_law_time: None,
+            two_law_quiet: false,
+            two_law_guard: false,
+            two_law_still: false,
+            merge_union_each_ratio: Some(0.7),
+            ..d
+        },
         "-uer" => SegmentParams {
             merge_union_each_ratio: None,
             ..d

@@ -234,8 +234,9 @@ pub struct SegmentParams {
     /// With `Some(r)` and `merge_union_each_noisy`, apply `merge_union_each`
     /// also when the noise ratio of the kept columns (the statistic
     /// `denoise_ratio` is compared with) exceeds `r`, though the smoothing
-    /// is off. `None`: only when the smoothing is on. Default `Some(0.7)`
-    /// (`docs/SEGMENTATION.md`, thirty-ninth round).
+    /// is off. `None`: only when the smoothing is on. Default `Some(0.56)`
+    /// (`docs/SEGMENTATION.md`: 0.7 from the thirty-ninth round, 0.56 with
+    /// the two-law time from the forty-ninth).
     pub merge_union_each_ratio: Option<f64>,
     /// The noise scale of the merge test (`docs/SEGMENTATION.md`).
     pub merge_variance: MergeVariance,
@@ -450,15 +451,17 @@ pub struct SegmentParams {
     /// from `u` to its next time leave the smallest summed squared
     /// residuals (ties: the step nearest `t`). Each piece needs at least
     /// `2 (q + 1)` steps for `q` kept columns. Not on lattice states.
-    /// `None`: off.
+    /// `None`: off. Default `Some(10)`, with `two_law_quiet`,
+    /// `two_law_guard` and `two_law_still` (forty-ninth round).
     pub two_law_time: Option<usize>,
     /// `two_law_time` not when the smoothing of high noise is on
-    /// (`denoise_ratio`).
+    /// (`denoise_ratio`). Default on.
     pub two_law_quiet: bool,
     /// With `two_law_time` (forty-sixth round): a time moves only when it
     /// is itself a candidate (room for both pieces on its two sides), and
     /// the moved time goes through the pause test at an intermediate
     /// sub-goal (`pause_min_steps`, `arrival_radius`) as any time does.
+    /// Default on.
     pub two_law_guard: bool,
     /// With `two_law_time`: each of the two pieces spans at most this many
     /// steps from the split (forty-sixth round). `None`: from the previous
@@ -469,6 +472,7 @@ pub struct SegmentParams {
     /// its first state (its last step within `arrival_radius` of it), and
     /// a time does not move later when the demonstration stays within
     /// `arrival_radius` of its state there for the next 3 steps (it held).
+    /// Default on.
     pub two_law_still: bool,
     /// With `two_law_time` (forty-eighth round, `Some(p)`): a time `t`
     /// moves to the split `u` only when the two laws split at `u` leave
@@ -727,7 +731,7 @@ impl Default for SegmentParams {
             merge_opposite_turns: None,
             merge_union_each: Some(8.0),
             merge_union_each_noisy: true,
-            merge_union_each_ratio: Some(0.7),
+            merge_union_each_ratio: Some(0.56),
             merge_variance: MergeVariance::Pair,
             merge_variance_cap: None,
             merge_context: 3,
@@ -766,11 +770,11 @@ impl Default for SegmentParams {
             corner_steady: None,
             corner_at_speed: false,
             corner_quiet: false,
-            two_law_time: None,
-            two_law_quiet: false,
-            two_law_guard: false,
+            two_law_time: Some(10),
+            two_law_quiet: true,
+            two_law_guard: true,
             two_law_span: None,
-            two_law_still: false,
+            two_law_still: true,
             two_law_margin: None,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
@@ -874,6 +878,7 @@ impl SegmentParams {
             entry_kept_columns: false,
             ordered_representatives: false,
             trim_dwell: false,
+            two_law_time: None,
             ..Default::default()
         }
     }

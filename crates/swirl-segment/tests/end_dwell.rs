@@ -66,7 +66,7 @@ fn a_settling_hold_after_minimum_jerk_reaches_is_a_dwell() {
     let (f1, last) = last_times(case, SegmentParams::default());
     let (f1_off, last_off) = last_times(case, drift_off());
     assert!(
-        f1 > f1_off + 0.1,
+        f1 > f1_off + 0.05,
         "F1 {f1} against {f1_off} without the bound"
     );
     assert!(

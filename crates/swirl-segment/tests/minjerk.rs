@@ -54,14 +54,26 @@ fn a_speed_change_inside_an_arc_is_one_segment() {
 #[test]
 fn a_pause_before_a_start_from_rest_is_the_arrival() {
     let suite = minjerk_suite(80, MINJERK_SUITE_SEED);
+    // The ramp test on its own: the two-law time (forty-ninth round), which
+    // also moves some of these times, off in both runs.
+    let no_two_law = SegmentParams {
+        two_law_time: None,
+        ..SegmentParams::default()
+    };
     let no_ramp = SegmentParams {
         pause_after_ramp: None,
-        ..SegmentParams::default()
+        ..no_two_law.clone()
     };
     for (index, before, after) in [(22, 0.80, 0.86), (54, 0.50, 0.62)] {
         let case = &suite[index];
         assert!(case.spec.pause_probability > 0.0);
-        let (k, f1) = run(case, SegmentParams::default());
+        let (k_default, f1_default) = run(case, SegmentParams::default());
+        assert_eq!(k_default, case.spec.subgoals);
+        assert!(
+            f1_default > after,
+            "d{index:03}: F1 {f1_default} with the defaults"
+        );
+        let (k, f1) = run(case, no_two_law.clone());
         let (k_off, f1_off) = run(case, no_ramp.clone());
         assert_eq!(k, case.spec.subgoals);
         assert_eq!(k_off, k);

@@ -80,7 +80,7 @@ proptest! {
         }
     }
 
-    /// The time between two laws (`two_law_time`, off by default) moves
+    /// The time between two laws (`two_law_time`, on by default) moves
     /// intermediate times only: the regions and every demonstration's last
     /// time are those without it, and the times stay ordered and inside.
     /// With a margin (`two_law_margin`) the first intermediate time is
@@ -89,11 +89,19 @@ proptest! {
     #[test]
     fn the_two_law_time_moves_only_intermediate_times(seed in 0u64..1000, n in 2usize..6, k in 2usize..5, family in 0usize..3, extra in any::<bool>(), m in 1usize..20, still in any::<bool>(), margin in proptest::option::of(0.5f64..0.999)) {
         let demos = case(seed, n, k, family, extra);
-        let base = seg(seed).run(&as_dyn(&demos)).unwrap();
+        let base = TscSegmenter::new(SegmentParams {
+            seed,
+            two_law_time: None,
+            ..Default::default()
+        })
+        .unwrap()
+        .run(&as_dyn(&demos))
+        .unwrap();
         let run = |margin: Option<f64>| {
             TscSegmenter::new(SegmentParams {
                 seed,
                 two_law_time: Some(m),
+                two_law_quiet: false,
                 two_law_guard: true,
                 two_law_still: still,
                 two_law_margin: margin,
