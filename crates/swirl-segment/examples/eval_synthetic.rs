@@ -708,8 +708,6 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
             refine_boundaries: Some(v[6..].parse().ok()?),
             ..d
         },
-        // `uer0.6`: the per-demonstration union test also above the noise
-        // ratio 0.6, below the smoothing's gate.
         // `r48`: the defaults before the forty-ninth round (no two-law
         // time, the per-demonstration union test from the noise ratio 0.7).
         "r48" => SegmentParams {
@@ -720,6 +718,8 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
             merge_union_each_ratio: Some(0.7),
             ..d
         },
+        // `uer0.6`: the per-demonstration union test also above the noise
+        // ratio 0.6, below the smoothing's gate.
         "-uer" => SegmentParams {
             merge_union_each_ratio: None,
             ..d
