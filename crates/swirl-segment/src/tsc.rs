@@ -2955,14 +2955,12 @@ fn held_after(z: &[f64], q: usize, t: usize, r: f64, n: usize) -> bool {
 /// The summed squared residuals of one affine law
 /// `z_e − z_{e−1} = A z_{e−1} + b` fitted to the steps `e` in
 /// `a + 1 ..= b` of a row-major `T × q` series (ridge 1e-6, the merge's).
-fn piece_sse(z: &[f64], q: usize, a: usize, b: usize) -> f64 {
-    let mut x = Vec::with_capacity((b - a) * q);
-    let mut y = Vec::with_capacity((b - a) * q);
-    for e in a + 1..=b {
-        x.extend_from_slice(&z[(e - 1) * q..e * q]);
-        y.extend((0..q).map(|j| z[e * q + j] - z[(e - 1) * q + j]));
-    }
-    affine_fit(&x, &y, q, q, 1e-6).1
+/// The regressors are the rows `a .. b` of `z` itself; `y` is scratch for
+/// the steps, reused across calls.
+fn piece_sse(z: &[f64], q: usize, a: usize, b: usize, y: &mut Vec<f64>) -> f64 {
+    y.clear();
+    y.extend((a * q..b * q).map(|k| z[k + q] - z[k]));
+    affine_fit(&z[a * q..b * q], y, q, q, 1e-6).1
 }
 
 /// The time between two laws (`two_law_time`): among the steps `u` within
@@ -2992,12 +2990,14 @@ fn two_law_split_within(
     }
     // The two pieces' summed squared residuals split at `u`, and the
     // number of steps they span.
-    let split_sse = |u: usize| {
+    let mut y = Vec::with_capacity((hi - lo) * q);
+    let mut split_sse = |u: usize| {
         let (a, b) = match span {
             Some(w) => (lo.max(u.saturating_sub(w)), hi.min(u + w)),
             None => (lo, hi),
         };
-        (piece_sse(z, q, a, u) + piece_sse(z, q, u, b), b - a)
+        let first = piece_sse(z, q, a, u, &mut y);
+        (first + piece_sse(z, q, u, b, &mut y), b - a)
     };
     let (first, last) = (t.saturating_sub(m).max(lo + need), (t + m).min(hi - need));
     let mut best: Option<(usize, f64, usize)> = None;
