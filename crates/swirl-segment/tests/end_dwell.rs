@@ -63,10 +63,24 @@ fn a_settling_hold_at_a_tiny_noise_is_a_dwell() {
 fn a_settling_hold_after_minimum_jerk_reaches_is_a_dwell() {
     let suite = minjerk_suite(80, MINJERK_SUITE_SEED);
     let case = &suite[0];
-    let (f1, last) = last_times(case, SegmentParams::default());
-    let (f1_off, last_off) = last_times(case, drift_off());
+    let (_, last) = last_times(case, SegmentParams::default());
+    let (_, last_off) = last_times(case, drift_off());
+    // The bound's effect on F1 alone: the two-law time (forty-ninth
+    // round), which moves this case's intermediate times, off in both runs.
+    let no_two_law = SegmentParams {
+        two_law_time: None,
+        ..SegmentParams::default()
+    };
+    let (f1, _) = last_times(case, no_two_law.clone());
+    let (f1_off, _) = last_times(
+        case,
+        SegmentParams {
+            dwell_max_drift: None,
+            ..no_two_law
+        },
+    );
     assert!(
-        f1 > f1_off + 0.05,
+        f1 > f1_off + 0.1,
         "F1 {f1} against {f1_off} without the bound"
     );
     assert!(
