@@ -2,11 +2,14 @@
 //! Q-learning (docs/DOMAINS.md, *Calibration*). A measurement, not a feature.
 //!
 //! ```text
-//! cargo run --release -p swirl-cli --example parking_calibrate -- [--round 1|2|3] [OUT.csv]
+//! cargo run --release -p swirl-cli --example parking_calibrate -- [--round 1|2|3|4] [OUT.csv]
 //! ```
 //!
-//! Rounds 1 (the default), 2 and 3 are the grids declared in
+//! Rounds 1 (the default), 2, 3 and 4 are the grids declared in
 //! docs/DOMAINS.md, *Calibration*; progress goes to standard error.
+//! Rounds 1–3 ran with the earlier "parked" test (the body within the
+//! gap's x range, up to the tolerance above the parked cars: `Lane`);
+//! round 4 with "parked between the parked cars" (`Parked::BetweenCars`).
 //!
 //! For every point of the grid below:
 //! 1. the project's A* search (`swirl_envs::search`, weight 1.5, 190 steps,
@@ -22,16 +25,21 @@
 //!    Max is the best point of each seed's curve, averaged over seeds, as
 //!    `summary.json` reports it.
 //!
-//! The chosen point minimises `(FO − 0.911)² + (PO − 0.311)²`, the paper's
-//! plain Q-learning Max on PP-FO and PP-PO (Table 1). Nothing of SWIRL runs
-//! here. The seeds are `0..10`, independent of the experiments' seeds.
+//! Rounds 1–3 chose the point minimising `(FO − 0.911)² + (PO − 0.311)²`,
+//! the paper's plain Q-learning Max on PP-FO and PP-PO (Table 1). Round 4
+//! minimises, with equal weights, the squared distances to all four of the
+//! paper's plain Q-learning figures: Max 0.911 (PP-FO) and 0.311 (PP-PO),
+//! and the success after 250,000 steps, 0.36 (PP-FO) and "< 10%" taken as
+//! 0.05 (PP-PO), compared with the last point of each curve. Nothing of
+//! SWIRL runs here. The seeds are `0..10`, independent of the experiments'
+//! seeds.
 use rand::RngExt;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use swirl_core::{Demonstration, Env, PolicyLearner, PolicyTask, TrainBudget, seed};
 use swirl_envs::parking::{
-    Layout, Parking, ParkingDynamics, ParkingGeometry, ParkingParams, ParkingVariant, ROOM_Y,
-    Walls, ZeroSpeed,
+    ACCELERATION, Layout, MAX_SPEED, Parked, Parking, ParkingDynamics, ParkingGeometry,
+    ParkingParams, ParkingVariant, ROOM_Y, Walls, ZeroSpeed,
 };
 use swirl_envs::search::{Motion, SearchOutcome, search};
 use swirl_policy::{QLearner, QParams};
@@ -40,6 +48,8 @@ const SEEDS: u64 = 10;
 const STEPS: u64 = 250_000;
 const PAPER_FO: f64 = 0.911;
 const PAPER_PO: f64 = 0.311;
+const PAPER_FO_FINAL: f64 = 0.36;
+const PAPER_PO_FINAL: f64 = 0.05;
 
 #[derive(Clone, Copy, Debug)]
 enum Start {
@@ -64,6 +74,12 @@ struct Point {
     rolling: bool,
     /// Fastest rolling start (m/s), when `rolling`.
     vmax: f64,
+    /// Speed limit (m/s).
+    top: f64,
+    /// Acceleration per command (m/s²).
+    accel: f64,
+    /// The "parked" test.
+    parked: Parked,
 }
 
 fn geometry(p: &Point) -> ParkingGeometry {
@@ -76,6 +92,9 @@ fn geometry(p: &Point) -> ParkingGeometry {
         start,
         rolling,
         vmax,
+        top,
+        accel,
+        parked,
     } = *p;
     let base = ParkingGeometry::strict();
     let lane_y = -ROOM_Y + base.slot_depth + 0.15;
@@ -102,6 +121,9 @@ fn geometry(p: &Point) -> ParkingGeometry {
         start_y,
         start_heading,
         start_speed: if rolling { (0.0, vmax) } else { (0.0, 0.0) },
+        max_speed: top,
+        acceleration: accel,
+        parked,
         ..base
     }
 }
@@ -179,7 +201,7 @@ fn main() {
     let round = args
         .windows(2)
         .find(|w| w[0] == "--round")
-        .map_or(1, |w| w[1].parse::<u32>().expect("--round 1, 2 or 3"));
+        .map_or(1, |w| w[1].parse::<u32>().expect("--round 1, 2, 3 or 4"));
     let out = args.iter().rfind(|a| a.ends_with(".csv")).cloned();
     let mut grid = Vec::new();
     if round == 1 {
@@ -190,6 +212,9 @@ fn main() {
                         for walls in [Walls::End, Walls::Stop] {
                             for start in [Start::Beside, Start::Ahead, Start::Centre] {
                                 grid.push(Point {
+                                    top: MAX_SPEED,
+                                    accel: ACCELERATION,
+                                    parked: Parked::BesideGap,
                                     axle,
                                     slot,
                                     tol,
@@ -205,12 +230,41 @@ fn main() {
                 }
             }
         }
+    } else if round == 4 {
+        for slot in [0.8, 1.0] {
+            for tol in [0.025, 0.07] {
+                for zero in [ZeroSpeed::Exact, ZeroSpeed::OneIncrement] {
+                    for top in [0.3, 0.45] {
+                        for accel in [0.1, 0.2] {
+                            for rolling in [false, true] {
+                                grid.push(Point {
+                                    axle: 0.0,
+                                    slot,
+                                    tol,
+                                    zero,
+                                    walls: Walls::Stop,
+                                    start: Start::Ahead,
+                                    rolling,
+                                    vmax: top,
+                                    top,
+                                    accel,
+                                    parked: Parked::BetweenCars,
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+        }
     } else if round == 3 {
         for vmax in [0.15, 0.21, 0.3] {
             for tol in [0.25, 0.3] {
                 for axle in [0.0, 0.1] {
                     for zero in [ZeroSpeed::Exact, ZeroSpeed::OneIncrement] {
                         grid.push(Point {
+                            top: MAX_SPEED,
+                            accel: ACCELERATION,
+                            parked: Parked::BesideGap,
                             axle,
                             slot: 0.8,
                             tol,
@@ -232,6 +286,9 @@ fn main() {
                         for start in [Start::Ahead, Start::Lane] {
                             for rolling in [false, true] {
                                 grid.push(Point {
+                                    top: MAX_SPEED,
+                                    accel: ACCELERATION,
+                                    parked: Parked::BesideGap,
                                     axle,
                                     slot,
                                     tol,
@@ -288,7 +345,7 @@ fn main() {
         .map(|&i| (i, random_success(filtered[i].1, 2_000)))
         .collect();
     let mut csv = String::from(
-        "axle_offset,slot_length,tolerance,zero_speed,walls,start,start_speed_max,forward_park,random_parks,fo_max,po_max,fo_final,po_final,distance\n",
+        "axle_offset,slot_length,tolerance,zero_speed,walls,start,start_speed_max,max_speed,acceleration,parked,forward_park,random_parks,fo_max,po_max,fo_final,po_final,distance\n",
     );
     let mut rows = Vec::new();
     for (i, (p, _, fwd)) in filtered.iter().enumerate() {
@@ -298,14 +355,17 @@ fn main() {
             None => "none (budget)",
         };
         let key = format!(
-            "{},{},{},{:?},{:?},{:?},{}",
+            "{},{},{},{:?},{:?},{:?},{},{},{},{:?}",
             p.axle,
             p.slot,
             p.tol,
             p.zero,
             p.walls,
             p.start,
-            if p.rolling { p.vmax } else { 0.0 }
+            if p.rolling { p.vmax } else { 0.0 },
+            p.top,
+            p.accel,
+            p.parked
         );
         let Some(&(_, random)) = randoms.iter().find(|r| r.0 == i) else {
             let _ = writeln!(csv, "{key},{fwd_s},,,,,,");
@@ -325,7 +385,11 @@ fn main() {
             pick(false, true),
             pick(true, true),
         );
-        let dist = ((fo - PAPER_FO).powi(2) + (po - PAPER_PO).powi(2)).sqrt();
+        let mut d2 = (fo - PAPER_FO).powi(2) + (po - PAPER_PO).powi(2);
+        if round == 4 {
+            d2 += (fof - PAPER_FO_FINAL).powi(2) + (pof - PAPER_PO_FINAL).powi(2);
+        }
+        let dist = d2.sqrt();
         let _ = writeln!(
             csv,
             "{key},{fwd_s},{random:.4},{fo:.3},{po:.3},{fof:.3},{pof:.3},{dist:.3}"
@@ -334,13 +398,13 @@ fn main() {
     }
     rows.sort_by(|x, y| x.0.total_cmp(&y.0));
     println!(
-        "| rank | axle offset | slot length | tolerance | zero speed | walls | start | fastest start speed | forward-only park | random parks | PP-FO Q Max | PP-PO Q Max | PP-FO final | PP-PO final | distance |"
+        "| rank | axle offset | slot length | tolerance | zero speed | walls | start | fastest start speed | top speed | acceleration | forward-only park | random parks | PP-FO Q Max | PP-PO Q Max | PP-FO final | PP-PO final | distance |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (k, r) in rows.iter().enumerate() {
         let p = r.1;
         println!(
-            "| {} | {} | {} | {} | {:?} | {:?} | {:?} | {} | {} | {:.2}% | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            "| {} | {} | {} | {} | {:?} | {:?} | {:?} | {} | {} | {} | {} | {:.2}% | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
             k + 1,
             p.axle,
             p.slot,
@@ -349,6 +413,8 @@ fn main() {
             p.walls,
             p.start,
             if p.rolling { p.vmax } else { 0.0 },
+            p.top,
+            p.accel,
             r.7,
             100.0 * r.2,
             r.3,

@@ -38,14 +38,14 @@ pub use demo::{Demonstration, Trajectory, as_dyn};
 pub use env::{Env, Model, StepOutcome, TabularMdp};
 pub use error::{Error, Result};
 pub use pipeline::{
-    NoSegments, PolicyLearner, PolicyTask, RewardLearner, Segmenter, SingleSegment, Swirl,
-    SwirlRun, TaskReward, Trained,
+    NoSegments, PolicyLearner, PolicyTask, RewardLearner, Segmenter, SingleSegment,
+    StationaryLearner, Swirl, SwirlRun, TaskReward, Trained,
 };
 pub use policy::{
     CurvePoint, Evaluation, LearningCurve, Policy, TrainBudget, evaluate, evaluate_episodes,
 };
 pub use region::{EllipsoidRegion, TransitionRegion};
-pub use reward::{RewardSeq, Stage};
+pub use reward::{RewardSeq, Stage, Stationary};
 pub use segmentation::Segmentation;
 
 /// The README's examples, compiled and run as doctests.

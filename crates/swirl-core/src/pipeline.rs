@@ -6,7 +6,7 @@
 //! |---|---|---|---|
 //! | SWIRL (model-based) | transition-state clustering | MaxEnt-IRL per segment | Q-learning on `(s, v)` |
 //! | SWIRL (model-free) | transition-state clustering | quadratic per segment | Q-learning on `(s, v)` |
-//! | MaxEnt-IRL | [`SingleSegment`] | MaxEnt-IRL | Q-learning |
+//! | MaxEnt-IRL | [`SingleSegment`] | MaxEnt-IRL, [`StationaryLearner`] | Q-learning on `s` |
 //! | Q-learning | [`NoSegments`] | [`TaskReward`] | Q-learning |
 //! | SVM | [`NoSegments`] | [`TaskReward`] | supervised SVM |
 use std::sync::Arc;
@@ -15,7 +15,7 @@ use crate::demo::Demonstration;
 use crate::env::{Env, Model};
 use crate::error::Result;
 use crate::policy::{LearningCurve, Policy, TrainBudget};
-use crate::reward::RewardSeq;
+use crate::reward::{RewardSeq, Stationary};
 use crate::segmentation::Segmentation;
 
 /// Phase I: demonstrations → ordered sub-goal regions.
@@ -122,6 +122,27 @@ impl Default for SingleSegment {
 impl Segmenter for SingleSegment {
     fn segment(&self, demos: &[&dyn Demonstration]) -> Result<Segmentation> {
         Segmentation::single(demos, self.ridge)
+    }
+}
+
+/// A reward learner whose output is one stationary reward
+/// ([`Stationary`]): the first local reward of the inner learner, with no
+/// stage. The MaxEnt-IRL baseline is MaxEnt-IRL on [`SingleSegment`]'s one
+/// segment wrapped in it.
+#[derive(Clone, Debug)]
+pub struct StationaryLearner<L>(pub L);
+
+impl<L: RewardLearner> RewardLearner for StationaryLearner<L> {
+    fn learn(
+        &self,
+        demos: &[&dyn Demonstration],
+        segmentation: &Segmentation,
+        model: Option<&dyn Model>,
+    ) -> Result<Option<Box<dyn RewardSeq>>> {
+        Ok(self
+            .0
+            .learn(demos, segmentation, model)?
+            .map(|r| Box::new(Stationary(r)) as Box<dyn RewardSeq>))
     }
 }
 

@@ -29,6 +29,19 @@ pub trait RewardSeq: Send + Sync {
         let _ = segment;
         None
     }
+    /// Whether reaching the regions advances the task's stage (SWIRL's
+    /// augmented state `(s, v)`). `false` for one stationary reward with no
+    /// hierarchical structure (the MaxEnt-IRL baseline, [`Stationary`]):
+    /// the stage stays at 0, the value function has no per-stage blocks
+    /// and the shaping potential no stage term. Default `true`.
+    fn staged(&self) -> bool {
+        true
+    }
+    /// The number of stages `k` of the augmented state: [`len`](Self::len)
+    /// when [`staged`](Self::staged), else 0.
+    fn n_stages(&self) -> usize {
+        if self.staged() { self.len() } else { 0 }
+    }
 }
 
 impl<T: RewardSeq + ?Sized> RewardSeq for &T {
@@ -43,6 +56,9 @@ impl<T: RewardSeq + ?Sized> RewardSeq for &T {
     }
     fn potential_scale(&self, segment: usize) -> Option<(f64, f64)> {
         (**self).potential_scale(segment)
+    }
+    fn staged(&self) -> bool {
+        (**self).staged()
     }
 }
 
@@ -59,6 +75,9 @@ impl<T: RewardSeq + ?Sized> RewardSeq for std::sync::Arc<T> {
     fn potential_scale(&self, segment: usize) -> Option<(f64, f64)> {
         (**self).potential_scale(segment)
     }
+    fn staged(&self) -> bool {
+        (**self).staged()
+    }
 }
 
 impl<T: RewardSeq + ?Sized> RewardSeq for Box<T> {
@@ -73,6 +92,36 @@ impl<T: RewardSeq + ?Sized> RewardSeq for Box<T> {
     }
     fn potential_scale(&self, segment: usize) -> Option<(f64, f64)> {
         (**self).potential_scale(segment)
+    }
+    fn staged(&self) -> bool {
+        (**self).staged()
+    }
+}
+
+/// One stationary reward: the first local reward of `R`, with no stage
+/// (`staged() == false`). The MaxEnt-IRL baseline of the paper ("no
+/// hierarchical structure") is MaxEnt-IRL over the whole demonstrations
+/// wrapped in it: Phase III then learns on the plain state, as plain
+/// Q-learning does, with the learned reward in place of nothing else.
+#[derive(Clone, Debug)]
+pub struct Stationary<R>(pub R);
+
+impl<R: RewardSeq> RewardSeq for Stationary<R> {
+    fn len(&self) -> usize {
+        self.0.len().min(1)
+    }
+    fn region(&self, segment: usize) -> &dyn TransitionRegion {
+        let _ = segment;
+        self.0.region(0)
+    }
+    fn reward(&self, _segment: usize, x: &[f64], action: usize) -> f64 {
+        self.0.reward(0, x, action)
+    }
+    fn potential_scale(&self, _segment: usize) -> Option<(f64, f64)> {
+        self.0.potential_scale(0)
+    }
+    fn staged(&self) -> bool {
+        false
     }
 }
 
@@ -103,8 +152,10 @@ impl Stage {
     }
     /// Observe the state `x`; advance if it lies in the current region.
     /// Returns whether the stage advanced.
+    /// A reward sequence that is not [`staged`](RewardSeq::staged) never
+    /// advances.
     pub fn observe(&mut self, rewards: &dyn RewardSeq, x: &[f64]) -> bool {
-        if self.reached < rewards.len() && rewards.region(self.reached).contains(x) {
+        if self.reached < rewards.n_stages() && rewards.region(self.reached).contains(x) {
             self.reached += 1;
             true
         } else {

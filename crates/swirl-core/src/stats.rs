@@ -266,9 +266,95 @@ pub fn mean_ci95(xs: &[f64]) -> (f64, f64, f64) {
     (m, m - h, m + h)
 }
 
+/// Resamples of [`mean_bootstrap95`].
+pub const BOOTSTRAP_RESAMPLES: usize = 4000;
+
+/// Mean and percentile-bootstrap 95% interval of the mean of `xs`: the
+/// 2.5% and 97.5% quantiles of the means of [`BOOTSTRAP_RESAMPLES`]
+/// resamples with replacement. The interval lies within the data's range,
+/// so rates in [0, 1] keep their interval in [0, 1]. The resamples come
+/// from a fixed seed, so the same data give the same interval. `NaN`s for
+/// no data; a point for one value.
+pub fn mean_bootstrap95(xs: &[f64]) -> (f64, f64, f64) {
+    use rand::RngExt;
+    let n = xs.len();
+    if n == 0 {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    if xs.iter().all(|&x| x == xs[0]) {
+        return (xs[0], xs[0], xs[0]);
+    }
+    let m = xs.iter().sum::<f64>() / n as f64;
+    let mut rng = crate::seed::rng(crate::seed::derive_str(n as u64, "bootstrap"));
+    let mut means: Vec<f64> = (0..BOOTSTRAP_RESAMPLES)
+        .map(|_| (0..n).map(|_| xs[rng.random_range(0..n)]).sum::<f64>() / n as f64)
+        .collect();
+    means.sort_by(f64::total_cmp);
+    let q = |p: f64| means[((p * (BOOTSTRAP_RESAMPLES - 1) as f64).round()) as usize];
+    (m, q(0.025).min(m), q(0.975).max(m))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Against the exact bootstrap distribution, enumerated over all
+    /// `n^n` resamples of small samples: the Monte Carlo quantiles are
+    /// within 0.02 (relative to the data's range) of the exact ones.
+    #[test]
+    fn bootstrap_interval_matches_the_enumerated_bootstrap() {
+        const TOLERANCE: f64 = 0.02;
+        for xs in [
+            vec![0.0, 1.0, 1.0],
+            vec![0.1, 0.4, 0.9, 1.0],
+            vec![0.0, 0.0, 0.0, 0.2, 1.0],
+        ] {
+            let n = xs.len();
+            let mut all = vec![];
+            let mut idx = vec![0usize; n];
+            loop {
+                all.push(idx.iter().map(|&i| xs[i]).sum::<f64>() / n as f64);
+                let mut k = 0;
+                while k < n {
+                    idx[k] += 1;
+                    if idx[k] < n {
+                        break;
+                    }
+                    idx[k] = 0;
+                    k += 1;
+                }
+                if k == n {
+                    break;
+                }
+            }
+            all.sort_by(f64::total_cmp);
+            let q = |p: f64| all[((p * (all.len() - 1) as f64).round()) as usize];
+            let (m, lo, hi) = mean_bootstrap95(&xs);
+            let range = 1.0;
+            assert!((m - xs.iter().sum::<f64>() / n as f64).abs() < 1e-15);
+            assert!(
+                (lo - q(0.025)).abs() <= TOLERANCE * range,
+                "{xs:?}: {lo} vs {}",
+                q(0.025)
+            );
+            assert!(
+                (hi - q(0.975)).abs() <= TOLERANCE * range,
+                "{xs:?}: {hi} vs {}",
+                q(0.975)
+            );
+        }
+    }
+
+    #[test]
+    fn bootstrap_interval_stays_in_the_data_range() {
+        let xs = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1];
+        let (m, lo, hi) = mean_bootstrap95(&xs);
+        assert!(lo >= 0.0 && lo <= m && m <= hi && hi <= 0.1);
+        // Student t's interval goes below 0 on the same data.
+        assert!(mean_ci95(&xs).1 < 0.0);
+        assert_eq!(mean_bootstrap95(&[0.3; 4]), (0.3, 0.3, 0.3));
+        assert_eq!(mean_bootstrap95(&xs), mean_bootstrap95(&xs));
+    }
 
     #[test]
     fn fast_ln_matches_std_ln() {

@@ -74,6 +74,29 @@ proptest! {
         }
     }
 
+    /// A stationary reward (the MaxEnt-IRL baseline's) has no stage: the
+    /// stage never advances, even on the region's centre, and its reward
+    /// is the first segment's everywhere.
+    #[test]
+    fn a_stationary_reward_never_advances_the_stage(centres in prop::collection::vec(-5.0f64..5.0, 1..5),
+                                                   path in prop::collection::vec(-6.0f64..6.0, 0..100)) {
+        let regions = centres
+            .iter()
+            .map(|&c| EllipsoidRegion::new(vec![c], vec![1.0], [0.0, 1.0], Some(0.25)).unwrap())
+            .collect();
+        let inner = Line(regions);
+        let first = centres[0];
+        let rewards = swirl_core::Stationary(Line(inner.0.clone()));
+        prop_assert_eq!(rewards.n_stages(), 0);
+        prop_assert_eq!(rewards.len(), 1);
+        let mut stage = Stage::new();
+        for x in path.iter().chain(std::iter::once(&first)) {
+            prop_assert!(!stage.observe(&rewards, &[*x]));
+            prop_assert_eq!(stage.reached(), 0);
+            prop_assert_eq!(rewards.reward(stage.segment(rewards.len()), &[*x], 0), inner.reward(0, &[*x], 0));
+        }
+    }
+
     #[test]
     fn region_distance_is_zero_at_centre_and_nonnegative(
         mean in prop::collection::vec(-10.0f64..10.0, 1..4),

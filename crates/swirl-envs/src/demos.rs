@@ -108,7 +108,9 @@ pub fn parking_demo_ok(dynamics: &ParkingDynamics, demo: &dyn Demonstration) -> 
     if let Some(&v) = first.get(3) {
         return replays(dynamics, demo, v);
     }
-    (-10..=10).any(|k| replays(dynamics, demo, k as f64 * crate::parking::SPEED_STEP))
+    let step = dynamics.geometry.speed_step();
+    let n = (dynamics.geometry.max_speed / step + 1e-9).floor() as i64;
+    (-n..=n).any(|k| replays(dynamics, demo, k as f64 * step))
 }
 
 fn replays(dynamics: &ParkingDynamics, demo: &dyn Demonstration, v0: f64) -> bool {

@@ -42,9 +42,9 @@ pub const CAR_LENGTH: f64 = 0.3;
 pub const CAR_WIDTH: f64 = 0.15;
 /// Time step (s).
 pub const DT: f64 = 0.3;
-/// Acceleration per unit command (m/s²).
+/// RLPy's acceleration per unit command (m/s²), the strict layout's.
 pub const ACCELERATION: f64 = 0.1;
-/// Speed limit (m/s).
+/// RLPy's speed limit (m/s), the strict layout's.
 pub const MAX_SPEED: f64 = 0.3;
 /// Steering angle of the ±steer commands (rad).
 pub const STEER: f64 = std::f64::consts::PI / 6.0;
@@ -64,7 +64,8 @@ pub const START_X: (f64, f64) = (-0.5, -0.1);
 pub const START_Y: (f64, f64) = (-0.5, -0.4);
 /// The strict layout's start distribution: heading half-range (rad): 5°.
 pub const START_HEADING: f64 = 5.0 * std::f64::consts::PI / 180.0;
-/// Speed change of one acceleration command over one step (m/s): 0.03.
+/// Speed change of one acceleration command over one step at RLPy's
+/// acceleration (m/s): 0.03. A layout's own is [`ParkingGeometry::speed_step`].
 pub const SPEED_STEP: f64 = ACCELERATION * DT;
 
 /// What touching a wall of the room does.
@@ -84,6 +85,22 @@ pub enum ZeroSpeed {
     Exact,
     /// `|v| <= 0.03`: within one acceleration increment of stopped.
     OneIncrement,
+}
+
+/// Which poses count as parked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Parked {
+    /// Between the parked cars (the paper's "parks between the
+    /// obstacles"): the body's centre in the slot, no farther from the
+    /// curb than the parked cars' outer edge, the whole body between them
+    /// in x and sticking out into the lane by at most `tolerance` (less
+    /// than half the car's width).
+    #[default]
+    BetweenCars,
+    /// The body within the gap's x range and at most `tolerance` (up to
+    /// 0.5 m) above the parked cars' outer edge: a car stopped in the lane
+    /// beside the gap counts as parked. Kept only for the `Lane` layout.
+    BesideGap,
 }
 
 /// The open parts of the parking domain: where the parked cars and the slot
@@ -106,7 +123,10 @@ pub struct ParkingGeometry {
     pub slot_depth: f64,
     /// Length of each parked car (m).
     pub obstacle_length: f64,
-    /// How far the parked car's body may stick out of the slot into the lane (m).
+    /// How far the parked car's body may stick out into the lane, above
+    /// the parked cars' outer edge (m): less than half the car's width, so
+    /// that a parked car lies between the parked cars, not in the lane
+    /// beside them.
     pub tolerance: f64,
     /// What "0 velocity" means.
     pub zero_speed: ZeroSpeed,
@@ -123,6 +143,24 @@ pub struct ParkingGeometry {
     /// car that pulls up still rolling. Default `(0, 0)`: at rest.
     #[serde(default)]
     pub start_speed: (f64, f64),
+    /// Speed limit (m/s); RLPy's 0.3 by default.
+    #[serde(default = "default_max_speed")]
+    pub max_speed: f64,
+    /// Acceleration per unit command (m/s²); RLPy's 0.1 by default, a
+    /// speed change of 0.03 m/s per step.
+    #[serde(default = "default_acceleration")]
+    pub acceleration: f64,
+    /// Which poses count as parked (default [`Parked::BetweenCars`]).
+    #[serde(default)]
+    pub parked: Parked,
+}
+
+fn default_max_speed() -> f64 {
+    MAX_SPEED
+}
+
+fn default_acceleration() -> f64 {
+    ACCELERATION
 }
 
 impl ParkingGeometry {
@@ -144,6 +182,9 @@ impl ParkingGeometry {
             start_y: START_Y,
             start_heading: 5.0,
             start_speed: (0.0, 0.0),
+            max_speed: MAX_SPEED,
+            acceleration: ACCELERATION,
+            parked: Parked::BetweenCars,
         }
     }
 
@@ -151,6 +192,19 @@ impl ParkingGeometry {
     /// (docs/DOMAINS.md, *Calibration*): the default of every parking domain.
     pub const fn calibrated() -> Self {
         CALIBRATED
+    }
+
+    /// This layout with another "parked" test.
+    pub const fn with_parked(mut self, parked: Parked) -> Self {
+        self.parked = parked;
+        self
+    }
+
+    /// The calibration's earlier frozen point, whose "parked" accepts a car
+    /// stopped in the lane beside the gap (the experiments `pp-fo-lane` and
+    /// `pp-po-lane`).
+    pub const fn lane() -> Self {
+        LANE
     }
 
     /// Check ranges.
@@ -178,8 +232,28 @@ impl ParkingGeometry {
                 "must be at least the car's length (0.3 m) and leave room for both parked cars",
             ));
         }
-        if !finite_in(self.tolerance, 0.0, 0.5) {
-            return Err(EnvError::param("tolerance", "must be in [0, 0.5] m"));
+        match self.parked {
+            Parked::BetweenCars => {
+                if !(finite_in(self.tolerance, 0.0, 0.5 * CAR_WIDTH)
+                    && self.tolerance < 0.5 * CAR_WIDTH)
+                {
+                    return Err(EnvError::param(
+                        "tolerance",
+                        "must be in [0, 0.075) m: less than half the car's width, so that a parked car lies between the parked cars",
+                    ));
+                }
+            }
+            Parked::BesideGap => {
+                if !finite_in(self.tolerance, 0.0, 0.5) {
+                    return Err(EnvError::param("tolerance", "must be in [0, 0.5] m"));
+                }
+            }
+        }
+        if !finite_in(self.max_speed, 0.05, 1.0) {
+            return Err(EnvError::param("max_speed", "must be in [0.05, 1] m/s"));
+        }
+        if !finite_in(self.acceleration, 0.01, 1.0) {
+            return Err(EnvError::param("acceleration", "must be in [0.01, 1] m/s²"));
         }
         let (x0, x1) = self.start_x;
         let (y0, y1) = self.start_y;
@@ -202,10 +276,11 @@ impl ParkingGeometry {
             ));
         }
         let (v0, v1) = self.start_speed;
-        if !(finite_in(v0, -MAX_SPEED, MAX_SPEED) && finite_in(v1, v0, MAX_SPEED)) {
+        let vmax = self.max_speed;
+        if !(finite_in(v0, -vmax, vmax) && finite_in(v1, v0, vmax)) {
             return Err(EnvError::param(
                 "start_speed",
-                "must be an increasing range within the speed limit (|v| <= 0.3)",
+                format!("must be an increasing range within the speed limit (|v| <= {vmax})"),
             ));
         }
         // Every corner of the start box, straight and at the heading
@@ -239,11 +314,35 @@ impl ParkingGeometry {
         ]
     }
 
-    /// The region a parked car's body must lie in `[xmin, xmax, ymin, ymax]`:
-    /// the gap, up to `tolerance` above the parked cars.
+    /// The slot `[xmin, xmax, ymin, ymax]`: the gap between the parked
+    /// cars, from the curb (the bottom wall) to their outer edge.
     pub fn slot(&self) -> [f64; 4] {
         let h = 0.5 * self.slot_length;
-        [-h, h, -ROOM_Y, -ROOM_Y + self.slot_depth + self.tolerance]
+        [-h, h, -ROOM_Y, -ROOM_Y + self.slot_depth]
+    }
+
+    /// The box a parked car's body must lie in `[xmin, xmax, ymin, ymax]`:
+    /// the slot, up to `tolerance` above the parked cars.
+    pub fn parked_zone(&self) -> [f64; 4] {
+        let s = self.slot();
+        [s[0], s[1], s[2], s[3] + self.tolerance]
+    }
+
+    /// Speed change of one acceleration command over one step (m/s).
+    #[inline]
+    pub fn speed_step(&self) -> f64 {
+        self.acceleration * DT
+    }
+
+    /// Bounds of the state `(x, y, heading, speed)` on this layout.
+    pub fn state_bounds(&self) -> Vec<(f64, f64)> {
+        use std::f64::consts::PI;
+        vec![
+            (-ROOM_X, ROOM_X),
+            (-ROOM_Y, ROOM_Y),
+            (-PI, PI),
+            (-self.max_speed, self.max_speed),
+        ]
     }
 
     /// Centre of the car's body at pose `(x, y, heading)` of the reference point.
@@ -302,13 +401,26 @@ impl ParkingGeometry {
         self.outside_room(x, y, h) || self.hits_obstacle(x, y, h)
     }
 
-    /// Whether the whole body lies in [`slot`](Self::slot) at this pose.
+    /// Whether the car is between the parked cars at this pose: the body's
+    /// centre lies in the [`slot`](Self::slot) (between the parked cars in
+    /// x, no farther from the curb than their outer edge), the whole body
+    /// lies between them in x and above the curb, and it sticks out above
+    /// their outer edge by at most `tolerance` (less than half the car's
+    /// width).
+    /// With [`Parked::BesideGap`], only the whole body's test applies.
     #[inline]
     pub fn in_slot(&self, x: f64, y: f64, h: f64) -> bool {
         let slot = self.slot();
+        let (bx, by) = self.body_centre(x, y, h);
+        if self.parked == Parked::BetweenCars
+            && !(bx >= slot[0] && bx <= slot[1] && by > slot[2] && by <= slot[3])
+        {
+            return false;
+        }
+        let zone = self.parked_zone();
         self.corners(x, y, h)
             .iter()
-            .all(|p| p[0] >= slot[0] && p[0] <= slot[1] && p[1] > slot[2] && p[1] <= slot[3])
+            .all(|p| p[0] >= zone[0] && p[0] <= zone[1] && p[1] > zone[2] && p[1] <= zone[3])
     }
 
     /// Whether the speed counts as "0 velocity".
@@ -316,7 +428,7 @@ impl ParkingGeometry {
     pub fn stopped(&self, v: f64) -> bool {
         match self.zero_speed {
             ZeroSpeed::Exact => v.abs() < ZERO_SPEED,
-            ZeroSpeed::OneIncrement => v.abs() <= SPEED_STEP + 1e-9,
+            ZeroSpeed::OneIncrement => v.abs() <= self.speed_step() + 1e-9,
         }
     }
 
@@ -347,14 +459,15 @@ impl ParkingGeometry {
         };
         // Multiples of the acceleration increment, so that braking reaches
         // exactly 0.
+        let step = self.speed_step();
         let (k0, k1) = (
-            (self.start_speed.0 / SPEED_STEP).ceil() as i64,
-            (self.start_speed.1 / SPEED_STEP).floor() as i64,
+            (self.start_speed.0 / step - 1e-9).ceil() as i64,
+            (self.start_speed.1 / step + 1e-9).floor() as i64,
         );
         let v = if k1 > k0 {
-            rng.random_range(k0..=k1) as f64 * SPEED_STEP
+            rng.random_range(k0..=k1) as f64 * step
         } else if k1 == k0 {
-            k0 as f64 * SPEED_STEP
+            k0 as f64 * step
         } else {
             0.0
         };
@@ -362,13 +475,13 @@ impl ParkingGeometry {
     }
 }
 
-/// The calibrated layout (docs/DOMAINS.md, *Calibration*): the nearest
-/// point of the three calibration rounds to the paper's plain Q-learning
-/// Max (0.911 PP-FO, 0.311 PP-PO). Reference at the centre, a 0.8 m gap
-/// between the parked cars, the body may stick out 0.25 m into the lane,
-/// stopped within one acceleration increment, walls stop the car, start
-/// alongside the front parked car still rolling forward at up to 0.3 m/s.
-const CALIBRATED: ParkingGeometry = ParkingGeometry {
+/// The lane layout (`pp-fo-lane`, `pp-po-lane`): the calibration's earlier
+/// frozen point, whose "parked" accepts a car stopped in the lane beside
+/// the gap ([`Parked::BesideGap`], up to 0.25 m above the parked cars).
+/// Reference at the centre, a 0.8 m gap, stopped within one acceleration
+/// increment, walls stop the car, start alongside the front parked car
+/// still rolling forward at up to 0.3 m/s.
+const LANE: ParkingGeometry = ParkingGeometry {
     axle_offset: 0.0,
     slot_length: 0.8,
     slot_depth: 0.2,
@@ -380,6 +493,18 @@ const CALIBRATED: ParkingGeometry = ParkingGeometry {
     start_y: (-0.65, -0.6),
     start_heading: 5.0,
     start_speed: (0.0, 0.3),
+    max_speed: MAX_SPEED,
+    acceleration: ACCELERATION,
+    parked: Parked::BesideGap,
+};
+
+/// The calibrated layout (docs/DOMAINS.md, *Calibration*): the nearest
+/// point of the calibration to the paper's four plain Q-learning figures,
+/// parked between the parked cars.
+const CALIBRATED: ParkingGeometry = ParkingGeometry {
+    tolerance: 0.05,
+    parked: Parked::BetweenCars,
+    ..LANE
 };
 
 /// Which layout a parking domain uses.
@@ -390,6 +515,8 @@ pub enum Layout {
     Calibrated,
     /// [`ParkingGeometry::strict`].
     Strict,
+    /// [`ParkingGeometry::lane`]: "parked" accepts a car in the lane.
+    Lane,
     /// Any other layout.
     Custom(ParkingGeometry),
 }
@@ -400,6 +527,7 @@ impl Layout {
         match self {
             Layout::Calibrated => ParkingGeometry::calibrated(),
             Layout::Strict => ParkingGeometry::strict(),
+            Layout::Lane => ParkingGeometry::lane(),
             Layout::Custom(g) => *g,
         }
     }
@@ -574,13 +702,13 @@ impl ParkingDynamics {
 
     #[inline]
     fn advance_tan(&self, s: &[f64; 4], action: usize, tan_phi: f64) -> ([f64; 4], bool) {
-        let n = kinematics_tan(s, accel_of(action), tan_phi);
+        let g = &self.geometry;
+        let n = kinematics_tan(s, accel_of(action), tan_phi, g.speed_step(), g.max_speed);
         let mid = [
             0.5 * (s[0] + n[0]),
             0.5 * (s[1] + n[1]),
             s[2] + 0.5 * wrap_angle(n[2] - s[2]),
         ];
-        let g = &self.geometry;
         let mut hit = g.hits_obstacle(n[0], n[1], n[2]) || g.hits_obstacle(mid[0], mid[1], mid[2]);
         if !hit && (g.outside_room(n[0], n[1], n[2]) || g.outside_room(mid[0], mid[1], mid[2])) {
             match g.walls {
@@ -615,21 +743,29 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
-/// The deterministic bicycle step with steering angle `steer` (rad).
+/// The deterministic bicycle step with steering angle `steer` (rad), at
+/// RLPy's acceleration and speed limit.
 #[inline]
 pub fn kinematics(s: &[f64; 4], accel: f64, steer: f64) -> [f64; 4] {
-    kinematics_tan(s, accel, steer.tan())
+    kinematics_tan(s, accel, steer.tan(), SPEED_STEP, MAX_SPEED)
 }
 
-/// [`kinematics`] given `tan(steer)`.
+/// The bicycle step given `tan(steer)`, the speed change of one
+/// acceleration command (m/s) and the speed limit (m/s).
 #[inline]
-pub fn kinematics_tan(s: &[f64; 4], accel: f64, tan_steer: f64) -> [f64; 4] {
+pub fn kinematics_tan(
+    s: &[f64; 4],
+    accel: f64,
+    tan_steer: f64,
+    speed_step: f64,
+    max_speed: f64,
+) -> [f64; 4] {
     let [x, y, h, v] = *s;
     let (sh, ch) = h.sin_cos();
     let nx = x + v * ch * DT;
     let ny = y + v * sh * DT;
     let nh = wrap_angle(h + v / CAR_LENGTH * tan_steer * DT);
-    let mut nv = (v + accel * ACCELERATION * DT).clamp(-MAX_SPEED, MAX_SPEED);
+    let mut nv = (v + accel * speed_step).clamp(-max_speed, max_speed);
     if nv.abs() < ZERO_SPEED {
         nv = 0.0;
     }
@@ -747,7 +883,7 @@ impl Env for Parking {
         9
     }
     fn obs_bounds(&self) -> Vec<(f64, f64)> {
-        let mut b = state_bounds();
+        let mut b = self.dynamics.geometry.state_bounds();
         b.truncate(self.obs_dim());
         b
     }
@@ -812,10 +948,11 @@ impl Env for Parking {
         if state.iter().any(|v| !v.is_finite())
             || state[0].abs() > ROOM_X
             || state[1].abs() > ROOM_Y
-            || state[3].abs() > MAX_SPEED
+            || state[3].abs() > self.dynamics.geometry.max_speed
         {
             return Err(EnvError::State(format!(
-                "parking state {state:?} is outside the room (|x| <= 1.5, |y| <= 1) or the speed limit (|v| <= 0.3)"
+                "parking state {state:?} is outside the room (|x| <= 1.5, |y| <= 1) or the speed limit (|v| <= {})",
+                self.dynamics.geometry.max_speed
             ))
             .into());
         }
@@ -835,15 +972,10 @@ impl Env for Parking {
     }
 }
 
-/// Bounds of the parking state.
+/// Bounds of the parking state at RLPy's speed limit (a layout's own are
+/// [`ParkingGeometry::state_bounds`]).
 pub fn state_bounds() -> Vec<(f64, f64)> {
-    use std::f64::consts::PI;
-    vec![
-        (-ROOM_X, ROOM_X),
-        (-ROOM_Y, ROOM_Y),
-        (-PI, PI),
-        (-MAX_SPEED, MAX_SPEED),
-    ]
+    ParkingGeometry::strict().state_bounds()
 }
 
 /// The parking dynamics as a [`Model`]: `outcomes()` enumerates the three
@@ -872,7 +1004,7 @@ impl Model for ParkingModel {
         9
     }
     fn state_bounds(&self) -> Vec<(f64, f64)> {
-        state_bounds()
+        self.dynamics.geometry.state_bounds()
     }
     fn observe(&self, state: &[f64], obs: &mut Vec<f64>) {
         obs.clear();
@@ -1044,6 +1176,49 @@ mod tests {
         assert!(!G.is_parked(&[0.3, -0.875, 0.0, 0.0])); // nose out of the slot
         assert!(!G.is_parked(&[0.0, -0.7, 0.0, 0.0])); // sticking out
         assert!(!G.is_parked(&[0.0, -0.875, std::f64::consts::PI, 0.0])); // facing backwards
+    }
+
+    #[test]
+    fn parked_is_between_the_parked_cars_not_beside_the_gap() {
+        // A car stopped straight in the lane just above the gap: its body
+        // lies wholly above the parked cars' outer edge (-0.8).
+        let lane_pose = [0.0, -0.7, 0.0, 0.0];
+        assert!(ParkingGeometry::lane().is_parked(&lane_pose));
+        let between = ParkingGeometry {
+            tolerance: 0.07,
+            ..ParkingGeometry::lane()
+        }
+        .with_parked(Parked::BetweenCars);
+        assert!(!between.is_parked(&lane_pose));
+        // Centre on the outer edge: the body sticks out 0.075 m, more than
+        // the 0.07 m allowed.
+        assert!(!between.is_parked(&[0.0, -0.8, 0.0, 0.0]));
+        // Centre 1 cm below it: 0.065 m out, parked.
+        assert!(between.is_parked(&[0.0, -0.81, 0.0, 0.0]));
+        // Nose past the gap's front edge (0.4 m) while the centre is inside.
+        assert!(!between.is_parked(&[0.3, -0.875, 0.0, 0.0]));
+    }
+
+    #[test]
+    fn validation_refuses_a_tolerance_that_lets_a_car_park_in_the_lane() {
+        for tol in [0.075, 0.1, 0.25, -0.01, f64::NAN] {
+            let g = ParkingGeometry {
+                tolerance: tol,
+                ..ParkingGeometry::calibrated()
+            };
+            let e = g.validate().unwrap_err().to_string();
+            assert!(
+                e.contains("tolerance") && e.contains("half the car's width"),
+                "{e}"
+            );
+        }
+        // The lane layout's own test takes up to 0.5 m.
+        assert!(ParkingGeometry::lane().validate().is_ok());
+        let g = ParkingGeometry {
+            max_speed: 0.0,
+            ..ParkingGeometry::calibrated()
+        };
+        assert!(g.validate().unwrap_err().to_string().contains("max_speed"));
     }
 
     #[test]

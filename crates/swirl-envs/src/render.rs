@@ -271,7 +271,7 @@ fn draw_parking(s: &mut String, config: &DomainConfig) -> Frame {
         .parking_params()
         .map(|p| p.layout.geometry())
         .unwrap_or_else(crate::parking::ParkingGeometry::calibrated);
-    let (slot, obstacles) = (g.slot(), g.obstacles());
+    let (slot, zone, obstacles) = (g.slot(), g.parked_zone(), g.obstacles());
     let f = Frame::new(-ROOM_X, ROOM_X, -ROOM_Y, ROOM_Y, false);
     f.rect(
         s,
@@ -280,6 +280,16 @@ fn draw_parking(s: &mut String, config: &DomainConfig) -> Frame {
         -ROOM_Y,
         ROOM_Y,
         r##"fill="#fafafa" stroke="#000000" stroke-width="3""##,
+    );
+    // Where a parked car's body may reach (the slot and the tolerance
+    // above it), then the slot itself, between the parked cars.
+    f.rect(
+        s,
+        zone[0],
+        zone[1],
+        zone[2],
+        zone[3],
+        r##"fill="#eef8ee" stroke="#60a060" stroke-dasharray="2 3""##,
     );
     f.rect(
         s,

@@ -22,7 +22,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{EnvError, Result};
-use crate::parking::{MAX_SPEED, ParkingDynamics, ROOM_X, ROOM_Y, wrap_angle};
+use crate::parking::{ParkingDynamics, ROOM_X, ROOM_Y, wrap_angle};
 use swirl_core::seed;
 
 /// Parameters of the planner.
@@ -220,7 +220,7 @@ pub fn plan(
                 rng.random_range(-ROOM_X..ROOM_X),
                 rng.random_range(-ROOM_Y..ROOM_Y),
                 rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
-                rng.random_range(-MAX_SPEED..MAX_SPEED),
+                rng.random_range(-g.max_speed..g.max_speed),
             ]
         };
         let (near, _) = nodes

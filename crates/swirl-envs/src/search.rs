@@ -15,9 +15,7 @@
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
-use crate::parking::{
-    CAR_LENGTH, CAR_WIDTH, DT, MAX_SPEED, ParkingDynamics, SPEED_STEP, STEER, wrap_angle,
-};
+use crate::parking::{CAR_LENGTH, CAR_WIDTH, DT, ParkingDynamics, STEER, wrap_angle};
 
 /// Which plans count.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -56,14 +54,14 @@ struct Node {
 /// Lower bound on the steps from `s` to parked (see the module docs).
 fn steps_bound(d: &ParkingDynamics, s: &[f64; 4]) -> f64 {
     let g = &d.geometry;
-    let slot = g.slot();
+    let slot = g.parked_zone();
     let (hl, hw) = (0.5 * CAR_LENGTH, 0.5 * CAR_WIDTH);
     let (bx, by) = g.body_centre(s[0], s[1], s[2]);
     let dx = (slot[0] + hl - bx).max(bx - (slot[1] - hl)).max(0.0);
     let dy = (slot[2] + hw - by).max(by - (slot[3] - hw)).max(0.0);
     let turn = (STEER + d.bias.abs()).tan() / CAR_LENGTH;
-    let per_step = MAX_SPEED * DT * (1.0 + g.axle_offset * turn);
-    ((dx * dx + dy * dy).sqrt() / per_step).max((s[3] / SPEED_STEP).abs().round() - 1.0)
+    let per_step = g.max_speed * DT * (1.0 + g.axle_offset * turn);
+    ((dx * dx + dy * dy).sqrt() / per_step).max((s[3] / g.speed_step()).abs().round() - 1.0)
 }
 
 /// Search a plan from `start` on the noise-free dynamics `d` (its noise is
@@ -87,7 +85,7 @@ pub fn search(
             (s[0] / 0.02).round() as i32,
             (s[1] / 0.02).round() as i32,
             (wrap_angle(s[2]) / 3f64.to_radians()).round() as i32,
-            (s[3] / SPEED_STEP).round() as i32,
+            (s[3] / geometry.speed_step()).round() as i32,
             backward,
         )
     };

@@ -59,6 +59,8 @@ fn parking_demos_park_without_collision() {
     for (domain, v, dim, layout) in [
         ("pp-fo", ParkingVariant::FullObs, 4, Layout::Calibrated),
         ("pp-po", ParkingVariant::PartialObs, 3, Layout::Calibrated),
+        ("pp-fo-lane", ParkingVariant::FullObs, 4, Layout::Lane),
+        ("pp-po-lane", ParkingVariant::PartialObs, 3, Layout::Lane),
         ("pp-fo-strict", ParkingVariant::FullObs, 4, Layout::Strict),
         (
             "pp-po-strict",
@@ -87,7 +89,7 @@ fn parking_demos_park_without_collision() {
                 let start = [s[0], s[1], s[2], s[3]];
                 if let SearchOutcome::Found(p) =
                     search(&d, start, Motion::EndsBackward, 1.5, 190, 2_000_000)
-                    && layout == Layout::Calibrated
+                    && layout != Layout::Strict
                 {
                     assert!(
                         (demo.len() - 1) as f64 <= 1.5 * p.len() as f64,

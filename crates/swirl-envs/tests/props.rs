@@ -145,25 +145,30 @@ fn layout() -> impl Strategy<Value = swirl_envs::parking::ParkingGeometry> {
         0.0f64..0.15,
         0.35f64..1.0,
         0.15f64..0.3,
-        0.0f64..0.3,
+        0.0f64..0.0749,
         any::<bool>(),
         any::<bool>(),
-        0.0f64..0.3,
+        0.0f64..1.0,
+        (0.2f64..0.6, 0.05f64..0.3),
     )
         .prop_map(
-            |(axle, slot, depth, tol, exact, stop, vmax)| ParkingGeometry {
-                axle_offset: axle,
-                slot_length: slot,
-                slot_depth: depth,
-                tolerance: tol,
-                zero_speed: if exact {
-                    ZeroSpeed::Exact
-                } else {
-                    ZeroSpeed::OneIncrement
-                },
-                walls: if stop { Walls::Stop } else { Walls::End },
-                start_speed: (0.0, vmax),
-                ..ParkingGeometry::calibrated()
+            |(axle, slot, depth, tol, exact, stop, vfrac, (max_speed, acceleration))| {
+                ParkingGeometry {
+                    axle_offset: axle,
+                    slot_length: slot,
+                    slot_depth: depth,
+                    tolerance: tol,
+                    zero_speed: if exact {
+                        ZeroSpeed::Exact
+                    } else {
+                        ZeroSpeed::OneIncrement
+                    },
+                    walls: if stop { Walls::Stop } else { Walls::End },
+                    start_speed: (0.0, vfrac * max_speed),
+                    max_speed,
+                    acceleration,
+                    ..ParkingGeometry::calibrated()
+                }
             },
         )
         .prop_filter("a layout whose start is free", |g| g.validate().is_ok())
@@ -179,14 +184,14 @@ proptest! {
     #[test]
     fn parking_layout_invariants(g in layout(), seed in any::<u64>(), actions in prop::collection::vec(0usize..9, 1..200)) {
         use swirl_envs::parking::{
-            Layout, Parking, ParkingParams, ParkingVariant, ROOM_X, ROOM_Y, SPEED_STEP,
+            Layout, Parking, ParkingParams, ParkingVariant, ROOM_X, ROOM_Y,
         };
         let params = ParkingParams { layout: Layout::Custom(g), ..ParkingParams::default() };
         let mut env = Parking::new(ParkingVariant::FullObs, &params).unwrap();
         let s0 = env.reset(Some(seed)).to_vec();
         prop_assert!(s0[0] >= g.start_x.0 && s0[0] <= g.start_x.1);
         prop_assert!(s0[1] >= g.start_y.0 && s0[1] <= g.start_y.1);
-        let k = s0[3] / SPEED_STEP;
+        let k = s0[3] / g.speed_step();
         prop_assert!((k - k.round()).abs() < 1e-9 && s0[3] >= 0.0 && s0[3] <= g.start_speed.1 + 1e-12);
         for &a in &actions {
             let o = env.step(a);
@@ -204,6 +209,62 @@ proptest! {
             if o.terminated || o.truncated {
                 break;
             }
+        }
+    }
+
+    /// On any layout, whatever its parameters: no pose whose body lies
+    /// wholly outside the slot (the gap between the parked cars, from the
+    /// curb to their outer edge) is ever parked, and a parked pose has its
+    /// body's centre in the slot and sticks out into the lane by less than
+    /// half the car's width. Poses are drawn around the slot, where the
+    /// test is decided, and over the whole room.
+    #[test]
+    fn parked_means_between_the_parked_cars(
+        g in layout(),
+        near in any::<bool>(),
+        u in (0.0f64..1.0, 0.0f64..1.0),
+        heading in -0.3f64..0.3,
+    ) {
+        use swirl_envs::parking::{CAR_WIDTH, ROOM_X, ROOM_Y};
+        let slot = g.slot();
+        let (x, y) = if near {
+            // The slot widened by a car length in x and by 0.3 m above.
+            (slot[0] - 0.3 + u.0 * (slot[1] - slot[0] + 0.6), slot[2] + u.1 * (slot[3] - slot[2] + 0.3))
+        } else {
+            (-ROOM_X + 2.0 * ROOM_X * u.0, -ROOM_Y + 2.0 * ROOM_Y * u.1)
+        };
+        let state = [x, y, heading, 0.0];
+        let corners = g.corners(x, y, heading);
+        // Separating axes of two convex polygons: the slot's and the car's.
+        let outside = {
+            let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+            for p in &corners {
+                x0 = x0.min(p[0]);
+                x1 = x1.max(p[0]);
+                y0 = y0.min(p[1]);
+                y1 = y1.max(p[1]);
+            }
+            let box_apart = x1 <= slot[0] || x0 >= slot[1] || y1 <= slot[2] || y0 >= slot[3];
+            let (sn, cs) = heading.sin_cos();
+            let (bx, by) = g.body_centre(x, y, heading);
+            let box_pts = [[slot[0], slot[2]], [slot[1], slot[2]], [slot[1], slot[3]], [slot[0], slot[3]]];
+            let car_apart = [(cs, sn, 0.15), (-sn, cs, 0.075)].iter().any(|&(ax, ay, half)| {
+                let c = bx * ax + by * ay;
+                let d: Vec<f64> = box_pts.iter().map(|p| p[0] * ax + p[1] * ay).collect();
+                d.iter().cloned().fold(f64::MIN, f64::max) <= c - half
+                    || d.iter().cloned().fold(f64::MAX, f64::min) >= c + half
+            });
+            box_apart || car_apart
+        };
+        if g.is_parked(&state) {
+            prop_assert!(!outside, "parked with the body outside the slot: {:?}", state);
+            let (bx, by) = g.body_centre(x, y, heading);
+            prop_assert!(bx >= slot[0] && bx <= slot[1] && by > slot[2] && by <= slot[3]);
+            let top = corners.iter().map(|p| p[1]).fold(f64::MIN, f64::max);
+            prop_assert!(top - slot[3] < 0.5 * CAR_WIDTH, "sticks out {} m", top - slot[3]);
+        }
+        if outside {
+            prop_assert!(!g.is_parked(&state));
         }
     }
 }

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use swirl_core::{
-    Env, Error, Model, NoSegments, Policy, Result, SingleSegment, Swirl, TaskReward, Trajectory, io,
+    Env, Error, Model, NoSegments, Policy, Result, SingleSegment, StationaryLearner, Swirl,
+    TaskReward, Trajectory, io,
 };
 use swirl_envs::DomainConfig;
 use swirl_envs::cutting::cutting_errors;
@@ -344,7 +345,7 @@ impl Lab for PaperLab {
                 segmenter_key: "single".into(),
                 swirl: Swirl::new(
                     Box::new(SingleSegment::default()),
-                    Box::new(MaxEntLearner::new(f.maxent.clone())?),
+                    Box::new(StationaryLearner(MaxEntLearner::new(f.maxent.clone())?)),
                     Box::new(self.q()),
                 ),
                 needs_model: true,

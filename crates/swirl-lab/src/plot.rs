@@ -40,7 +40,27 @@ pub struct Figure {
     pub unit_y: bool,
 }
 
-const SIZE: (u32, u32) = (800, 500);
+const SIZE: (u32, u32) = (960, 500);
+
+/// Width (px) of the legend column right of the plot area, so that the
+/// legend never covers a curve.
+const LEGEND_WIDTH: u32 = 170;
+
+/// The end of an axis that starts at 0 and must show its last tick: `x1`
+/// rounded up to a multiple of a 1-2-2.5-5 step giving about five ticks.
+fn nice_end(x1: f64) -> f64 {
+    if !(x1.is_finite() && x1 > 0.0) {
+        return 1.0;
+    }
+    let raw = x1 / 5.0;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|&st| st >= raw * (1.0 - 1e-12))
+        .unwrap_or(10.0 * mag);
+    (x1 / step - 1e-9).ceil() * step
+}
 
 fn color(i: usize) -> RGBColor {
     const C: [RGBColor; 8] = [
@@ -64,6 +84,8 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
+    let (w, _) = root.dim_in_pixel();
+    let (root, legend) = root.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
     let finite = |v: &f64| v.is_finite();
     let xs = fig
         .bands
@@ -79,6 +101,13 @@ where
     if x1 <= x0 {
         x1 = x0 + 1.0;
     }
+    // Step counts and sweep values that start at or above 0 get an axis
+    // from 0 to a round end, so the last tick is drawn.
+    if x0 >= 0.0 {
+        x0 = 0.0;
+        x1 = nice_end(x1);
+    }
+    let x_pad = 0.01 * (x1 - x0);
     let ys = fig
         .bands
         .iter()
@@ -103,7 +132,7 @@ where
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
+        .build_cartesian_2d(x0..(x1 + x_pad), (y0 - pad)..(y1 + pad))?;
     chart
         .configure_mesh()
         .x_desc(fig.x_label.as_str())
@@ -126,19 +155,19 @@ where
                 .zip(b.mean.iter().copied())
                 .filter(|(x, y)| x.is_finite() && y.is_finite())
                 .collect();
-        chart
-            .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?
-            .label(b.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart.draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?;
         chart.draw_series(line.into_iter().map(|p| Circle::new(p, 3, c.filled())))?;
+        // The legend, in its own column beside the plot area.
+        let y = 60 + 24 * i as i32;
+        legend.draw(&PathElement::new(vec![(8, y), (32, y)], c.stroke_width(2)))?;
+        legend.draw(&Text::new(
+            b.label.clone(),
+            (38, y - 8),
+            ("sans-serif", 15).into_font(),
+        ))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
     root.present()?;
+    legend.present()?;
     Ok(())
 }
 
@@ -198,5 +227,43 @@ pub fn write_both(fig: &Figure, dir: &Path, stem: &str) {
     }
     if let Err(e) = png(fig, &dir.join(format!("{stem}.png"))) {
         eprintln!("swirl: warning: plot {stem}.png not drawn: {e}");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_axis_ends_on_a_round_tick() {
+        assert_eq!(nice_end(250_000.0), 250_000.0);
+        assert_eq!(nice_end(237_500.0), 250_000.0);
+        assert_eq!(nice_end(50_000.0), 50_000.0);
+        assert_eq!(nice_end(15.0), 15.0);
+        assert_eq!(nice_end(16.0), 20.0);
+        assert_eq!(nice_end(0.9), 1.0);
+    }
+
+    #[test]
+    fn the_svg_names_every_line_and_the_last_step() {
+        let band = |label: &str| Band {
+            label: label.into(),
+            x: vec![12_500.0, 250_000.0],
+            mean: vec![0.1, 0.9],
+            lo: vec![0.0, 0.8],
+            hi: vec![0.2, 1.0],
+        };
+        let fig = Figure {
+            title: "t".into(),
+            x_label: "steps".into(),
+            y_label: "success".into(),
+            bands: vec![band("q-learning"), band("swirl-mb")],
+            unit_y: true,
+        };
+        let Ok(text) = svg(&fig) else {
+            return; // no system fonts on this machine: plots are skipped
+        };
+        assert!(text.contains("q-learning") && text.contains("swirl-mb"));
+        assert!(text.contains(">250000<"), "the last tick is drawn");
     }
 }

@@ -7,14 +7,16 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use serde::Serialize;
-use swirl_core::stats::mean_ci95;
+use swirl_core::stats::mean_bootstrap95;
 
 use super::engine::{Plan, UnitResult};
 
 /// Success level of the "steps to X% success" metrics (the paper's 60%).
 pub const SUCCESS_LEVEL: f64 = 0.6;
 
-/// Mean and 95% interval over seeds (Student t).
+/// Mean and 95% percentile-bootstrap interval over seeds
+/// ([`mean_bootstrap95`]): it never leaves the range of the seeds' values,
+/// so a success rate's interval stays in [0, 1].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Interval {
     /// Mean over seeds.
@@ -33,7 +35,7 @@ impl Interval {
         if xs.is_empty() {
             return None;
         }
-        let (mean, lo, hi) = mean_ci95(xs);
+        let (mean, lo, hi) = mean_bootstrap95(xs);
         Some(Interval {
             mean,
             lo,
@@ -289,7 +291,7 @@ fn steps_cell(m: &MethodSummary, seeds: usize) -> String {
 /// `table.md`: one row per method (a sweep: one row per point and method).
 pub fn table_md(plan: &Plan, title: &str, summary: &Summary) -> String {
     let mut s = format!(
-        "# {title}\n\n`{}`: {} seeds, {} learning steps, {} greedy episodes every {} steps; mean [95% interval] over seeds.\n\n",
+        "# {title}\n\n`{}`: {} seeds, {} learning steps, {} greedy episodes every {} steps; mean [95% bootstrap interval] over seeds.\n\n",
         plan.name, plan.seeds, plan.budget.steps, plan.budget.eval_episodes, plan.budget.eval_every
     );
     let metric_names: Vec<String> = {
@@ -423,7 +425,7 @@ fn band(
                 }
             })
             .collect();
-        let (m, lo, hi) = mean_ci95(&xs);
+        let (m, lo, hi) = mean_bootstrap95(&xs);
         b.x.push(us[0].curve.points[i].step as f64);
         b.mean.push(m);
         b.lo.push(lo);

@@ -262,7 +262,7 @@ impl QPolicy {
     /// (`None` when the model has no segments).
     pub fn new(model: QModel, rewards: Option<Arc<dyn RewardSeq>>) -> Result<Self> {
         model.validate()?;
-        let k = rewards.as_ref().map_or(0, |r| r.len());
+        let k = rewards.as_ref().map_or(0, |r| r.n_stages());
         if k != model.segments {
             return Err(PolicyError::Invalid(format!(
                 "the policy was learned with {} segments but {k} were given",
@@ -422,8 +422,8 @@ pub fn potential(
     temperature: f64,
     normalize: bool,
 ) -> f64 {
-    let k = rewards.len();
-    let seg = stage.segment(k);
+    let seg = stage.segment(rewards.len());
+    let k = rewards.n_stages();
     let mut r = 0.0;
     for a in 0..n_actions {
         r += rewards.reward(seg, obs, a);
@@ -511,7 +511,7 @@ impl QLearner {
                         env.obs_dim()
                     )));
                 }
-                r.len()
+                r.n_stages()
             }
         };
         let rep = match &self.params.representation {
