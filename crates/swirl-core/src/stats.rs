@@ -271,7 +271,8 @@ pub const BOOTSTRAP_RESAMPLES: usize = 4000;
 
 /// Mean and percentile-bootstrap 95% interval of the mean of `xs`: the
 /// 2.5% and 97.5% quantiles of the means of [`BOOTSTRAP_RESAMPLES`]
-/// resamples with replacement. The interval lies within the data's range,
+/// resamples with replacement (each the smallest resampled mean at or
+/// below which lie at least that share). The interval lies within the data's range,
 /// so rates in [0, 1] keep their interval in [0, 1]. The resamples come
 /// from a fixed seed, so the same data give the same interval. `NaN`s for
 /// no data; a point for one value.
@@ -290,7 +291,9 @@ pub fn mean_bootstrap95(xs: &[f64]) -> (f64, f64, f64) {
         .map(|_| (0..n).map(|_| xs[rng.random_range(0..n)]).sum::<f64>() / n as f64)
         .collect();
     means.sort_by(f64::total_cmp);
-    let q = |p: f64| means[((p * (BOOTSTRAP_RESAMPLES - 1) as f64).round()) as usize];
+    // The p-quantile: the smallest resampled mean whose share at or
+    // below it is at least p.
+    let q = |p: f64| means[((p * BOOTSTRAP_RESAMPLES as f64).ceil() as usize).max(1) - 1];
     (m, q(0.025).min(m), q(0.975).max(m))
 }
 
@@ -328,7 +331,7 @@ mod tests {
                 }
             }
             all.sort_by(f64::total_cmp);
-            let q = |p: f64| all[((p * (all.len() - 1) as f64).round()) as usize];
+            let q = |p: f64| all[((p * all.len() as f64).ceil() as usize).max(1) - 1];
             let (m, lo, hi) = mean_bootstrap95(&xs);
             let range = 1.0;
             assert!((m - xs.iter().sum::<f64>() / n as f64).abs() < 1e-15);

@@ -195,8 +195,10 @@ mod tests {
             panic!("the calibrated layout admits a reverse park");
         };
         assert!(parks(&d, start, &plan));
-        // From beside the gap (not ahead of it), the calibrated layout's
-        // 0.25 m tolerance admits a forward park.
+        // From beside the gap (not ahead of it), the lane layout's 0.25 m
+        // tolerance, which accepts a car stopped in the lane, admits a
+        // forward park.
+        let d = dynamics(Layout::Lane);
         let start = [-0.25, -0.62, 0.0, 0.0];
         let SearchOutcome::Found(fwd) = search(&d, start, Motion::ForwardOnly, 1.5, 190, 2_000_000)
         else {
