@@ -501,10 +501,27 @@ const LANE: ParkingGeometry = ParkingGeometry {
 /// The calibrated layout (docs/DOMAINS.md, *Calibration*): the nearest
 /// point of the calibration to the paper's four plain Q-learning figures,
 /// parked between the parked cars.
+///
+/// Reference at the centre, a 1.0 m gap between 0.6 m × 0.2 m parked cars,
+/// the body at most 0.07 m above their outer edge, stopped within one
+/// acceleration increment (0.06 m/s), speed limit 0.45 m/s, acceleration
+/// 0.2 m/s², walls stop the car, start alongside the front parked car still
+/// rolling forward at up to 0.45 m/s.
 const CALIBRATED: ParkingGeometry = ParkingGeometry {
-    tolerance: 0.05,
+    axle_offset: 0.0,
+    slot_length: 1.0,
+    slot_depth: 0.2,
+    obstacle_length: 0.6,
+    tolerance: 0.07,
+    zero_speed: ZeroSpeed::OneIncrement,
+    walls: Walls::Stop,
+    start_x: (0.55, 0.75),
+    start_y: (-0.65, -0.6),
+    start_heading: 5.0,
+    start_speed: (0.0, 0.45),
+    max_speed: 0.45,
+    acceleration: 0.2,
     parked: Parked::BetweenCars,
-    ..LANE
 };
 
 /// Which layout a parking domain uses.

@@ -264,6 +264,6 @@ mod tests {
             return; // no system fonts on this machine: plots are skipped
         };
         assert!(text.contains("q-learning") && text.contains("swirl-mb"));
-        assert!(text.contains(">250000<"), "the last tick is drawn");
+        assert!(text.contains("\n250000\n"), "the last tick is drawn");
     }
 }

@@ -544,8 +544,10 @@ fn summary_metrics_match_hand_computation() {
     assert!((m.auc.mean - 1.2).abs() < 1e-12);
     assert!((m.max.mean - 0.8).abs() < 1e-12);
     assert!((m.final_success.mean - 0.7).abs() < 1e-12);
-    // t(0.975, 1) = 12.706, sd of (0.5, 0.9) = 0.2·√2, /√2 = 0.2.
-    assert!((m.final_success.hi - (0.7 + 12.706 * 0.2)).abs() < 1e-9);
+    // The bootstrap means of (0.5, 0.9) are 0.5, 0.7 and 0.9 with
+    // probabilities 1/4, 1/2, 1/4: the 2.5% and 97.5% quantiles are the
+    // extremes (Student t's interval would reach 3.2, outside [0, 1]).
+    assert_eq!((m.final_success.lo, m.final_success.hi), (0.5, 0.9));
     assert_eq!(m.reached_60, 2);
     assert_eq!(m.steps_to_60.unwrap().mean, 15.0);
     // The mean curve is (0, 0.5, 0.7): it reaches 60% at step 20.
