@@ -32,6 +32,7 @@ fn write_rewards(dir: &Path) -> PathBuf {
         },
         fit: None,
         scale: None,
+        quality: None,
     };
     let r = LearnedRewards::new(
         "quadratic",

@@ -30,7 +30,7 @@
 //! over the states; when several states tie (hidden state components) the
 //! observation stands for each of them with equal weight.
 use serde::{Deserialize, Serialize};
-use swirl_core::{Model, TabularMdp, seed};
+use swirl_core::{Demonstration, Model, TabularMdp, seed};
 
 use crate::error::{Result, RewardError};
 
@@ -49,10 +49,45 @@ pub struct GridParams {
     /// Largest number of cells accepted.
     pub max_cells: usize,
     /// The box the grid spans, one `(low, high)` per state dimension;
-    /// `None` (the default) = the model's whole state box. A smaller box puts
-    /// the cells where the demonstrations are; successors outside it fall in
-    /// the nearest boundary cell.
+    /// `None` (the default) = the model's whole state box, or the box fitted
+    /// to the demonstrations (`fit`). Successors outside it fall in the
+    /// nearest boundary cell.
     pub bounds: Option<Vec<(f64, f64)>>,
+    /// Fit the grid to the demonstrations ([`GridFit`]) when neither
+    /// `resolution` nor `bounds` is given and demonstrations are; `None` =
+    /// `cells` per dimension over the model's box.
+    pub fit: Option<GridFit>,
+    /// A cell is terminal (absorbing) when more than this share of its
+    /// sample points is terminal; `None` = when its centre is.
+    pub terminal_share: Option<f64>,
+}
+
+/// How the grid is fitted to the demonstrations (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GridFit {
+    /// Margin added on each side of the demonstrations' range, as a share
+    /// of that range (then clipped to the model's box).
+    pub margin: f64,
+    /// Cell width = this × the median |step| of the demonstrations along
+    /// the dimension.
+    pub step_cells: f64,
+    /// Fewest cells along a dimension.
+    pub min_cells: usize,
+    /// Most cells in all; widths grow by one common factor until the grid
+    /// fits (at most `max_cells` too).
+    pub max_cells: usize,
+}
+
+impl Default for GridFit {
+    fn default() -> Self {
+        GridFit {
+            margin: 0.1,
+            step_cells: 1.0,
+            min_cells: 3,
+            max_cells: 8000,
+        }
+    }
 }
 
 impl Default for GridParams {
@@ -64,6 +99,8 @@ impl Default for GridParams {
             seed: 0,
             max_cells: 20_000,
             bounds: None,
+            fit: Some(GridFit::default()),
+            terminal_share: Some(0.5),
         }
     }
 }
@@ -125,6 +162,34 @@ impl GridParams {
         }
         if self.max_cells == 0 {
             return Err(RewardError::param("grid.max_cells", "must be positive"));
+        }
+        if let Some(t) = self.terminal_share
+            && !(0.0..1.0).contains(&t)
+        {
+            return Err(RewardError::param(
+                "grid.terminal_share",
+                "must be in [0, 1)",
+            ));
+        }
+        if let Some(f) = &self.fit {
+            if !(f.margin >= 0.0) || !f.margin.is_finite() {
+                return Err(RewardError::param(
+                    "grid.fit.margin",
+                    "must be finite and ≥ 0",
+                ));
+            }
+            if !(f.step_cells > 0.0) || !f.step_cells.is_finite() {
+                return Err(RewardError::param(
+                    "grid.fit.step_cells",
+                    "must be finite and positive",
+                ));
+            }
+            if f.min_cells == 0 || f.max_cells == 0 {
+                return Err(RewardError::param(
+                    "grid.fit",
+                    "min_cells and max_cells must be positive",
+                ));
+            }
         }
         Ok(())
     }
@@ -219,8 +284,177 @@ pub struct Discretized {
     pub grid: Grid,
 }
 
-/// Build a tabular MDP from `model` on the grid of `params` (see the module docs).
+/// For every state dimension, the observation component that copies it
+/// (`observe(x)[j] = x[j]`, checked at three interior points of the box
+/// where every component differs), if any. A data-free reading of which
+/// state components the demonstrations (observations) show.
+pub fn copied_dims(model: &dyn Model) -> Vec<Option<usize>> {
+    let bounds = model.state_bounds();
+    let d = bounds.len();
+    let mut obs = Vec::new();
+    let mut copied = vec![true; d];
+    for probe in 0..3 {
+        let x: Vec<f64> = bounds
+            .iter()
+            .enumerate()
+            .map(|(j, &(lo, hi))| {
+                let f = 0.2 + 0.6 * ((j + 1) as f64 / (d + 1) as f64 + 0.13 * probe as f64).fract();
+                lo + f * (hi - lo)
+            })
+            .collect();
+        model.observe(&x, &mut obs);
+        for j in 0..d {
+            copied[j] &= obs.get(j) == Some(&x[j]);
+        }
+    }
+    (0..d).map(|j| copied[j].then_some(j)).collect()
+}
+
+/// The state dimensions that are angles: those whose model bounds are
+/// `(−π, π)` (to 1e-9). A data-free reading of the model's box.
+pub fn angle_dims(model: &dyn Model) -> Vec<bool> {
+    use std::f64::consts::PI;
+    model
+        .state_bounds()
+        .iter()
+        .map(|&(lo, hi)| (lo + PI).abs() < 1e-9 && (hi - PI).abs() < 1e-9)
+        .collect()
+}
+
+/// The median of the non-zero values (`None` when there is none).
+fn median_nonzero(mut v: Vec<f64>) -> Option<f64> {
+    v.retain(|x| *x > 1e-12 && x.is_finite());
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// The grid fitted to the demonstrations (see the module docs): bounds and
+/// resolution, or `None` when `params` give a grid (`resolution` or
+/// `bounds`), `fit` is off, or there is no demonstration. Demonstration
+/// columns are observations; the state dimensions they copy
+/// ([`copied_dims`]) get the demonstrations' range plus the margin
+/// (clipped to the model's box) and cells `step_cells ×` the median
+/// non-zero |step| wide (wrapped for [`angle_dims`]); the other state
+/// dimensions keep the model's box and `cells` cells.
+pub fn fitted_grid(
+    model: &dyn Model,
+    params: &GridParams,
+    demos: &[&dyn Demonstration],
+) -> Result<Option<(Vec<(f64, f64)>, Vec<usize>)>> {
+    params.validate()?;
+    let Some(fit) = params.fit else {
+        return Ok(None);
+    };
+    if !params.resolution.is_empty() || params.bounds.is_some() || demos.is_empty() {
+        return Ok(None);
+    }
+    let boxb = model.state_bounds();
+    let d = boxb.len();
+    let copied = copied_dims(model);
+    let angles = angle_dims(model);
+    let mut bounds = boxb.clone();
+    let mut res = vec![params.cells.max(1); d];
+    for j in 0..d {
+        let Some(k) = copied[j] else { continue };
+        let (blo, bhi) = boxb[j];
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut steps = Vec::new();
+        for demo in demos {
+            if demo.dim() <= k {
+                return Err(RewardError::Invalid(format!(
+                    "the demonstrations have {} columns; the model observes at least {}",
+                    demo.dim(),
+                    k + 1
+                )));
+            }
+            for t in 0..demo.len() {
+                let v = demo.state(t)[k];
+                if !v.is_finite() {
+                    return Err(RewardError::Invalid(format!(
+                        "{}: a non-finite value at step {t}",
+                        demo.source()
+                    )));
+                }
+                lo = lo.min(v);
+                hi = hi.max(v);
+                if t > 0 {
+                    let mut dv = v - demo.state(t - 1)[k];
+                    if angles[j] {
+                        dv = wrap_angle(dv);
+                    }
+                    steps.push(dv.abs());
+                }
+            }
+        }
+        let span = hi - lo;
+        let (mut lo, mut hi) = (lo - fit.margin * span, hi + fit.margin * span);
+        let pad = 0.05 * (bhi - blo);
+        if hi - lo < 1e-9 * (bhi - blo) {
+            lo -= pad;
+            hi += pad;
+        }
+        lo = lo.max(blo);
+        hi = hi.min(bhi);
+        if !(hi > lo) {
+            (lo, hi) = (blo, bhi);
+        }
+        bounds[j] = (lo, hi);
+        res[j] = match median_nonzero(steps) {
+            Some(m) => ((hi - lo) / (fit.step_cells * m)).ceil().min(1e6) as usize,
+            None => 1,
+        }
+        .max(fit.min_cells);
+    }
+    let cap = fit.max_cells.min(params.max_cells);
+    loop {
+        let total = res.iter().map(|&n| n as f64).product::<f64>();
+        if total <= cap as f64 {
+            break;
+        }
+        let free: Vec<usize> = (0..d).filter(|&j| res[j] > fit.min_cells).collect();
+        if free.is_empty() {
+            return Err(RewardError::param(
+                "grid.fit.max_cells",
+                format!("{cap} cells cannot hold {} per dimension", fit.min_cells),
+            ));
+        }
+        let c = (cap as f64 / total).powf(1.0 / free.len() as f64);
+        for j in free {
+            let n = ((res[j] as f64 * c).floor() as usize).max(fit.min_cells);
+            res[j] = if n < res[j] { n } else { res[j] - 1 };
+        }
+    }
+    Ok(Some((bounds, res)))
+}
+
+fn wrap_angle(x: f64) -> f64 {
+    use std::f64::consts::PI;
+    let y = (x + PI).rem_euclid(2.0 * PI) - PI;
+    if y.is_finite() { y } else { x }
+}
+
+/// Build a tabular MDP from `model` on the grid of `params` (see the module
+/// docs), without demonstrations: `resolution`/`cells` over `bounds` or the
+/// model's box.
 pub fn discretize(model: &dyn Model, params: &GridParams) -> Result<Discretized> {
+    discretize_for(model, params, &[])
+}
+
+/// [`discretize`] on the grid fitted to `demos` ([`fitted_grid`]) when
+/// `params` ask for one.
+pub fn discretize_for(
+    model: &dyn Model,
+    params: &GridParams,
+    demos: &[&dyn Demonstration],
+) -> Result<Discretized> {
     use rand::RngExt;
     params.validate()?;
     let d = model.state_dim();
@@ -230,17 +464,23 @@ pub fn discretize(model: &dyn Model, params: &GridParams) -> Result<Discretized>
             "the model has no state dimension or no action".into(),
         ));
     }
-    let bounds = params
-        .bounds
-        .clone()
-        .unwrap_or_else(|| model.state_bounds());
+    let (bounds, resolution) = match fitted_grid(model, params, demos)? {
+        Some(g) => g,
+        None => (
+            params
+                .bounds
+                .clone()
+                .unwrap_or_else(|| model.state_bounds()),
+            params.resolution_for(d)?,
+        ),
+    };
     if bounds.len() != d {
         return Err(RewardError::Invalid(format!(
             "{} state bounds (grid.bounds or the model's) for {d} state dimensions",
             bounds.len()
         )));
     }
-    let grid = Grid::new(bounds, params.resolution_for(d)?)?;
+    let grid = Grid::new(bounds, resolution)?;
     let n = grid.n_cells();
     let mut transitions = Vec::with_capacity(n * na);
     let mut terminal = Vec::with_capacity(n);
@@ -249,6 +489,7 @@ pub fn discretize(model: &dyn Model, params: &GridParams) -> Result<Discretized>
     let mut out = Vec::new();
     let mut obs_dim = None;
     let mut acc: Vec<Vec<(usize, f64)>> = vec![Vec::new(); na];
+    let mut points: Vec<Vec<f64>> = Vec::with_capacity(params.samples_per_cell);
     for cell in 0..n {
         let centre = grid.center(cell);
         model.observe(&centre, &mut obs);
@@ -267,7 +508,20 @@ pub fn discretize(model: &dyn Model, params: &GridParams) -> Result<Discretized>
             )));
         }
         observations.extend_from_slice(&obs);
-        let is_term = model.is_terminal(&centre);
+        let (lo, w) = grid.corner(cell);
+        let mut rng = seed::rng(seed::derive(params.seed, cell as u64));
+        let m = params.samples_per_cell;
+        points.clear();
+        points.push(centre.clone());
+        for _ in 1..m {
+            points.push((0..d).map(|j| lo[j] + w[j] * rng.random::<f64>()).collect());
+        }
+        let term: Vec<bool> = points.iter().map(|p| model.is_terminal(p)).collect();
+        let share = term.iter().filter(|&&t| t).count() as f64 / m as f64;
+        let is_term = match params.terminal_share {
+            Some(t) => share > t,
+            None => term[0],
+        };
         terminal.push(is_term);
         if is_term {
             for _ in 0..na {
@@ -275,18 +529,10 @@ pub fn discretize(model: &dyn Model, params: &GridParams) -> Result<Discretized>
             }
             continue;
         }
-        let (lo, w) = grid.corner(cell);
-        let mut rng = seed::rng(seed::derive(params.seed, cell as u64));
         acc.iter_mut().for_each(|a| a.clear());
-        let m = params.samples_per_cell;
-        let mut point = centre.clone();
-        for k in 0..m {
-            if k > 0 {
-                for j in 0..d {
-                    point[j] = lo[j] + w[j] * rng.random::<f64>();
-                }
-            }
-            if model.is_terminal(&point) {
+        for (point, &point_terminal) in points.iter().zip(&term) {
+            let point = point.as_slice();
+            if point_terminal {
                 let c = grid.cell_of(&point);
                 for a in acc.iter_mut() {
                     add(a, c, 1.0 / m as f64);

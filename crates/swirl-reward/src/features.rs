@@ -30,6 +30,12 @@ pub enum FeatureMap {
         center: Vec<f64>,
         /// Scale `σ` (positive).
         scale: Vec<f64>,
+        /// Angle components (radians): their two features are
+        /// `(sin x_j, cos x_j)` instead of `(z_j, z_j²)`, so the reward
+        /// `a sin x_j + b cos x_j` peaks at one angle and is continuous
+        /// across ±π.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        angles: Vec<usize>,
     },
     /// Gaussian radial basis functions `f_i(x) = exp(−½‖z − zᵢ‖²/w²)` on
     /// centres `zᵢ` given in standardized coordinates.
@@ -42,7 +48,17 @@ pub enum FeatureMap {
         centers: Vec<Vec<f64>>,
         /// RBF width `w` (standardized units).
         width: f64,
+        /// Angle components: their difference to a centre is wrapped into
+        /// `[−π, π)` before standardizing.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        angles: Vec<usize>,
     },
+}
+
+/// `x` wrapped into `[−π, π)`.
+fn wrap(x: f64) -> f64 {
+    use std::f64::consts::PI;
+    (x + PI).rem_euclid(2.0 * PI) - PI
 }
 
 impl FeatureMap {
@@ -73,7 +89,7 @@ impl FeatureMap {
     pub fn validate(&self) -> Result<()> {
         let (center, scale) = match self {
             FeatureMap::Linear { center, scale }
-            | FeatureMap::Quadratic { center, scale }
+            | FeatureMap::Quadratic { center, scale, .. }
             | FeatureMap::Rbf { center, scale, .. } => (center, scale),
         };
         if center.is_empty() || center.len() != scale.len() {
@@ -86,6 +102,13 @@ impl FeatureMap {
         {
             return Err(RewardError::Invalid(
                 "feature map centre must be finite and its scale positive".into(),
+            ));
+        }
+        if let FeatureMap::Quadratic { angles, .. } | FeatureMap::Rbf { angles, .. } = self
+            && angles.iter().any(|&j| j >= center.len())
+        {
+            return Err(RewardError::Invalid(
+                "a feature map's angle component is out of range".into(),
             ));
         }
         if let FeatureMap::Rbf { centers, width, .. } = self {
@@ -117,7 +140,11 @@ impl FeatureMap {
                         .map(|((x, c), s)| (x - c) / s),
                 );
             }
-            FeatureMap::Quadratic { center, scale } => {
+            FeatureMap::Quadratic {
+                center,
+                scale,
+                angles,
+            } => {
                 out.extend(
                     x.iter()
                         .zip(center)
@@ -129,20 +156,21 @@ impl FeatureMap {
                     let z = out[j];
                     out.push(z * z);
                 }
+                for &j in angles {
+                    out[j] = x[j].sin();
+                    out[d + j] = x[j].cos();
+                }
             }
             FeatureMap::Rbf {
                 center,
                 scale,
                 centers,
                 width,
+                angles,
             } => {
                 let inv = 0.5 / (width * width);
                 for c in centers {
-                    let mut d2 = 0.0;
-                    for j in 0..center.len() {
-                        let z = (x[j] - center[j]) / scale[j] - c[j];
-                        d2 += z * z;
-                    }
+                    let d2 = rbf_d2(x, center, scale, c, angles);
                     out.push((-d2 * inv).exp());
                 }
             }
@@ -166,12 +194,20 @@ impl FeatureMap {
                 .zip(theta)
                 .map(|(((x, c), s), t)| t * (x - c) / s)
                 .sum(),
-            FeatureMap::Quadratic { center, scale } => {
+            FeatureMap::Quadratic {
+                center,
+                scale,
+                angles,
+            } => {
                 let d = center.len();
                 let mut r = 0.0;
                 for j in 0..d.min(x.len()) {
-                    let z = (x[j] - center[j]) / scale[j];
-                    r += theta[j] * z + theta[d + j] * z * z;
+                    if angles.contains(&j) {
+                        r += theta[j] * x[j].sin() + theta[d + j] * x[j].cos();
+                    } else {
+                        let z = (x[j] - center[j]) / scale[j];
+                        r += theta[j] * z + theta[d + j] * z * z;
+                    }
                 }
                 r
             }
@@ -180,21 +216,32 @@ impl FeatureMap {
                 scale,
                 centers,
                 width,
+                angles,
             } => {
                 let inv = 0.5 / (width * width);
                 let mut r = 0.0;
                 for (c, t) in centers.iter().zip(theta) {
-                    let mut d2 = 0.0;
-                    for j in 0..center.len().min(x.len()) {
-                        let z = (x[j] - center[j]) / scale[j] - c[j];
-                        d2 += z * z;
-                    }
-                    r += t * (-d2 * inv).exp();
+                    r += t * (-rbf_d2(x, center, scale, c, angles) * inv).exp();
                 }
                 r
             }
         }
     }
+}
+
+/// Squared standardized distance from `x` to the RBF centre `c`
+/// (standardized coordinates), angle differences wrapped.
+fn rbf_d2(x: &[f64], center: &[f64], scale: &[f64], c: &[f64], angles: &[usize]) -> f64 {
+    let mut d2 = 0.0;
+    for j in 0..center.len().min(x.len()) {
+        let z = if angles.contains(&j) {
+            wrap(x[j] - (center[j] + scale[j] * c[j])) / scale[j]
+        } else {
+            (x[j] - center[j]) / scale[j] - c[j]
+        };
+        d2 += z * z;
+    }
+    d2
 }
 
 /// Which feature map the MaxEnt learner builds; the centre and scale of the
@@ -242,6 +289,13 @@ impl FeatureKind {
     /// Build the map standardized on the row-major observations `rows`
     /// (dimension `d`, at least one row).
     pub fn build(&self, rows: &[f64], d: usize) -> Result<FeatureMap> {
+        self.build_with(rows, d, &[])
+    }
+
+    /// [`build`](Self::build) with the observation components `angles`
+    /// read as angles (radians): (sin, cos) features in the quadratic map,
+    /// wrapped differences in the RBF map; ignored by the linear map.
+    pub fn build_with(&self, rows: &[f64], d: usize, angles: &[usize]) -> Result<FeatureMap> {
         self.validate(d)?;
         if d == 0 || rows.is_empty() || !rows.len().is_multiple_of(d) {
             return Err(RewardError::Invalid(
@@ -262,7 +316,11 @@ impl FeatureKind {
             .collect();
         let map = match *self {
             FeatureKind::Linear => FeatureMap::Linear { center, scale },
-            FeatureKind::Quadratic => FeatureMap::Quadratic { center, scale },
+            FeatureKind::Quadratic => FeatureMap::Quadratic {
+                center,
+                scale,
+                angles: angles.to_vec(),
+            },
             FeatureKind::Rbf { per_dim } => {
                 let ticks: Vec<f64> = (0..per_dim)
                     .map(|i| -2.0 + 4.0 * i as f64 / (per_dim - 1) as f64)
@@ -284,6 +342,7 @@ impl FeatureKind {
                     scale,
                     centers,
                     width: 4.0 / (per_dim - 1) as f64,
+                    angles: angles.to_vec(),
                 }
             }
         };
@@ -319,6 +378,7 @@ mod tests {
         let m = FeatureMap::Quadratic {
             center: vec![1.0],
             scale: vec![2.0],
+            angles: vec![],
         };
         // -(z - 0.5)^2 = -z^2 + z - 0.25 → θ = [1, -1]; peak at z = 0.5 → x = 2.
         let theta = [1.0, -1.0];

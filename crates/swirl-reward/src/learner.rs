@@ -2,7 +2,9 @@
 use serde::{Deserialize, Serialize};
 use swirl_core::{Demonstration, Model, RewardLearner, RewardSeq, Segmentation, TabularMdp};
 
-use crate::discretize::{GridParams, StateLocator, discretize};
+use crate::discretize::{
+    Grid, GridParams, StateLocator, angle_dims, copied_dims, discretize, discretize_for,
+};
 use crate::error::{Result, RewardError};
 use crate::features::{FeatureKind, FeatureMap};
 use crate::maxent::{Dynamics, FeatureMatrix, FitOptions, MaxEntProblem, Optimizer, StartMass};
@@ -29,6 +31,9 @@ pub struct MaxEntParams {
     pub l2: f64,
     /// Discretization of continuous domains (ignored when the model is tabular).
     pub grid: GridParams,
+    /// Read the model's angle components ([`crate::discretize::angle_dims`]
+    /// that the observation copies) as angles in the features (default true).
+    pub angles: bool,
 }
 
 impl Default for MaxEntParams {
@@ -41,6 +46,7 @@ impl Default for MaxEntParams {
             max_iters: o.max_iters,
             l2: o.l2,
             grid: GridParams::default(),
+            angles: true,
         }
     }
 }
@@ -79,6 +85,17 @@ pub fn tabular_model(model: &dyn Model, grid: &GridParams) -> Result<TabularMdp>
     Ok(mdp)
 }
 
+/// The tabular model of [`MaxEntLearner::model_for`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct LearnModel {
+    /// The MDP MaxEnt-IRL runs on.
+    pub mdp: TabularMdp,
+    /// Its grid, when it discretizes a continuous model.
+    pub grid: Option<Grid>,
+    /// Observation components the features read as angles.
+    pub angles: Vec<usize>,
+}
+
 /// MaxEnt-IRL per segment (the paper's model-based Phase II); with
 /// [`swirl_core::SingleSegment`]'s one-region segmentation it is the
 /// whole-demonstration MaxEnt-IRL baseline.
@@ -108,17 +125,61 @@ impl MaxEntLearner {
     ) -> Result<LearnedRewards> {
         let model = model.ok_or(RewardError::NoModel)?;
         check_segmentation(demos, segmentation)?;
-        let mdp = tabular_model(model, &self.params.grid)?;
-        self.learn_on(demos, segmentation, &mdp)
+        let m = self.model_for(model, demos)?;
+        self.learn_on_with(demos, segmentation, &m.mdp, &m.angles)
+    }
+
+    /// The tabular model [`learn_rewards`](Self::learn_rewards) learns on
+    /// for `model` and these demonstrations: the model's own when it is
+    /// tabular, else its discretization ([`discretize_for`], fitted to
+    /// `demos` by default) with its grid; and the observation components
+    /// read as angles.
+    pub fn model_for(&self, model: &dyn Model, demos: &[&dyn Demonstration]) -> Result<LearnModel> {
+        let angles = if self.params.angles {
+            let a = angle_dims(model);
+            copied_dims(model)
+                .iter()
+                .enumerate()
+                .filter_map(|(j, k)| k.filter(|_| a[j]))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        if let Some(m) = model.tabular() {
+            m.validate()?;
+            return Ok(LearnModel {
+                mdp: m,
+                grid: None,
+                angles,
+            });
+        }
+        let d = discretize_for(model, &self.params.grid, demos)?;
+        Ok(LearnModel {
+            mdp: d.mdp,
+            grid: Some(d.grid),
+            angles,
+        })
     }
 
     /// Learn on a given tabular model (whose observations live in the
-    /// demonstrations' feature space).
+    /// demonstrations' feature space), no component read as an angle.
     pub fn learn_on(
         &self,
         demos: &[&dyn Demonstration],
         segmentation: &Segmentation,
         mdp: &TabularMdp,
+    ) -> Result<LearnedRewards> {
+        self.learn_on_with(demos, segmentation, mdp, &[])
+    }
+
+    /// [`learn_on`](Self::learn_on) with the observation components
+    /// `angles` read as angles by the features.
+    pub fn learn_on_with(
+        &self,
+        demos: &[&dyn Demonstration],
+        segmentation: &Segmentation,
+        mdp: &TabularMdp,
+        angles: &[usize],
     ) -> Result<LearnedRewards> {
         check_segmentation(demos, segmentation)?;
         let dynamics = Dynamics::new(mdp)?;
@@ -135,7 +196,7 @@ impl MaxEntLearner {
                 pooled.extend_from_slice(demo.state(t));
             }
         }
-        let map = self.params.features.build(&pooled, d)?;
+        let map = self.params.features.build_with(&pooled, d, angles)?;
         let k = map.len();
         let mut fdata = Vec::with_capacity(mdp.n_states * k);
         let mut f = Vec::new();
@@ -165,6 +226,7 @@ impl MaxEntLearner {
                 &features,
                 &map,
                 &options,
+                &mdp.terminal,
             )?;
             let states = segment_states(demos, segmentation, j);
             let scale = RewardScale::over_states(&reward, &states, d);
@@ -173,6 +235,7 @@ impl MaxEntLearner {
                 reward,
                 fit: Some(fit),
                 scale,
+                quality: None,
             });
         }
         LearnedRewards::new("maxent", columns_of(demos, segmentation), segments)
@@ -188,6 +251,7 @@ impl MaxEntLearner {
         features: &FeatureMatrix,
         map: &FeatureMap,
         options: &FitOptions,
+        terminal: &[bool],
     ) -> Result<(LocalReward, FitSummary)> {
         let k = features.n_features();
         let n = demos.len() as f64;
@@ -223,6 +287,19 @@ impl MaxEntLearner {
         let fit = problem
             .fit(options, None)
             .map_err(|e| RewardError::segment(j, e.to_string()))?;
+        let diag = located_diagnostics(demos.len(), segmentation, located, features, terminal, j);
+        let tbar = problem.mean_length().max(1.0);
+        let rel = |v: &mut dyn Iterator<Item = (usize, f64)>| {
+            v.map(|(i, x)| x.abs() / diag.spread[i])
+                .fold(0.0f64, f64::max)
+        };
+        let gap_rel = rel(&mut fit
+            .empirical
+            .iter()
+            .zip(&fit.expected)
+            .map(|(e, x)| (e - x) / tbar)
+            .enumerate());
+        let slack_rel = rel(&mut fit.theta.iter().map(|t| options.l2 * t).enumerate());
         let summary = FitSummary {
             states,
             horizon: problem.horizon(),
@@ -230,6 +307,10 @@ impl MaxEntLearner {
             iterations: fit.iterations,
             converged: fit.converged,
             gap: fit.gap,
+            gap_rel: Some(gap_rel),
+            slack_rel: Some(slack_rel),
+            cell_moves: diag.cell_moves,
+            terminal_share: Some(diag.terminal_share),
         };
         Ok((
             LocalReward::Linear {
@@ -238,6 +319,66 @@ impl MaxEntLearner {
             },
             summary,
         ))
+    }
+}
+
+/// What the demonstrations look like on the model, for one segment.
+struct LocatedDiagnostics {
+    /// Standard deviation of every feature over the segment's located
+    /// states (1 where it is below 1e-6·(1 + |mean|): a feature the
+    /// demonstrations hold constant is measured in its own units).
+    spread: Vec<f64>,
+    /// Share of the segment's steps whose located states change (`None`
+    /// for a segment of single-state sub-trajectories).
+    cell_moves: Option<f64>,
+    /// Share of the segment's located weight on terminal states.
+    terminal_share: f64,
+}
+
+fn located_diagnostics(
+    n_demos: usize,
+    segmentation: &Segmentation,
+    located: &[Vec<Vec<(usize, f64)>>],
+    features: &FeatureMatrix,
+    terminal: &[bool],
+    j: usize,
+) -> LocatedDiagnostics {
+    let k = features.n_features();
+    let (mut w_sum, mut term) = (0.0, 0.0);
+    let mut mean = vec![0.0; k];
+    let mut sq = vec![0.0; k];
+    let (mut steps, mut moves) = (0usize, 0usize);
+    for (i, loc) in located.iter().enumerate().take(n_demos) {
+        let range = segmentation.segment_ranges(i)[j].clone();
+        for t in range.clone() {
+            for &(s, w) in &loc[t] {
+                w_sum += w;
+                if terminal[s] {
+                    term += w;
+                }
+                for (q, f) in features.row(s).iter().enumerate() {
+                    mean[q] += w * f;
+                    sq[q] += w * f * f;
+                }
+            }
+            if t + 1 < range.end {
+                steps += 1;
+                moves += usize::from(loc[t] != loc[t + 1]);
+            }
+        }
+    }
+    let w_sum = w_sum.max(f64::MIN_POSITIVE);
+    let spread = (0..k)
+        .map(|q| {
+            let m = mean[q] / w_sum;
+            let sd = (sq[q] / w_sum - m * m).max(0.0).sqrt();
+            if sd > 1e-6 * (1.0 + m.abs()) { sd } else { 1.0 }
+        })
+        .collect();
+    LocatedDiagnostics {
+        spread,
+        cell_moves: (steps > 0).then(|| moves as f64 / steps as f64),
+        terminal_share: (term / w_sum).clamp(0.0, 1.0),
     }
 }
 

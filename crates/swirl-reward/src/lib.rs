@@ -48,17 +48,24 @@ pub mod features;
 pub mod learner;
 pub mod maxent;
 pub mod quadratic;
+pub mod quality;
 pub mod rewards;
 
-pub use discretize::{Discretized, Grid, GridParams, StateLocator, discretize};
+pub use discretize::{
+    Discretized, Grid, GridFit, GridParams, StateLocator, angle_dims, copied_dims, discretize,
+    discretize_for, fitted_grid,
+};
 pub use error::{Result, RewardError};
 pub use features::{FeatureKind, FeatureMap};
-pub use learner::{MaxEntLearner, MaxEntParams, tabular_model};
+pub use learner::{LearnModel, MaxEntLearner, MaxEntParams, tabular_model};
 pub use maxent::{
     Dynamics, FeatureLayout, FeatureMatrix, FitOptions, MaxEntFit, MaxEntProblem, Occupancy,
     Optimizer, SoftPolicy, StartMass, StatePath, occupancy, soft_backward, visitation,
 };
 pub use quadratic::{QuadraticLearner, QuadraticParams, quadratic_reward};
+pub use quality::{
+    Locate, QualityParams, ReachQuality, SegmentStart, greedy_values, reach_quality,
+};
 pub use rewards::{
     CONSTANT_REWARD_TOLERANCE, FitSummary, LearnedRewards, LearnedRewardsRecord, LocalReward,
     RewardScale, SegmentReward,

@@ -127,6 +127,7 @@ impl QuadraticLearner {
                 reward,
                 fit: None,
                 scale,
+                quality: None,
             });
         }
         LearnedRewards::new("quadratic", columns_of(demos, segmentation), segments)

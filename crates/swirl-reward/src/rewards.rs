@@ -7,6 +7,7 @@ use swirl_core::{EllipsoidRegion, RewardSeq, TransitionRegion};
 
 use crate::error::{Result, RewardError};
 use crate::features::FeatureMap;
+use crate::quality::ReachQuality;
 
 /// The local reward of one segment, a function of the observation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -122,6 +123,23 @@ pub struct FitSummary {
     pub converged: bool,
     /// Final per-step feature mismatch.
     pub gap: f64,
+    /// Feature-expectation gap relative to the demonstrations' spread:
+    /// `max_i |f̄_i − E_θ[f_i]| / (T̄ σ_i)`, `σ_i` the standard deviation of
+    /// feature `i` over the segment's (located) demonstration states.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap_rel: Option<f64>,
+    /// The L2 penalty's share of that gap, on the same scale:
+    /// `max_i λ|θ_i| / σ_i` (at the optimum `f̄ − E_θ[f] = λT̄θ`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slack_rel: Option<f64>,
+    /// Share of the segment's demonstration steps whose model state (grid
+    /// cell) changes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell_moves: Option<f64>,
+    /// Share of the segment's demonstration states located in terminal
+    /// (absorbing) model states.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terminal_share: Option<f64>,
 }
 
 /// The scale of a segment's local reward over its own demonstration states:
@@ -187,6 +205,10 @@ pub struct SegmentReward {
     /// shaping potential).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scale: Option<RewardScale>,
+    /// Whether the reward's greedy policy reaches the region in the real
+    /// environment ([`crate::quality`]; `swirl reward` with a model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quality: Option<ReachQuality>,
 }
 
 /// The learned reward sequence: what `swirl reward` writes and Phase III reads.
@@ -368,6 +390,7 @@ mod tests {
             },
             fit: None,
             scale: Some(RewardScale { mean: 0.0, sd }),
+            quality: None,
         };
         assert!(LearnedRewards::new("quadratic", vec![], vec![seg(0.5)]).is_ok());
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
@@ -406,6 +429,7 @@ mod tests {
             },
             fit: None,
             scale: Some(RewardScale { mean: m, sd: 2.0 }),
+            quality: None,
         };
         let r = LearnedRewards::new("quadratic", vec![], vec![seg(1.0), seg(3.0)]).unwrap();
         assert_eq!(r.potential_scale(0), Some((1.0, 2.0)));

@@ -178,6 +178,7 @@ fn learned_rewards() -> impl Strategy<Value = swirl_reward::LearnedRewards> {
                         }),
                         reward: LocalReward::Quadratic { mean, precision },
                         fit: None,
+                        quality: None,
                     }
                 })
                 .collect();

@@ -54,7 +54,7 @@ fn sample_path(
 
 /// θ of the bowl `−w Σ_j (z_j − g_j)²` (up to a constant) in Quadratic features.
 fn bowl(map: &FeatureMap, goal: &[f64], w: f64) -> Vec<f64> {
-    let FeatureMap::Quadratic { center, scale } = map else {
+    let FeatureMap::Quadratic { center, scale, .. } = map else {
         unreachable!()
     };
     let d = goal.len();
