@@ -408,7 +408,10 @@ pub fn fitted_grid(
         }
         bounds[j] = (lo, hi);
         res[j] = match median_nonzero(steps) {
-            Some(m) => ((hi - lo) / (fit.step_cells * m)).ceil().min(1e6) as usize,
+            // Round-off in the steps must not add a cell.
+            Some(m) => ((hi - lo) / (fit.step_cells * m) * (1.0 - 1e-9))
+                .ceil()
+                .min(1e6) as usize,
             None => 1,
         }
         .max(fit.min_cells);

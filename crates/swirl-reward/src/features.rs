@@ -37,6 +37,25 @@ pub enum FeatureMap {
         #[serde(default, skip_serializing_if = "Vec::is_empty")]
         angles: Vec<usize>,
     },
+    /// One segment's goal: `f = [−(x − μ)ᵀ P (x − μ), z₁..z_d]` (`k = d + 1`),
+    /// μ the centre of the segment's region and `P = (Q + λI)⁻¹` the
+    /// precision of the segment's states (the model-free reward's), angle
+    /// differences wrapped. The reward `θ₀ f₀ + Σ θ_j z_j` is a concave
+    /// bowl in the full vector whenever `θ₀ > 0`, the linear terms moving
+    /// its peak away from μ.
+    Goal {
+        /// Target μ.
+        mean: Vec<f64>,
+        /// Precision `P` (symmetric positive definite), one row per component.
+        precision: Vec<Vec<f64>>,
+        /// Centre `c` of the linear terms' standardization.
+        center: Vec<f64>,
+        /// Scale `σ` of the linear terms' standardization.
+        scale: Vec<f64>,
+        /// Angle components (wrapped differences to μ).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        angles: Vec<usize>,
+    },
     /// Gaussian radial basis functions `f_i(x) = exp(−½‖z − zᵢ‖²/w²)` on
     /// centres `zᵢ` given in standardized coordinates.
     Rbf {
@@ -55,6 +74,28 @@ pub enum FeatureMap {
     },
 }
 
+impl FeatureMap {
+    /// The goal map of one segment: `f = [−(x − μ)ᵀ P (x − μ), z₁..z_d]`
+    /// (`k = d + 1`), standardized by `center`/`scale`.
+    pub fn goal(
+        mean: Vec<f64>,
+        precision: Vec<Vec<f64>>,
+        center: Vec<f64>,
+        scale: Vec<f64>,
+        angles: Vec<usize>,
+    ) -> Result<FeatureMap> {
+        let m = FeatureMap::Goal {
+            mean,
+            precision,
+            center,
+            scale,
+            angles,
+        };
+        m.validate()?;
+        Ok(m)
+    }
+}
+
 /// `x` wrapped into `[−π, π)`.
 fn wrap(x: f64) -> f64 {
     use std::f64::consts::PI;
@@ -67,7 +108,8 @@ impl FeatureMap {
         match self {
             FeatureMap::Linear { center, .. }
             | FeatureMap::Quadratic { center, .. }
-            | FeatureMap::Rbf { center, .. } => center.len(),
+            | FeatureMap::Rbf { center, .. }
+            | FeatureMap::Goal { center, .. } => center.len(),
         }
     }
 
@@ -77,6 +119,7 @@ impl FeatureMap {
             FeatureMap::Linear { center, .. } => center.len(),
             FeatureMap::Quadratic { center, .. } => 2 * center.len(),
             FeatureMap::Rbf { centers, .. } => centers.len(),
+            FeatureMap::Goal { center, .. } => center.len() + 1,
         }
     }
 
@@ -90,7 +133,8 @@ impl FeatureMap {
         let (center, scale) = match self {
             FeatureMap::Linear { center, scale }
             | FeatureMap::Quadratic { center, scale, .. }
-            | FeatureMap::Rbf { center, scale, .. } => (center, scale),
+            | FeatureMap::Rbf { center, scale, .. }
+            | FeatureMap::Goal { center, scale, .. } => (center, scale),
         };
         if center.is_empty() || center.len() != scale.len() {
             return Err(RewardError::Invalid(
@@ -104,7 +148,29 @@ impl FeatureMap {
                 "feature map centre must be finite and its scale positive".into(),
             ));
         }
-        if let FeatureMap::Quadratic { angles, .. } | FeatureMap::Rbf { angles, .. } = self
+        if let FeatureMap::Goal {
+            mean, precision, ..
+        } = self
+        {
+            let d = center.len();
+            if mean.len() != d || precision.len() != d || precision.iter().any(|r| r.len() != d) {
+                return Err(RewardError::Invalid(
+                    "a goal feature map needs a mean and a square precision of the observation dimension".into(),
+                ));
+            }
+            let flat: Vec<f64> = precision.iter().flatten().copied().collect();
+            if mean.iter().chain(&flat).any(|v| !v.is_finite())
+                || swirl_core::linalg::Cholesky::new(&flat, d).is_err()
+            {
+                return Err(RewardError::Invalid(
+                    "a goal feature map's mean must be finite and its precision positive definite"
+                        .into(),
+                ));
+            }
+        }
+        if let FeatureMap::Quadratic { angles, .. }
+        | FeatureMap::Rbf { angles, .. }
+        | FeatureMap::Goal { angles, .. } = self
             && angles.iter().any(|&j| j >= center.len())
         {
             return Err(RewardError::Invalid(
@@ -160,6 +226,21 @@ impl FeatureMap {
                     out[j] = x[j].sin();
                     out[d + j] = x[j].cos();
                 }
+            }
+            FeatureMap::Goal {
+                mean,
+                precision,
+                center,
+                scale,
+                angles,
+            } => {
+                out.push(-goal_distance(x, mean, precision, angles));
+                out.extend(
+                    x.iter()
+                        .zip(center)
+                        .zip(scale)
+                        .map(|((x, c), s)| (x - c) / s),
+                );
             }
             FeatureMap::Rbf {
                 center,
@@ -225,8 +306,40 @@ impl FeatureMap {
                 }
                 r
             }
+            FeatureMap::Goal {
+                mean,
+                precision,
+                center,
+                scale,
+                angles,
+            } => {
+                let mut r = -theta[0] * goal_distance(x, mean, precision, angles);
+                for j in 0..center.len().min(x.len()) {
+                    r += theta[j + 1] * (x[j] - center[j]) / scale[j];
+                }
+                r
+            }
         }
     }
+}
+
+/// `(x − μ)ᵀ P (x − μ)`, angle differences wrapped (clamped at 0 against
+/// round-off).
+fn goal_distance(x: &[f64], mean: &[f64], precision: &[Vec<f64>], angles: &[usize]) -> f64 {
+    let d = mean.len().min(x.len());
+    let diff: Vec<f64> = (0..d)
+        .map(|j| {
+            let v = x[j] - mean[j];
+            if angles.contains(&j) { wrap(v) } else { v }
+        })
+        .collect();
+    let mut q = 0.0;
+    for i in 0..d {
+        for j in 0..d {
+            q += diff[i] * precision[i][j] * diff[j];
+        }
+    }
+    q.max(0.0)
 }
 
 /// Squared standardized distance from `x` to the RBF centre `c`
@@ -253,9 +366,13 @@ fn rbf_d2(x: &[f64], center: &[f64], scale: &[f64], c: &[f64], angles: &[usize])
 pub enum FeatureKind {
     /// [`FeatureMap::Linear`].
     Linear,
-    /// [`FeatureMap::Quadratic`] (default).
-    #[default]
+    /// [`FeatureMap::Quadratic`].
     Quadratic,
+    /// [`FeatureMap::Goal`], one per segment (its region's centre and the
+    /// precision of its states with ridge 1e-3, the model-free reward's);
+    /// the default.
+    #[default]
+    Goal,
     /// [`FeatureMap::Rbf`] with `per_dim` centres per observation dimension
     /// on a regular grid over ±2 standard deviations, width = the grid
     /// spacing.
@@ -316,6 +433,11 @@ impl FeatureKind {
             .collect();
         let map = match *self {
             FeatureKind::Linear => FeatureMap::Linear { center, scale },
+            FeatureKind::Goal => {
+                return Err(RewardError::Invalid(
+                    "the goal feature map is built per segment (FeatureMap::goal)".into(),
+                ));
+            }
             FeatureKind::Quadratic => FeatureMap::Quadratic {
                 center,
                 scale,

@@ -1,6 +1,8 @@
 //! The model-based reward learner: MaxEnt-IRL per segment.
 use serde::{Deserialize, Serialize};
-use swirl_core::{Demonstration, Model, RewardLearner, RewardSeq, Segmentation, TabularMdp};
+use swirl_core::{
+    Demonstration, Model, RewardLearner, RewardSeq, Segmentation, TabularMdp, TransitionRegion,
+};
 
 use crate::discretize::{
     Grid, GridParams, StateLocator, angle_dims, copied_dims, discretize, discretize_for,
@@ -8,14 +10,14 @@ use crate::discretize::{
 use crate::error::{Result, RewardError};
 use crate::features::{FeatureKind, FeatureMap};
 use crate::maxent::{Dynamics, FeatureMatrix, FitOptions, MaxEntProblem, Optimizer, StartMass};
-use crate::quadratic::{check_segmentation, columns_of, segment_states};
+use crate::quadratic::{check_segmentation, columns_of, quadratic_reward, segment_states};
 use crate::rewards::{FitSummary, LearnedRewards, LocalReward, RewardScale, SegmentReward};
 
 /// Parameters of the MaxEnt-IRL learner.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MaxEntParams {
-    /// Feature map of the linear reward (default [`FeatureKind::Quadratic`]).
+    /// Feature map of the linear reward (default [`FeatureKind::Goal`]).
     pub features: FeatureKind,
     /// Optimizer (default L-BFGS with memory 10).
     pub optimizer: Optimizer,
@@ -84,6 +86,9 @@ pub fn tabular_model(model: &dyn Model, grid: &GridParams) -> Result<TabularMdp>
     mdp.validate()?;
     Ok(mdp)
 }
+
+/// Ridge of the goal features' precision (the model-free reward's default).
+const GOAL_RIDGE: f64 = 1e-3;
 
 /// The tabular model of [`MaxEntLearner::model_for`].
 #[derive(Clone, Debug, PartialEq)]
@@ -196,15 +201,23 @@ impl MaxEntLearner {
                 pooled.extend_from_slice(demo.state(t));
             }
         }
-        let map = self.params.features.build_with(&pooled, d, angles)?;
-        let k = map.len();
-        let mut fdata = Vec::with_capacity(mdp.n_states * k);
-        let mut f = Vec::new();
-        for s in 0..mdp.n_states {
-            map.eval_into(mdp.observation(s), &mut f);
-            fdata.extend_from_slice(&f);
-        }
-        let features = FeatureMatrix::state(mdp.n_states, mdp.n_actions, k, fdata)?;
+        // One map for every segment, or (goal features) one per segment.
+        let shared = match self.params.features {
+            FeatureKind::Goal => None,
+            kind => Some(kind.build_with(&pooled, d, angles)?),
+        };
+        let standard = FeatureKind::Linear.build(&pooled, d)?;
+        let feature_matrix = |map: &FeatureMap| -> Result<FeatureMatrix> {
+            let k = map.len();
+            let mut fdata = Vec::with_capacity(mdp.n_states * k);
+            let mut f = Vec::new();
+            for s in 0..mdp.n_states {
+                map.eval_into(mdp.observation(s), &mut f);
+                fdata.extend_from_slice(&f);
+            }
+            FeatureMatrix::state(mdp.n_states, mdp.n_actions, k, fdata)
+        };
+        let shared_features = shared.as_ref().map(&feature_matrix).transpose()?;
         let locator = StateLocator::new(mdp)?;
         let located: Vec<Vec<Vec<(usize, f64)>>> = demos
             .iter()
@@ -217,18 +230,41 @@ impl MaxEntLearner {
         let options = self.params.fit_options();
         let mut segments = Vec::with_capacity(segmentation.len());
         for (j, region) in segmentation.regions.iter().enumerate() {
+            let states = segment_states(demos, segmentation, j);
+            let own = match &shared {
+                Some(_) => None,
+                None => {
+                    let internal = || RewardError::Invalid("goal features: internal shape".into());
+                    let LocalReward::Quadratic { mean, precision } =
+                        quadratic_reward(&states, d, region.center(), GOAL_RIDGE)
+                            .map_err(|e| RewardError::segment(j, e.to_string()))?
+                    else {
+                        return Err(internal());
+                    };
+                    let FeatureMap::Linear { center, scale } = standard.clone() else {
+                        return Err(internal());
+                    };
+                    let map = FeatureMap::goal(mean, precision, center, scale, angles.to_vec())?;
+                    let fm = feature_matrix(&map)?;
+                    Some((map, fm))
+                }
+            };
+            let (map, features) = match (&shared, &shared_features, &own) {
+                (Some(m), Some(f), _) => (m, f),
+                (_, _, Some((m, f))) => (m, f),
+                _ => return Err(RewardError::Invalid("goal features: internal shape".into())),
+            };
             let (reward, fit) = self.fit_segment(
                 j,
                 demos,
                 segmentation,
                 &located,
                 &dynamics,
-                &features,
-                &map,
+                features,
+                map,
                 &options,
                 &mdp.terminal,
             )?;
-            let states = segment_states(demos, segmentation, j);
             let scale = RewardScale::over_states(&reward, &states, d);
             segments.push(SegmentReward {
                 region: region.clone(),

@@ -6,9 +6,10 @@
 //! learns on) by discounted value iteration and rolls their greedy policies
 //! out in the real environment from the segment's own start states:
 //!
-//! - the **learned** reward `R_j(s)` on every model state (terminal states
-//!   loop on themselves and keep earning their reward, the model MaxEnt-IRL
-//!   fits on);
+//! - the **learned** reward `R_j(s)` on every model state; terminal states
+//!   and the states whose observation lies in the segment's region are
+//!   absorbing and keep earning their reward (the segment ends at its
+//!   region, as Phase III switches to the next local reward there);
 //! - the **task** reward: 1 in every model state whose observation lies in
 //!   the segment's region, 0 elsewhere, with those states absorbing (so the
 //!   policy reaches the region as soon and as surely as the model allows)
@@ -280,7 +281,7 @@ pub fn reach_quality(
     let task_abs: Vec<bool> = (0..ns).map(|s| in_region[s] || mdp.terminal[s]).collect();
     let iters = horizon.max(100);
     let learned = Greedy {
-        q: greedy_values(mdp, &learned_r, &mdp.terminal, params.discount, iters),
+        q: greedy_values(mdp, &learned_r, &task_abs, params.discount, iters),
         na: mdp.n_actions,
         locator: &locator,
         locate,

@@ -58,14 +58,28 @@ fn discretized_model_is_a_valid_mdp_with_absorbing_terminals() {
     let params = GridParams {
         resolution: vec![6, 6, 2],
         samples_per_cell: 16,
+        terminal_share: None,
         ..GridParams::default()
     };
     let d = discretize(&Point { broken: false }, &params).unwrap();
     assert_eq!(d.mdp.n_states, 72);
     d.mdp.validate().unwrap();
-    // The cell holding the pit corner is absorbing.
+    // The cell holding the pit corner is absorbing by its centre's rule
+    // (its centre (2.75, 0.25) is in the pit)...
     let pit = d.grid.cell_of(&[2.9, 0.1, 1.0]);
     assert!(d.mdp.terminal[pit]);
+    // ...but not by the default share rule: the pit covers 0.3² / 0.5² =
+    // 36% of the cell, below the share 0.5.
+    let by_share = GridParams {
+        terminal_share: Some(0.5),
+        ..params.clone()
+    };
+    assert!(
+        !discretize(&Point { broken: false }, &by_share)
+            .unwrap()
+            .mdp
+            .terminal[pit]
+    );
     for a in 0..5 {
         assert_eq!(d.mdp.transitions[pit * 5 + a], vec![(pit, 1.0)]);
     }

@@ -176,8 +176,9 @@ fn greedy_values_match_the_geometric_series() {
             "{n}: {q:?}"
         );
         assert!((q[1] - g * v1_prev).abs() < TOL, "{n}: {q:?}");
-        // Staying at 0 is worth γ·V(0) = γ·γ·V(1) one sweep earlier: less.
-        assert!(q[0] < q[1]);
+        // Staying at 0 is worth γ·V(0), one step further from state 1: less
+        // (equal, 0, after one sweep).
+        assert!(q[0] < q[1] || (n == 1 && q[0] == q[1]), "{n}: {q:?}");
     }
 }
 
