@@ -335,7 +335,62 @@ fn maxent_on_the_gridworld_model_per_segment_and_whole() {
     for s in r.segments() {
         assert!(matches!(s.reward, LocalReward::Linear { .. }));
         assert!(s.fit.as_ref().unwrap().converged, "{:?}", s.fit);
+        // The fit diagnostics and the reach check are recorded.
+        let f = s.fit.as_ref().unwrap();
+        assert_eq!(
+            f.cell_moves,
+            Some(1.0),
+            "grid demonstrations move every step"
+        );
+        assert_eq!(f.terminal_share, Some(0.0));
+        let q = s.quality.as_ref().expect("a reach check with --model");
+        assert_eq!(q.rollouts, 30, "3 starts × 10 rollouts");
+        for v in [q.learned, q.task, q.replay.unwrap()] {
+            assert!((0.0..=1.0).contains(&v), "{q:?}");
+        }
+        // The exact model's task policy reaches each goal.
+        assert!(q.task >= 0.9, "{q:?}");
     }
+    assert_eq!(
+        stdout.matches("reaches its region: learned").count(),
+        2,
+        "{stdout}"
+    );
+    // The model-free reward checked on the same domain.
+    let outq = dir.join("quadratic.json");
+    let mut argsq = vec!["reward", "--demos"];
+    argsq.extend(&names);
+    argsq.extend([
+        "--segmentation",
+        p(&seg_path),
+        "--check-on",
+        "gridworld",
+        "--out",
+        p(&outq),
+    ]);
+    let (ok, stdout, stderr) = swirl(&argsq);
+    assert!(ok, "{stderr}");
+    assert_eq!(
+        stdout.matches("reaches its region: learned").count(),
+        2,
+        "{stdout}"
+    );
+    let rq = LearnedRewards::read(&outq).unwrap();
+    assert!(rq.segments().iter().all(|s| s.quality.is_some()));
+    // --set needs a domain.
+    let mut bad = vec!["reward", "--demos"];
+    bad.extend(&names);
+    bad.extend([
+        "--segmentation",
+        p(&seg_path),
+        "--set",
+        "slip=0.1",
+        "--out",
+        p(&outq),
+    ]);
+    let (ok, _, stderr) = swirl(&bad);
+    assert!(!ok && stderr.contains("--set needs a domain"), "{stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
     // The whole-demonstration baseline: a one-region segmentation.
     let single = Segmentation::single(&as_dyn(&demos), 1e-3).unwrap();
     let single_path = dir.join("single.json");
@@ -360,9 +415,9 @@ fn maxent_on_the_gridworld_model_per_segment_and_whole() {
 #[test]
 fn maxent_on_a_discretized_continuous_domain_with_hidden_speed() {
     // Pinned to the strict layout: on the calibrated layout's short
-    // manoeuvre this small case (3 demonstrations, a coarse grid) does not
-    // end higher than it starts (docs/REWARDS.md, "Parking on the
-    // calibrated layout").
+    // manoeuvre this small case (3 demonstrations, a coarse hand-given grid)
+    // did not end higher than it starts with the per-dimension quadratic
+    // features.
     let dir = tmp("pp");
     let mut config = DomainConfig::from_name("pp-po").unwrap();
     config.set("layout", "Strict").unwrap();
