@@ -336,6 +336,9 @@ fn median_nonzero(mut v: Vec<f64>) -> Option<f64> {
     })
 }
 
+/// A fitted grid: bounds and cells per state dimension.
+pub type FittedGrid = (Vec<(f64, f64)>, Vec<usize>);
+
 /// The grid fitted to the demonstrations (see the module docs): bounds and
 /// resolution, or `None` when `params` give a grid (`resolution` or
 /// `bounds`), `fit` is off, or there is no demonstration. Demonstration
@@ -348,7 +351,7 @@ pub fn fitted_grid(
     model: &dyn Model,
     params: &GridParams,
     demos: &[&dyn Demonstration],
-) -> Result<Option<(Vec<(f64, f64)>, Vec<usize>)>> {
+) -> Result<Option<FittedGrid>> {
     params.validate()?;
     let Some(fit) = params.fit else {
         return Ok(None);
@@ -536,14 +539,14 @@ pub fn discretize_for(
         for (point, &point_terminal) in points.iter().zip(&term) {
             let point = point.as_slice();
             if point_terminal {
-                let c = grid.cell_of(&point);
+                let c = grid.cell_of(point);
                 for a in acc.iter_mut() {
                     add(a, c, 1.0 / m as f64);
                 }
                 continue;
             }
             for (a, row) in acc.iter_mut().enumerate() {
-                model.outcomes(&point, a, &mut out);
+                model.outcomes(point, a, &mut out);
                 let mut total = 0.0;
                 for (next, p) in &out {
                     if next.len() != d || next.iter().any(|v| !v.is_finite()) || !(*p >= 0.0) {

@@ -182,6 +182,10 @@ impl Greedy<'_> {
     }
 }
 
+/// A rollout's action rule: `(step, observation, full state) → action`,
+/// `None` to stop.
+type Actor<'a> = dyn FnMut(usize, &[f64], &[f64]) -> Option<usize> + 'a;
+
 /// Roll `act` out from `start` for at most `horizon` steps; whether the
 /// observation entered `region` (before the episode ended).
 fn reaches(
@@ -190,7 +194,7 @@ fn reaches(
     noise_seed: u64,
     horizon: usize,
     region: &dyn TransitionRegion,
-    act: &mut dyn FnMut(usize, &[f64], &[f64]) -> Option<usize>,
+    act: &mut Actor<'_>,
 ) -> Result<bool> {
     env.reset(Some(noise_seed));
     env.set_state(start)

@@ -318,7 +318,7 @@ impl Model for BoxModel {
         out.clear();
         let mut n = state.to_vec();
         let j = action / 2;
-        n[j] = (n[j] + if action % 2 == 0 { 0.1 } else { -0.1 })
+        n[j] = (n[j] + if action.is_multiple_of(2) { 0.1 } else { -0.1 })
             .clamp(self.bounds[j].0, self.bounds[j].1);
         out.push((n, 1.0));
     }
