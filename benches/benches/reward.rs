@@ -66,7 +66,7 @@ fn setup() -> Setup {
     let mdp = grid();
     let dynamics = Dynamics::new(&mdp).unwrap();
     let map = FeatureKind::Quadratic.build(&mdp.observations, 2).unwrap();
-    let FeatureMap::Quadratic { center, scale } = &map else {
+    let FeatureMap::Quadratic { center, scale, .. } = &map else {
         unreachable!()
     };
     let mut data = Vec::new();
