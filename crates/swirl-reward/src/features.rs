@@ -30,6 +30,31 @@ pub enum FeatureMap {
         center: Vec<f64>,
         /// Scale `σ` (positive).
         scale: Vec<f64>,
+        /// Angle components (radians): their two features are
+        /// `(sin x_j, cos x_j)` instead of `(z_j, z_j²)`, so the reward
+        /// `a sin x_j + b cos x_j` peaks at one angle and is continuous
+        /// across ±π.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        angles: Vec<usize>,
+    },
+    /// One segment's goal: `f = [−(x − μ)ᵀ P (x − μ), z₁..z_d]` (`k = d + 1`),
+    /// μ the centre of the segment's region and `P = (Q + λI)⁻¹` the
+    /// precision of the segment's states (the model-free reward's), angle
+    /// differences wrapped. The reward `θ₀ f₀ + Σ θ_j z_j` is a concave
+    /// bowl in the full vector whenever `θ₀ > 0`, the linear terms moving
+    /// its peak away from μ.
+    Goal {
+        /// Target μ.
+        mean: Vec<f64>,
+        /// Precision `P` (symmetric positive definite), one row per component.
+        precision: Vec<Vec<f64>>,
+        /// Centre `c` of the linear terms' standardization.
+        center: Vec<f64>,
+        /// Scale `σ` of the linear terms' standardization.
+        scale: Vec<f64>,
+        /// Angle components (wrapped differences to μ).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        angles: Vec<usize>,
     },
     /// Gaussian radial basis functions `f_i(x) = exp(−½‖z − zᵢ‖²/w²)` on
     /// centres `zᵢ` given in standardized coordinates.
@@ -42,7 +67,39 @@ pub enum FeatureMap {
         centers: Vec<Vec<f64>>,
         /// RBF width `w` (standardized units).
         width: f64,
+        /// Angle components: their difference to a centre is wrapped into
+        /// `[−π, π)` before standardizing.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        angles: Vec<usize>,
     },
+}
+
+impl FeatureMap {
+    /// The goal map of one segment: `f = [−(x − μ)ᵀ P (x − μ), z₁..z_d]`
+    /// (`k = d + 1`), standardized by `center`/`scale`.
+    pub fn goal(
+        mean: Vec<f64>,
+        precision: Vec<Vec<f64>>,
+        center: Vec<f64>,
+        scale: Vec<f64>,
+        angles: Vec<usize>,
+    ) -> Result<FeatureMap> {
+        let m = FeatureMap::Goal {
+            mean,
+            precision,
+            center,
+            scale,
+            angles,
+        };
+        m.validate()?;
+        Ok(m)
+    }
+}
+
+/// `x` wrapped into `[−π, π)`.
+fn wrap(x: f64) -> f64 {
+    use std::f64::consts::PI;
+    (x + PI).rem_euclid(2.0 * PI) - PI
 }
 
 impl FeatureMap {
@@ -51,7 +108,8 @@ impl FeatureMap {
         match self {
             FeatureMap::Linear { center, .. }
             | FeatureMap::Quadratic { center, .. }
-            | FeatureMap::Rbf { center, .. } => center.len(),
+            | FeatureMap::Rbf { center, .. }
+            | FeatureMap::Goal { center, .. } => center.len(),
         }
     }
 
@@ -61,6 +119,7 @@ impl FeatureMap {
             FeatureMap::Linear { center, .. } => center.len(),
             FeatureMap::Quadratic { center, .. } => 2 * center.len(),
             FeatureMap::Rbf { centers, .. } => centers.len(),
+            FeatureMap::Goal { center, .. } => center.len() + 1,
         }
     }
 
@@ -73,8 +132,9 @@ impl FeatureMap {
     pub fn validate(&self) -> Result<()> {
         let (center, scale) = match self {
             FeatureMap::Linear { center, scale }
-            | FeatureMap::Quadratic { center, scale }
-            | FeatureMap::Rbf { center, scale, .. } => (center, scale),
+            | FeatureMap::Quadratic { center, scale, .. }
+            | FeatureMap::Rbf { center, scale, .. }
+            | FeatureMap::Goal { center, scale, .. } => (center, scale),
         };
         if center.is_empty() || center.len() != scale.len() {
             return Err(RewardError::Invalid(
@@ -86,6 +146,35 @@ impl FeatureMap {
         {
             return Err(RewardError::Invalid(
                 "feature map centre must be finite and its scale positive".into(),
+            ));
+        }
+        if let FeatureMap::Goal {
+            mean, precision, ..
+        } = self
+        {
+            let d = center.len();
+            if mean.len() != d || precision.len() != d || precision.iter().any(|r| r.len() != d) {
+                return Err(RewardError::Invalid(
+                    "a goal feature map needs a mean and a square precision of the observation dimension".into(),
+                ));
+            }
+            let flat: Vec<f64> = precision.iter().flatten().copied().collect();
+            if mean.iter().chain(&flat).any(|v| !v.is_finite())
+                || swirl_core::linalg::Cholesky::new(&flat, d).is_err()
+            {
+                return Err(RewardError::Invalid(
+                    "a goal feature map's mean must be finite and its precision positive definite"
+                        .into(),
+                ));
+            }
+        }
+        if let FeatureMap::Quadratic { angles, .. }
+        | FeatureMap::Rbf { angles, .. }
+        | FeatureMap::Goal { angles, .. } = self
+            && angles.iter().any(|&j| j >= center.len())
+        {
+            return Err(RewardError::Invalid(
+                "a feature map's angle component is out of range".into(),
             ));
         }
         if let FeatureMap::Rbf { centers, width, .. } = self {
@@ -117,7 +206,11 @@ impl FeatureMap {
                         .map(|((x, c), s)| (x - c) / s),
                 );
             }
-            FeatureMap::Quadratic { center, scale } => {
+            FeatureMap::Quadratic {
+                center,
+                scale,
+                angles,
+            } => {
                 out.extend(
                     x.iter()
                         .zip(center)
@@ -129,20 +222,36 @@ impl FeatureMap {
                     let z = out[j];
                     out.push(z * z);
                 }
+                for &j in angles {
+                    out[j] = x[j].sin();
+                    out[d + j] = x[j].cos();
+                }
+            }
+            FeatureMap::Goal {
+                mean,
+                precision,
+                center,
+                scale,
+                angles,
+            } => {
+                out.push(-goal_distance(x, mean, precision, angles));
+                out.extend(
+                    x.iter()
+                        .zip(center)
+                        .zip(scale)
+                        .map(|((x, c), s)| (x - c) / s),
+                );
             }
             FeatureMap::Rbf {
                 center,
                 scale,
                 centers,
                 width,
+                angles,
             } => {
                 let inv = 0.5 / (width * width);
                 for c in centers {
-                    let mut d2 = 0.0;
-                    for j in 0..center.len() {
-                        let z = (x[j] - center[j]) / scale[j] - c[j];
-                        d2 += z * z;
-                    }
+                    let d2 = rbf_d2(x, center, scale, c, angles);
                     out.push((-d2 * inv).exp());
                 }
             }
@@ -166,12 +275,20 @@ impl FeatureMap {
                 .zip(theta)
                 .map(|(((x, c), s), t)| t * (x - c) / s)
                 .sum(),
-            FeatureMap::Quadratic { center, scale } => {
+            FeatureMap::Quadratic {
+                center,
+                scale,
+                angles,
+            } => {
                 let d = center.len();
                 let mut r = 0.0;
                 for j in 0..d.min(x.len()) {
-                    let z = (x[j] - center[j]) / scale[j];
-                    r += theta[j] * z + theta[d + j] * z * z;
+                    if angles.contains(&j) {
+                        r += theta[j] * x[j].sin() + theta[d + j] * x[j].cos();
+                    } else {
+                        let z = (x[j] - center[j]) / scale[j];
+                        r += theta[j] * z + theta[d + j] * z * z;
+                    }
                 }
                 r
             }
@@ -180,21 +297,64 @@ impl FeatureMap {
                 scale,
                 centers,
                 width,
+                angles,
             } => {
                 let inv = 0.5 / (width * width);
                 let mut r = 0.0;
                 for (c, t) in centers.iter().zip(theta) {
-                    let mut d2 = 0.0;
-                    for j in 0..center.len().min(x.len()) {
-                        let z = (x[j] - center[j]) / scale[j] - c[j];
-                        d2 += z * z;
-                    }
-                    r += t * (-d2 * inv).exp();
+                    r += t * (-rbf_d2(x, center, scale, c, angles) * inv).exp();
+                }
+                r
+            }
+            FeatureMap::Goal {
+                mean,
+                precision,
+                center,
+                scale,
+                angles,
+            } => {
+                let mut r = -theta[0] * goal_distance(x, mean, precision, angles);
+                for j in 0..center.len().min(x.len()) {
+                    r += theta[j + 1] * (x[j] - center[j]) / scale[j];
                 }
                 r
             }
         }
     }
+}
+
+/// `(x − μ)ᵀ P (x − μ)`, angle differences wrapped (clamped at 0 against
+/// round-off).
+fn goal_distance(x: &[f64], mean: &[f64], precision: &[Vec<f64>], angles: &[usize]) -> f64 {
+    let d = mean.len().min(x.len());
+    let diff: Vec<f64> = (0..d)
+        .map(|j| {
+            let v = x[j] - mean[j];
+            if angles.contains(&j) { wrap(v) } else { v }
+        })
+        .collect();
+    let mut q = 0.0;
+    for i in 0..d {
+        for j in 0..d {
+            q += diff[i] * precision[i][j] * diff[j];
+        }
+    }
+    q.max(0.0)
+}
+
+/// Squared standardized distance from `x` to the RBF centre `c`
+/// (standardized coordinates), angle differences wrapped.
+fn rbf_d2(x: &[f64], center: &[f64], scale: &[f64], c: &[f64], angles: &[usize]) -> f64 {
+    let mut d2 = 0.0;
+    for j in 0..center.len().min(x.len()) {
+        let z = if angles.contains(&j) {
+            wrap(x[j] - (center[j] + scale[j] * c[j])) / scale[j]
+        } else {
+            (x[j] - center[j]) / scale[j] - c[j]
+        };
+        d2 += z * z;
+    }
+    d2
 }
 
 /// Which feature map the MaxEnt learner builds; the centre and scale of the
@@ -206,9 +366,13 @@ impl FeatureMap {
 pub enum FeatureKind {
     /// [`FeatureMap::Linear`].
     Linear,
-    /// [`FeatureMap::Quadratic`] (default).
-    #[default]
+    /// [`FeatureMap::Quadratic`].
     Quadratic,
+    /// [`FeatureMap::Goal`], one per segment (its region's centre and the
+    /// precision of its states with ridge 1e-3, the model-free reward's);
+    /// the default.
+    #[default]
+    Goal,
     /// [`FeatureMap::Rbf`] with `per_dim` centres per observation dimension
     /// on a regular grid over ±2 standard deviations, width = the grid
     /// spacing.
@@ -242,6 +406,13 @@ impl FeatureKind {
     /// Build the map standardized on the row-major observations `rows`
     /// (dimension `d`, at least one row).
     pub fn build(&self, rows: &[f64], d: usize) -> Result<FeatureMap> {
+        self.build_with(rows, d, &[])
+    }
+
+    /// [`build`](Self::build) with the observation components `angles`
+    /// read as angles (radians): (sin, cos) features in the quadratic map,
+    /// wrapped differences in the RBF map; ignored by the linear map.
+    pub fn build_with(&self, rows: &[f64], d: usize, angles: &[usize]) -> Result<FeatureMap> {
         self.validate(d)?;
         if d == 0 || rows.is_empty() || !rows.len().is_multiple_of(d) {
             return Err(RewardError::Invalid(
@@ -262,7 +433,16 @@ impl FeatureKind {
             .collect();
         let map = match *self {
             FeatureKind::Linear => FeatureMap::Linear { center, scale },
-            FeatureKind::Quadratic => FeatureMap::Quadratic { center, scale },
+            FeatureKind::Goal => {
+                return Err(RewardError::Invalid(
+                    "the goal feature map is built per segment (FeatureMap::goal)".into(),
+                ));
+            }
+            FeatureKind::Quadratic => FeatureMap::Quadratic {
+                center,
+                scale,
+                angles: angles.to_vec(),
+            },
             FeatureKind::Rbf { per_dim } => {
                 let ticks: Vec<f64> = (0..per_dim)
                     .map(|i| -2.0 + 4.0 * i as f64 / (per_dim - 1) as f64)
@@ -284,6 +464,7 @@ impl FeatureKind {
                     scale,
                     centers,
                     width: 4.0 / (per_dim - 1) as f64,
+                    angles: angles.to_vec(),
                 }
             }
         };
@@ -319,6 +500,7 @@ mod tests {
         let m = FeatureMap::Quadratic {
             center: vec![1.0],
             scale: vec![2.0],
+            angles: vec![],
         };
         // -(z - 0.5)^2 = -z^2 + z - 0.25 → θ = [1, -1]; peak at z = 0.5 → x = 2.
         let theta = [1.0, -1.0];
