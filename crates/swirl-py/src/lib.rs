@@ -16,7 +16,7 @@ use numpy::ndarray::Array2;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
 };
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -29,7 +29,8 @@ use swirl_core::{
 use swirl_envs::DomainConfig;
 use swirl_lab::preset::Preset;
 use swirl_policy::{
-    QLearner, QModel, QParams, QPolicy, RewardMode, SvmLearner, SvmParams, SvmPolicy, potential,
+    QLearner, QModel, QParams, QPolicy, RewardMode, SvmLearner, SvmParams, SvmPolicy, argmax_first,
+    potential,
 };
 use swirl_reward::{
     LearnedRewards, MaxEntLearner, MaxEntParams, QuadraticLearner, QuadraticParams,
@@ -46,6 +47,38 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
 
 fn to_py<T>(r: Res<T>) -> PyResult<T> {
     r.map_err(value_error)
+}
+
+/// A non-negative integer argument named `name`, range-checked before any
+/// conversion: `TypeError` for a non-integer (a float such as `1.7`
+/// included), `ValueError` naming the argument for a negative value or one
+/// above `max`.
+fn index_arg(x: &Bound<'_, PyAny>, name: &str, max: u64) -> PyResult<u64> {
+    let py = x.py();
+    let i = py
+        .import("operator")?
+        .getattr("index")?
+        .call1((x,))
+        .map_err(|_| {
+            PyTypeError::new_err(format!(
+                "{name} must be an integer, got {}",
+                x.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
+            ))
+        })?;
+    if i.lt(0)? {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be non-negative, got {i}"
+        )));
+    }
+    match i.extract::<u64>() {
+        Ok(v) if v <= max => Ok(v),
+        _ => Err(PyValueError::new_err(format!(
+            "{name} must be at most {max}, got {i}"
+        ))),
+    }
 }
 
 /// Why a bridged Python environment stopped the Rust learner: the Python
@@ -222,6 +255,13 @@ fn vector(x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     if let Ok(a) = x.cast::<PyArray1<f32>>() {
         return Ok(a.readonly().as_array().iter().map(|&v| v as f64).collect());
     }
+    if let Ok(kind) = x.getattr("dtype").and_then(|d| d.getattr("kind"))
+        && kind.extract::<String>().is_ok_and(|k| k == "c")
+    {
+        return Err(PyTypeError::new_err(
+            "expected real numbers, got a complex array",
+        ));
+    }
     x.extract::<Vec<f64>>()
         .map_err(|_| value_error("expected a 1-D array or sequence of numbers"))
 }
@@ -272,6 +312,19 @@ impl PyRegion {
             )));
         }
         Ok(self.inner.contains(x))
+    }
+    /// Pickling and copying: the region's JSON form.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let json = serde_json::to_string(&self.inner).map_err(value_error)?;
+        Ok((py.get_type::<PyRegion>().getattr("_from_json")?, (json,)))
+    }
+    #[staticmethod]
+    fn _from_json(text: &str) -> PyResult<PyRegion> {
+        let inner: EllipsoidRegion = serde_json::from_str(text).map_err(value_error)?;
+        Ok(PyRegion { inner })
+    }
+    fn __eq__(&self, other: &PyRegion) -> bool {
+        self.inner == other.inner
     }
     fn __repr__(&self) -> String {
         let t = self.inner.time();
@@ -362,6 +415,13 @@ impl PySegmentation {
     fn __eq__(&self, other: &PySegmentation) -> bool {
         self.inner == other.inner
     }
+    /// Pickling and copying: the JSON text of `to_json`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        Ok((
+            py.get_type::<PySegmentation>().getattr("from_json")?,
+            (self.to_json()?,),
+        ))
+    }
     fn __repr__(&self) -> String {
         format!(
             "Segmentation({} regions, {} demonstrations)",
@@ -438,8 +498,18 @@ impl PyRewards {
             .collect()
     }
     /// The local reward `R_j(x, a)` of segment `segment`.
-    #[pyo3(signature = (segment, x, action=0))]
-    fn reward(&self, segment: usize, x: &Bound<'_, PyAny>, action: usize) -> PyResult<f64> {
+    #[pyo3(signature = (segment, x, action=None))]
+    fn reward(
+        &self,
+        segment: &Bound<'_, PyAny>,
+        x: &Bound<'_, PyAny>,
+        action: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<f64> {
+        let segment = index_arg(segment, "segment", usize::MAX as u64)? as usize;
+        let action = match action {
+            Some(a) => index_arg(a, "action", usize::MAX as u64)? as usize,
+            None => 0,
+        };
         let x = &vector(x)?[..];
         self.check(segment, x)?;
         Ok(self.inner.reward(segment, x, action))
@@ -473,6 +543,16 @@ impl PyRewards {
     }
     fn __len__(&self) -> usize {
         self.inner.len()
+    }
+    /// Pickling and copying: the JSON text of `to_json`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        Ok((
+            py.get_type::<PyRewards>().getattr("from_json")?,
+            (self.to_json()?,),
+        ))
+    }
+    fn __eq__(&self, other: &PyRewards) -> PyResult<bool> {
+        Ok(self.to_json()? == other.to_json()?)
     }
     fn __repr__(&self) -> String {
         format!(
@@ -650,6 +730,19 @@ impl PyCurve {
     fn __len__(&self) -> usize {
         self.inner.points.len()
     }
+    /// Pickling and copying: the curve's JSON form.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let json = serde_json::to_string(&self.inner).map_err(value_error)?;
+        Ok((py.get_type::<PyCurve>().getattr("_from_json")?, (json,)))
+    }
+    #[staticmethod]
+    fn _from_json(text: &str) -> PyResult<PyCurve> {
+        let inner: LearningCurve = serde_json::from_str(text).map_err(value_error)?;
+        Ok(PyCurve { inner })
+    }
+    fn __eq__(&self, other: &PyCurve) -> bool {
+        self.inner == other.inner
+    }
     fn __repr__(&self) -> String {
         format!(
             "Curve({} points, auc={:.4}, max={:.4}, final_success={:.2})",
@@ -695,6 +788,8 @@ struct PyPolicy {
     obs_dim: Option<usize>,
     rewards: Option<Arc<LearnedRewards>>,
     segmentation: Option<Segmentation>,
+    /// Whether the episode has seen its first observation (`act` since `reset`).
+    started: std::sync::atomic::AtomicBool,
 }
 
 impl PyPolicy {
@@ -718,7 +813,58 @@ impl PyPolicy {
             obs_dim,
             rewards,
             segmentation,
+            started: std::sync::atomic::AtomicBool::new(false),
         })
+    }
+}
+
+impl PyPolicy {
+    /// `(reached, started)` of a SWIRL policy's episode; `None` otherwise.
+    fn episode(&self) -> Option<(usize, bool)> {
+        match &*self.state.lock().unwrap() {
+            PolicyState::Q(p) if self.rewards.is_some() => Some((
+                p.stage().reached(),
+                self.started.load(std::sync::atomic::Ordering::Relaxed),
+            )),
+            _ => None,
+        }
+    }
+
+    /// Put a fresh SWIRL policy at `reached` sub-goals of an episode that
+    /// has (`started`) or has not seen its first observation: the first
+    /// observation is never tested, then each region's centre advances the
+    /// stage by one, exactly as observations inside the regions would.
+    fn restore_episode(&self, reached: usize, started: bool) -> Res<()> {
+        let Some(r) = &self.rewards else {
+            return Ok(());
+        };
+        if reached > r.len() || (reached > 0 && !started) {
+            return Err(format!(
+                "a policy episode at {reached} of {} sub-goals (started: {started}) cannot be restored",
+                r.len()
+            )
+            .into());
+        }
+        let mut st = self.state.lock().unwrap();
+        let p = st.as_policy();
+        p.reset();
+        if started {
+            let segs = r.segments();
+            if let Some(first) = segs.first() {
+                p.act(first.region.center());
+            }
+            for s in &segs[..reached] {
+                p.act(s.region.center());
+            }
+            self.started
+                .store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+        if let PolicyState::Q(q) = &*st
+            && q.stage().reached() != reached
+        {
+            return Err("the policy's stage could not be restored".into());
+        }
+        Ok(())
     }
 }
 
@@ -727,6 +873,8 @@ impl PyPolicy {
     /// Start a new episode (a SWIRL policy forgets the sub-goals reached).
     fn reset(&self) {
         self.state.lock().unwrap().as_policy().reset();
+        self.started
+            .store(false, std::sync::atomic::Ordering::Relaxed);
     }
     /// The greedy action for observation `obs`.
     fn act(&self, obs: &Bound<'_, PyAny>) -> PyResult<usize> {
@@ -746,6 +894,8 @@ impl PyPolicy {
             )));
         }
         let mut st = self.state.lock().unwrap();
+        self.started
+            .store(true, std::sync::atomic::Ordering::Relaxed);
         catch_unwind(AssertUnwindSafe(|| st.as_policy().act(x))).map_err(|_| {
             PyValueError::new_err(
                 "internal error (a bug; please report it): the policy panicked on this observation",
@@ -788,12 +938,198 @@ impl PyPolicy {
     #[pyo3(signature = (path, rewards=None))]
     fn load(path: std::path::PathBuf, rewards: Option<&PyRewards>) -> PyResult<PyPolicy> {
         let file: PolicyFile = to_py(io::read_value(&path).map_err(Into::into))?;
-        to_py(PyPolicy::new(
+        policy_with(file, rewards.map(|r| r.inner.clone()), None, None)
+    }
+    /// Pickling and copying: the policy file, the rewards, the segmentation,
+    /// the observation dimension and the episode's stage.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (
+            String,
+            Option<PyRewards>,
+            Option<PySegmentation>,
+            Option<usize>,
+            Option<(usize, bool)>,
+        ),
+    )> {
+        Ok((
+            py.get_type::<PyPolicy>().getattr("_restore")?,
+            (
+                self.to_json()?,
+                self.rewards(),
+                self.segmentation(),
+                self.obs_dim,
+                self.episode(),
+            ),
+        ))
+    }
+    #[staticmethod]
+    fn _restore(
+        json: &str,
+        rewards: Option<&PyRewards>,
+        segmentation: Option<&PySegmentation>,
+        obs_dim: Option<usize>,
+        episode: Option<(usize, bool)>,
+    ) -> PyResult<PyPolicy> {
+        let file: PolicyFile =
+            to_py(io::from_str(json, Format::Json, "<policy>").map_err(Into::into))?;
+        let p = policy_with(
             file,
             rewards.map(|r| r.inner.clone()),
-            None,
-            None,
-        ))
+            segmentation.map(|s| s.inner.clone()),
+            obs_dim,
+        )?;
+        if let Some((reached, started)) = episode {
+            to_py(p.restore_episode(reached, started))?;
+        }
+        Ok(p)
+    }
+    /// Stable-Baselines3's `predict`: the greedy actions for a batch of
+    /// observations `(n, d)` (or one observation `(d,)`), and the recurrent
+    /// state to pass back at the next call. A SWIRL policy's state is the
+    /// number of sub-goals reached in each episode: where `episode_start`
+    /// is true (or `state` is `None`) an episode starts at stage 0 and its
+    /// first observation is not tested against a region, as in `act`.
+    /// Other policies return `state=None`. The policies are greedy:
+    /// `deterministic=False` is refused.
+    #[pyo3(signature = (observation, state=None, episode_start=None, deterministic=true))]
+    #[allow(clippy::type_complexity)]
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        observation: &Bound<'py, PyAny>,
+        state: Option<&Bound<'py, PyAny>>,
+        episode_start: Option<&Bound<'py, PyAny>>,
+        deterministic: bool,
+    ) -> PyResult<(Bound<'py, PyAny>, Option<Bound<'py, PyArray1<i64>>>)> {
+        if !deterministic {
+            return Err(value_error(
+                "deterministic=False: the policy is greedy (pass deterministic=True)",
+            ));
+        }
+        let np = py.import("numpy")?;
+        if let Ok(kind) = observation.getattr("dtype").and_then(|d| d.getattr("kind"))
+            && kind.extract::<String>().is_ok_and(|k| k == "c")
+        {
+            return Err(PyTypeError::new_err(
+                "observation must be real, got a complex array",
+            ));
+        }
+        let arr = np
+            .call_method1("asarray", (observation, "float64"))
+            .map_err(|_| PyTypeError::new_err("observation must be an array of numbers"))?;
+        let arr = arr
+            .cast::<numpy::PyArrayDyn<f64>>()
+            .map_err(|_| PyTypeError::new_err("observation must be an array of numbers"))?;
+        let ro = arr.readonly();
+        let view = ro.as_array();
+        let (single, n, d) = match view.ndim() {
+            1 => (true, 1, view.shape()[0]),
+            2 => (false, view.shape()[0], view.shape()[1]),
+            k => {
+                return Err(value_error(format!(
+                    "observation must be one observation (d,) or a batch (n, d), got a {k}-D array"
+                )));
+            }
+        };
+        if let Some(want) = self.obs_dim
+            && d != want
+        {
+            return Err(value_error(format!(
+                "observation: dimension {d} for a policy of dimension {want}"
+            )));
+        }
+        let data: Vec<f64> = view.iter().copied().collect();
+        if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+            return Err(value_error(format!(
+                "observation: component {} of row {} is not finite ({})",
+                i % d.max(1),
+                i / d.max(1),
+                data[i]
+            )));
+        }
+        let flags = |x: Option<&Bound<'py, PyAny>>, what: &str| -> PyResult<Option<Vec<i64>>> {
+            let Some(x) = x.filter(|x| !x.is_none()) else {
+                return Ok(None);
+            };
+            let a = np
+                .call_method1("asarray", (x,))?
+                .call_method1("reshape", (-1,))?;
+            let v: Vec<i64> = a
+                .call_method1("astype", ("int64",))?
+                .call_method0("tolist")?
+                .extract()?;
+            let exact: bool = a
+                .call_method1("astype", ("int64",))?
+                .call_method1("__eq__", (&a,))?
+                .call_method0("all")?
+                .extract()?;
+            if !exact {
+                return Err(value_error(format!(
+                    "{what} must hold integers or booleans"
+                )));
+            }
+            if v.len() != n {
+                return Err(value_error(format!(
+                    "{what} has {} entries for {n} observations",
+                    v.len()
+                )));
+            }
+            Ok(Some(v))
+        };
+        let stages = flags(state, "state")?;
+        let starts = flags(episode_start, "episode_start")?;
+        let mut actions = Vec::with_capacity(n);
+        let mut next = Vec::with_capacity(n);
+        let mut st = self.state.lock().unwrap();
+        for i in 0..n {
+            let x = &data[i * d..(i + 1) * d];
+            match (&mut *st, &self.rewards) {
+                (PolicyState::Q(q), Some(r)) => {
+                    let k = r.len();
+                    let start = starts.as_ref().is_some_and(|s| s[i] != 0);
+                    let mut j = match (&stages, start) {
+                        (Some(s), false) => {
+                            let j = s[i];
+                            if j < 0 || j as usize > k {
+                                return Err(value_error(format!(
+                                    "state[{i}] = {j}: a stage is between 0 and {k}"
+                                )));
+                            }
+                            j as usize
+                        }
+                        _ => 0,
+                    };
+                    if stages.is_some() && !start && j < k && r.region(j).contains(x) {
+                        j += 1;
+                    }
+                    let qv = to_py(q.q_values(x, j).map_err(Into::into))?;
+                    actions.push(argmax_first(qv) as i64);
+                    next.push(j as i64);
+                }
+                (PolicyState::Q(q), None) => {
+                    let qv = to_py(q.q_values(x, 0).map_err(Into::into))?;
+                    actions.push(argmax_first(qv) as i64);
+                }
+                (PolicyState::Svm(p), _) => {
+                    let mut p = p.clone();
+                    actions.push(p.act(x) as i64);
+                }
+            }
+        }
+        drop(st);
+        let acts = actions.into_pyarray(py);
+        let acts = if single {
+            acts.call_method1("reshape", ((),))?
+        } else {
+            acts.into_any()
+        };
+        let state = self.rewards.as_ref().map(|_| next.into_pyarray(py));
+        Ok((acts, state))
     }
     fn __repr__(&self) -> String {
         format!(
@@ -802,6 +1138,25 @@ impl PyPolicy {
             self.rewards.as_ref().map_or(0, |r| r.len())
         )
     }
+}
+
+/// A policy from its file and rewards; a SWIRL policy loaded without its
+/// rewards gets an error that says what to pass.
+fn policy_with(
+    file: PolicyFile,
+    rewards: Option<Arc<LearnedRewards>>,
+    segmentation: Option<Segmentation>,
+    obs_dim: Option<usize>,
+) -> PyResult<PyPolicy> {
+    if let (PolicyFile::Q(m), None) = (&file, &rewards)
+        && m.segments > 0
+    {
+        return Err(value_error(format!(
+            "rewards: the policy was learned with {} segments; pass rewards= (the Rewards it was learned with, e.g. Rewards.load(\"rewards.json\"))",
+            m.segments
+        )));
+    }
+    to_py(PyPolicy::new(file, rewards, segmentation, obs_dim))
 }
 
 // ---------------------------------------------------------------- training
@@ -819,6 +1174,9 @@ struct PyEnv {
     max_steps: usize,
     obs: Vec<f64>,
     success: bool,
+    /// How success is read: `None` for `info["is_success"]`, else an info
+    /// key (str) or a callable `(obs, reward, terminated, truncated, info)`.
+    success_fn: Option<Py<PyAny>>,
     err: ErrSlot,
 }
 
@@ -884,13 +1242,34 @@ impl PyEnv {
                     "the environment returned a non-finite reward ({reward})"
                 )));
             }
-            let flag = match info.cast::<pyo3::types::PyDict>() {
-                Ok(d) => d.get_item("is_success")?,
-                Err(_) => None,
-            };
-            self.success = match flag {
-                Some(v) => v.is_truthy()?,
-                None => terminated,
+            self.success = match &self.success_fn {
+                Some(f) if !f.bind(py).is_instance_of::<pyo3::types::PyString>() => f
+                    .bind(py)
+                    .call1((&obs, reward, terminated, truncated, &info))?
+                    .is_truthy()?,
+                key => {
+                    let key: String = match key {
+                        Some(k) => k.bind(py).extract()?,
+                        None => "is_success".into(),
+                    };
+                    let flag = match info.cast::<pyo3::types::PyDict>() {
+                        Ok(d) => d.get_item(&key)?,
+                        Err(_) => None,
+                    };
+                    match flag {
+                        Some(v) => v.is_truthy()?,
+                        None if self.success_fn.is_none() => {
+                            return Err(PyValueError::new_err(
+                                "success: the environment's info has no \"is_success\"; pass success= (the info key that tells success, or a callable success(obs, reward, terminated, truncated, info) -> bool)",
+                            ));
+                        }
+                        None => {
+                            return Err(PyValueError::new_err(format!(
+                                "success: the environment's info has no {key:?}"
+                            )));
+                        }
+                    }
+                }
             };
             Ok(StepOutcome {
                 reward,
@@ -963,6 +1342,7 @@ impl Env for PyEnv {
                 max_steps: self.max_steps,
                 obs: self.obs.clone(),
                 success: self.success,
+                success_fn: Python::attach(|py| self.success_fn.as_ref().map(|f| f.clone_ref(py))),
                 err: self.err.clone(),
             }),
             Err(e) => self.fail(e),
@@ -1164,7 +1544,7 @@ fn phases_one_two(
 /// Phase III on a built-in domain (stepped in Rust) or on a Gymnasium
 /// environment (stepped through Python).
 #[pyfunction]
-#[pyo3(signature = (env, method, steps, seed, eval_every=None, eval_episodes=10, set=None, params_json=None, preset=None, reward_learner=None, rewards=None, demos=None, actions=None, columns=None, sources=None, obs_bounds=None, max_steps=None))]
+#[pyo3(signature = (env, method, steps, seed, eval_every=None, eval_episodes=10, set=None, params_json=None, preset=None, reward_learner=None, rewards=None, demos=None, actions=None, columns=None, sources=None, obs_bounds=None, max_steps=None, success=None))]
 #[allow(clippy::too_many_arguments)]
 fn train(
     py: Python<'_>,
@@ -1185,6 +1565,7 @@ fn train(
     sources: Option<Vec<String>>,
     obs_bounds: Option<Vec<(f64, f64)>>,
     max_steps: Option<usize>,
+    success: Option<Py<PyAny>>,
 ) -> PyResult<(PyPolicy, PyCurve)> {
     let params = to_py(parse_overrides(params_json))?;
     let demos = match demos {
@@ -1224,6 +1605,7 @@ fn train(
             max_steps,
             obs: vec![0.0; obs_dim],
             success: false,
+            success_fn: success,
             err: err.clone(),
         };
         run_detached(py, Some(&err), move || {
@@ -1312,11 +1694,83 @@ fn gym_spaces(
 
 // ---------------------------------------------------------------- native environments
 
+/// A built-in domain's environment with what `reset` and `step` were asked
+/// since its last seeded reset: replaying that log on a new environment of
+/// the same domain gives the same state, random streams included (the
+/// domains are deterministic given their seed), which is how the
+/// environment pickles.
+struct Logged {
+    env: Box<dyn Env>,
+    /// The seed of the last seeded reset (`None`: never reset with a seed).
+    seed: Option<u64>,
+    /// Since then: `RESET` for an unseeded reset, else the action stepped.
+    log: Vec<u32>,
+    /// Whether the environment was ever reset (stepping before is an error).
+    started: bool,
+}
+
+/// An unseeded reset in a [`Logged`] log.
+const RESET: u32 = u32::MAX;
+
+impl Logged {
+    fn new(env: Box<dyn Env>) -> Logged {
+        Logged {
+            env,
+            seed: None,
+            log: Vec::new(),
+            started: false,
+        }
+    }
+    fn reset(&mut self, seed: Option<u64>) -> &[f64] {
+        match seed {
+            Some(s) => {
+                self.seed = Some(s);
+                self.log.clear();
+            }
+            None => self.log.push(RESET),
+        }
+        self.started = true;
+        self.env.reset(seed)
+    }
+    fn step(&mut self, action: usize) -> PyResult<StepOutcome> {
+        if !self.started {
+            return Err(value_error(
+                "step() before reset(): call reset() to start an episode",
+            ));
+        }
+        let n = self.env.n_actions();
+        if action >= n {
+            return Err(value_error(format!(
+                "action {action} out of range: the domain has {n} actions"
+            )));
+        }
+        self.log.push(action as u32);
+        Ok(self.env.step(action))
+    }
+    /// The environment after `seed` and `log`, replayed.
+    fn replay(env: Box<dyn Env>, started: bool, seed: Option<u64>, log: &[u32]) -> Res<Logged> {
+        let mut l = Logged::new(env);
+        if seed.is_some() {
+            l.reset(seed);
+        }
+        for &e in log {
+            if e == RESET {
+                l.reset(None);
+            } else {
+                l.step(e as usize).map_err(|e| e.to_string())?;
+            }
+        }
+        l.started = started;
+        Ok(l)
+    }
+}
+
 /// A built-in domain stepped in Rust (the state behind `swirl.envs.make`).
 #[pyclass(module = "swirl._swirl", name = "NativeEnv", frozen)]
 struct NativeEnv {
-    env: Mutex<Box<dyn Env>>,
+    env: Mutex<Logged>,
     name: String,
+    set: Vec<(String, String)>,
     obs_dim: usize,
     n_actions: usize,
     bounds: Vec<(f64, f64)>,
@@ -1324,21 +1778,68 @@ struct NativeEnv {
     max_steps: usize,
 }
 
+impl NativeEnv {
+    fn build(name: &str, set: Vec<(String, String)>) -> Res<(NativeEnv, DomainConfig)> {
+        let config = domain_config(name, &set)?;
+        let env = config.build_env()?;
+        Ok((
+            NativeEnv {
+                name: name.to_string(),
+                set,
+                obs_dim: env.obs_dim(),
+                n_actions: env.n_actions(),
+                bounds: env.obs_bounds(),
+                names: env.obs_names(),
+                max_steps: env.max_steps(),
+                env: Mutex::new(Logged::new(env)),
+            },
+            config,
+        ))
+    }
+}
+
 #[pymethods]
 impl NativeEnv {
     #[new]
     #[pyo3(signature = (name, set=None))]
     fn new(name: &str, set: Option<Vec<(String, String)>>) -> PyResult<NativeEnv> {
-        let config = to_py(domain_config(name, &set.unwrap_or_default()))?;
-        let env = to_py(config.build_env().map_err(Into::into))?;
-        Ok(NativeEnv {
-            name: name.to_string(),
-            obs_dim: env.obs_dim(),
-            n_actions: env.n_actions(),
-            bounds: env.obs_bounds(),
-            names: env.obs_names(),
-            max_steps: env.max_steps(),
-            env: Mutex::new(env),
+        Ok(to_py(NativeEnv::build(name, set.unwrap_or_default()))?.0)
+    }
+    /// Pickling and copying: the domain, its parameters and the replay log.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (String, Vec<(String, String)>, bool, Option<u64>, Vec<u32>),
+    )> {
+        let e = self.env.lock().unwrap();
+        Ok((
+            py.get_type::<NativeEnv>().getattr("_restore")?,
+            (
+                self.name.clone(),
+                self.set.clone(),
+                e.started,
+                e.seed,
+                e.log.clone(),
+            ),
+        ))
+    }
+    #[staticmethod]
+    fn _restore(
+        py: Python<'_>,
+        name: String,
+        set: Vec<(String, String)>,
+        started: bool,
+        seed: Option<u64>,
+        log: Vec<u32>,
+    ) -> PyResult<NativeEnv> {
+        run_detached(py, None, move || {
+            let (mut n, config) = NativeEnv::build(&name, set)?;
+            let env = config.build_env()?;
+            n.env = Mutex::new(Logged::replay(env, started, seed, &log)?);
+            Ok(n)
         })
     }
     /// Every built-in domain name.
@@ -1376,6 +1877,11 @@ impl NativeEnv {
     fn obs_names(&self) -> Vec<String> {
         self.names.clone()
     }
+    /// Names of the full state's components.
+    #[getter]
+    fn state_names(&self) -> Vec<String> {
+        self.env.lock().unwrap().env.state_names()
+    }
     /// The episode step limit.
     #[getter]
     fn max_steps(&self) -> usize {
@@ -1394,32 +1900,34 @@ impl NativeEnv {
         py: Python<'py>,
         action: usize,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, bool, bool)> {
-        if action >= self.n_actions {
-            return Err(value_error(format!(
-                "action {action} out of range: the domain has {} actions",
-                self.n_actions
-            )));
-        }
         let mut e = self.env.lock().unwrap();
-        let out = e.step(action);
+        let out = e.step(action)?;
         Ok((
-            e.observation().to_vec().into_pyarray(py),
+            e.env.observation().to_vec().into_pyarray(py),
             out.reward,
             out.terminated,
             out.truncated,
-            e.success(),
+            e.env.success(),
         ))
     }
     /// The full simulator state.
     fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.env.lock().unwrap().state().to_vec().into_pyarray(py)
+        self.env
+            .lock()
+            .unwrap()
+            .env
+            .state()
+            .to_vec()
+            .into_pyarray(py)
     }
     /// Steps `n` uniformly random actions (seeded), resetting at episode ends;
-    /// returns the number of episodes finished. For benchmarks of the native step.
+    /// returns the number of episodes finished. For benchmarks of the native
+    /// step (it leaves the environment unstarted: reset it before stepping).
     fn random_steps(&self, py: Python<'_>, n: u64, seed: u64) -> u64 {
         let na = self.n_actions as u64;
         py.detach(|| {
-            let mut e = self.env.lock().unwrap();
+            let mut l = self.env.lock().unwrap();
+            let e = &mut l.env;
             let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
             let mut episodes = 0;
             e.reset(Some(seed));
@@ -1435,8 +1943,204 @@ impl NativeEnv {
                     e.reset(None);
                 }
             }
+            l.started = false;
+            l.seed = None;
+            l.log.clear();
             episodes
         })
+    }
+}
+
+/// `num` copies of a built-in domain stepped together in Rust, with
+/// Gymnasium's next-step autoreset: the step after a copy's episode ended
+/// resets that copy (its reward 0, neither terminated nor truncated) and
+/// ignores its action.
+#[pyclass(module = "swirl._swirl", name = "NativeVecEnv", frozen)]
+struct NativeVecEnv {
+    inner: Mutex<VecState>,
+    num: usize,
+    /// Episode step limit (truncation), at most the domain's own.
+    limit: usize,
+    obs_dim: usize,
+    n_actions: usize,
+}
+
+struct VecState {
+    envs: Vec<Box<dyn Env>>,
+    /// Copies whose episode ended at the last step (reset at the next).
+    pending: Vec<bool>,
+    /// Steps of every copy's current episode.
+    t: Vec<usize>,
+    started: bool,
+    obs: Vec<f64>,
+}
+
+/// What one vector step returns.
+type VecStep<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+);
+
+#[pymethods]
+impl NativeVecEnv {
+    #[new]
+    #[pyo3(signature = (name, num, set=None, limit=None))]
+    fn new(
+        name: &str,
+        num: usize,
+        set: Option<Vec<(String, String)>>,
+        limit: Option<usize>,
+    ) -> PyResult<NativeVecEnv> {
+        if num == 0 {
+            return Err(value_error("num_envs must be positive"));
+        }
+        if limit == Some(0) {
+            return Err(value_error("max_episode_steps must be positive"));
+        }
+        let config = to_py(domain_config(name, &set.unwrap_or_default()))?;
+        let envs = (0..num)
+            .map(|_| config.build_env())
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(value_error)?;
+        let obs_dim = envs[0].obs_dim();
+        let n_actions = envs[0].n_actions();
+        let limit = limit.unwrap_or(usize::MAX).min(envs[0].max_steps());
+        Ok(NativeVecEnv {
+            limit,
+            inner: Mutex::new(VecState {
+                envs,
+                t: vec![0; num],
+                pending: vec![false; num],
+                started: false,
+                obs: vec![0.0; num * obs_dim],
+            }),
+            num,
+            obs_dim,
+            n_actions,
+        })
+    }
+    /// Reset every copy, copy `i` with `seeds[i]` (`None`: continue its stream).
+    fn reset<'py>(
+        &self,
+        py: Python<'py>,
+        seeds: Vec<Option<u64>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if seeds.len() != self.num {
+            return Err(value_error(format!(
+                "seed: {} seeds for {} environments",
+                seeds.len(),
+                self.num
+            )));
+        }
+        let d = self.obs_dim;
+        let obs = py.detach(|| {
+            let mut st = self.inner.lock().unwrap();
+            let VecState {
+                envs,
+                pending,
+                t,
+                started,
+                obs,
+            } = &mut *st;
+            for (i, e) in envs.iter_mut().enumerate() {
+                obs[i * d..(i + 1) * d].copy_from_slice(e.reset(seeds[i]));
+                pending[i] = false;
+                t[i] = 0;
+            }
+            *started = true;
+            obs.clone()
+        });
+        Ok(Array2::from_shape_vec((self.num, d), obs)
+            .expect("num × obs_dim")
+            .into_pyarray(py))
+    }
+    /// One step of every copy: `(obs, rewards, terminated, truncated,
+    /// success, reset)`, `reset[i]` telling that copy `i` was reset by this
+    /// step (next-step autoreset) instead of stepped.
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        actions: PyReadonlyArray1<'py, i64>,
+    ) -> PyResult<VecStep<'py>> {
+        let acts = actions.as_slice().map_err(value_error)?;
+        if acts.len() != self.num {
+            return Err(value_error(format!(
+                "actions: {} actions for {} environments",
+                acts.len(),
+                self.num
+            )));
+        }
+        if let Some(i) = acts
+            .iter()
+            .position(|&a| a < 0 || a as usize >= self.n_actions)
+        {
+            return Err(value_error(format!(
+                "actions[{i}] = {} out of range: the domain has {} actions",
+                acts[i], self.n_actions
+            )));
+        }
+        let (n, d) = (self.num, self.obs_dim);
+        let acts = acts.to_vec();
+        let out = py.detach(|| -> Res<_> {
+            let mut st = self.inner.lock().unwrap();
+            if !st.started {
+                return Err("step() before reset(): call reset() to start the episodes".into());
+            }
+            let mut rew = vec![0.0; n];
+            let mut term = vec![false; n];
+            let mut trunc = vec![false; n];
+            let mut succ = vec![false; n];
+            let mut was_reset = vec![false; n];
+            let limit = self.limit;
+            let VecState {
+                envs,
+                pending,
+                t,
+                obs,
+                ..
+            } = &mut *st;
+            for (i, e) in envs.iter_mut().enumerate() {
+                if pending[i] {
+                    obs[i * d..(i + 1) * d].copy_from_slice(e.reset(None));
+                    pending[i] = false;
+                    t[i] = 0;
+                    was_reset[i] = true;
+                    continue;
+                }
+                let mut o = e.step(acts[i] as usize);
+                t[i] += 1;
+                if !o.terminated && t[i] >= limit {
+                    o.truncated = true;
+                }
+                obs[i * d..(i + 1) * d].copy_from_slice(e.observation());
+                rew[i] = o.reward;
+                term[i] = o.terminated;
+                trunc[i] = o.truncated;
+                succ[i] = e.success();
+                pending[i] = o.terminated || o.truncated;
+            }
+            Ok((obs.clone(), rew, term, trunc, succ, was_reset))
+        });
+        let (obs, rew, term, trunc, succ, was_reset) = to_py(out)?;
+        Ok((
+            Array2::from_shape_vec((n, d), obs)
+                .expect("num × obs_dim")
+                .into_pyarray(py),
+            rew.into_pyarray(py),
+            term.into_pyarray(py),
+            trunc.into_pyarray(py),
+            succ.into_pyarray(py),
+            was_reset.into_pyarray(py),
+        ))
+    }
+    /// Number of copies.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.num
     }
 }
 
@@ -1575,6 +2279,79 @@ impl StageTracker {
     fn reached(&self) -> usize {
         self.stage.reached()
     }
+    /// Pickling and copying: the settings, the stage and the potential.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (
+            PyRewards,
+            &'static str,
+            usize,
+            f64,
+            f64,
+            f64,
+            bool,
+            usize,
+            f64,
+        ),
+    )> {
+        Ok((
+            py.get_type::<StageTracker>().getattr("_restore")?,
+            (
+                PyRewards {
+                    inner: self.rewards.clone(),
+                },
+                if self.shaping { "shaping" } else { "replace" },
+                self.n_actions,
+                self.discount,
+                self.scale,
+                self.temperature,
+                self.normalize,
+                self.stage.reached(),
+                self.phi,
+            ),
+        ))
+    }
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    fn _restore(
+        rewards: &PyRewards,
+        mode: &str,
+        n_actions: usize,
+        discount: f64,
+        shaping_scale: f64,
+        shaping_temperature: f64,
+        shaping_normalize: bool,
+        reached: usize,
+        phi: f64,
+    ) -> PyResult<StageTracker> {
+        let mut t = StageTracker::new(
+            rewards,
+            mode,
+            n_actions,
+            discount,
+            shaping_scale,
+            shaping_temperature,
+            shaping_normalize,
+        )?;
+        if reached > t.rewards.len() {
+            return Err(value_error(format!(
+                "a stage of {reached} for {} segments",
+                t.rewards.len()
+            )));
+        }
+        // Each region's centre lies in it: observing them in order puts
+        // the stage at `reached`, as observations inside the regions would.
+        let r = t.rewards.clone();
+        for s in &r.segments()[..reached] {
+            t.stage.observe(&*r, s.region.center());
+        }
+        t.phi = phi;
+        Ok(t)
+    }
     /// Number of segments `k` (the length of the stage vector).
     #[getter]
     fn segments(&self) -> usize {
@@ -1712,6 +2489,7 @@ fn bridge_random_steps(
         max_steps,
         obs: vec![0.0; obs_dim],
         success: false,
+        success_fn: None,
         err: err.clone(),
     };
     let na = n_actions as u64;
@@ -1750,6 +2528,7 @@ fn _swirl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyCurve>()?;
     m.add_class::<PyPolicy>()?;
     m.add_class::<NativeEnv>()?;
+    m.add_class::<NativeVecEnv>()?;
     m.add_class::<StageTracker>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

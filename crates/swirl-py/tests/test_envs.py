@@ -55,7 +55,7 @@ def test_domain_parameters_and_errors():
     with pytest.raises(ValueError):
         swirl.envs.make("nowhere")
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="out of range"):
+    with pytest.raises(ValueError, match=r"action must be an integer in \[0, \d+\), got 99"):
         env.step(99)
 
 

@@ -29,9 +29,14 @@ def rollout(env, policy, seed):
         states.append(np.asarray(obs, dtype=np.float64))
 
 
+# Acrobot-v1 terminates exactly when the tip reaches the goal height.
+def reached_goal(obs, reward, terminated, truncated, info):
+    return terminated
+
+
 def test_swirl_on_gymnasium_acrobot(tmp_path):
     env = gym.make("Acrobot-v1")
-    expert, expert_curve = swirl.train(env, method="q", steps=20_000, seed=0, eval_every=10_000, eval_episodes=2)
+    expert, expert_curve = swirl.train(env, method="q", steps=20_000, seed=0, eval_every=10_000, eval_episodes=2, success=reached_goal)
     assert len(expert_curve) == 2 and expert_curve.learning_episodes > 0
 
     demos = []
@@ -44,7 +49,8 @@ def test_swirl_on_gymnasium_acrobot(tmp_path):
     assert len(demos) >= 3, f"the Q-policy reached the goal in only {len(demos)} of 40 episodes"
 
     policy, curve = swirl.train(
-        env, method="swirl", demos=demos, preset="acrobot", steps=6_000, seed=0, eval_every=3_000, eval_episodes=2
+        env, method="swirl", demos=demos, preset="acrobot", steps=6_000, seed=0, eval_every=3_000, eval_episodes=2,
+        success=reached_goal,
     )
     assert policy.segmentation is not None and len(policy.segmentation) >= 1
     assert policy.rewards.method == "quadratic" and policy.rewards.dim == 6
@@ -56,7 +62,8 @@ def test_swirl_on_gymnasium_acrobot(tmp_path):
 
     # The same seed gives the same policy through the bridge.
     again, curve2 = swirl.train(
-        gym.make("Acrobot-v1"), method="swirl", demos=demos, preset="acrobot", steps=6_000, seed=0, eval_every=3_000, eval_episodes=2
+        gym.make("Acrobot-v1"), method="swirl", demos=demos, preset="acrobot", steps=6_000, seed=0, eval_every=3_000, eval_episodes=2,
+        success=reached_goal,
     )
     assert again.to_json() == policy.to_json() and curve2.to_csv() == curve.to_csv()
 
@@ -80,7 +87,7 @@ class Exploding(gym.Wrapper):
 
 def test_a_python_error_in_the_environment_comes_back_as_itself():
     with pytest.raises(RuntimeError, match="the simulator broke"):
-        swirl.train(Exploding(gym.make("Acrobot-v1"), 50), method="q", steps=1000, seed=0)
+        swirl.train(Exploding(gym.make("Acrobot-v1"), 50), method="q", steps=1000, seed=0, success=reached_goal)
 
 
 def test_unsupported_spaces_are_refused():

@@ -137,3 +137,28 @@ def test_parquet_without_its_column_is_one_line_value_error(tmp_path):
         swirl.read_demos(FORMATS / "lin-5x3.parquet", column="observation.missing")
     msg = str(e.value)
     assert "\n" not in msg and "observation.missing" in msg and "lin-5x3.parquet" in msg
+
+
+@pytest.mark.parametrize("compression", ["zstd", "gzip", "lz4", "snappy", "none"])
+def test_compressed_parquet_reads_as_the_uncompressed(compression, tmp_path):
+    """Datasets come compressed with ZSTD or GZIP (and LZ4, Snappy): pyarrow
+    writes each, and every one reads back as the same states."""
+    pa = pytest.importorskip("pyarrow")
+    pq = pytest.importorskip("pyarrow.parquet")
+    rng = np.random.default_rng(0)
+    states = [rng.normal(size=(40 + 7 * i, 3)) for i in range(3)]
+    ep = [i for i, s in enumerate(states) for _ in range(len(s))]
+    fr = [t for s in states for t in range(len(s))]
+    st = [[float(v) for v in row] for s in states for row in s]
+    path = tmp_path / f"demos-{compression}.parquet"
+    pq.write_table(
+        pa.table({"episode_index": ep, "frame_index": fr, "observation.state": st}),
+        path,
+        compression=compression,
+    )
+    codec = pq.ParquetFile(path).metadata.row_group(0).column(0).compression
+    # The file really is compressed as asked (pyarrow's "lz4" is LZ4 or LZ4_RAW by version).
+    want = {"none": {"UNCOMPRESSED"}, "lz4": {"LZ4", "LZ4_RAW"}}.get(compression, {compression.upper()})
+    assert codec in want
+    back, _, _, _ = swirl.read_demos(path)
+    assert len(back) == 3 and all(np.array_equal(a, b) for a, b in zip(states, back))

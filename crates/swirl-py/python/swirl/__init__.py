@@ -59,6 +59,26 @@ def _params_json(params: Optional[Mapping[str, Any]]) -> Optional[str]:
         raise ValueError(str(e)) from None
 
 
+_U64 = (1 << 64) - 1
+
+
+def _uint(name: str, value: Any, lo: int = 0, hi: int = _U64) -> int:
+    """An integer argument range-checked before any conversion: TypeError for
+    a non-integer, ValueError naming the argument outside ``[lo, hi]``."""
+    if isinstance(value, bool) or not isinstance(value, (int, _np.integer)):
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
+    v = int(value)
+    if v < lo:
+        raise ValueError(f"{name} must be {'positive' if lo == 1 else f'at least {lo}'}, got {v}")
+    if v > hi:
+        raise ValueError(f"{name} must be at most {hi}, got {v}")
+    return v
+
+
+def _opt_uint(name: str, value: Any, lo: int = 0, hi: int = _U64) -> Optional[int]:
+    return None if value is None else _uint(name, value, lo, hi)
+
+
 def _as_demos(demos: Any, what: str = "demos") -> List[_np.ndarray]:
     """Demonstrations as a list of float64 arrays (rank is checked in Rust)."""
     if isinstance(demos, _np.ndarray):
@@ -72,6 +92,8 @@ def _as_demos(demos: Any, what: str = "demos") -> List[_np.ndarray]:
         raise ValueError(f"{what} must be a list of arrays, got {type(demos).__name__}") from None
     out = []
     for i, d in enumerate(items):
+        if isinstance(d, (_np.ndarray, _np.generic)) and _np.iscomplexobj(d):
+            raise TypeError(f"{what}[{i}]: complex values are not accepted (the states are real)")
         try:
             a = _np.asarray(d, dtype=_np.float64)
         except (ValueError, TypeError) as e:
@@ -210,6 +232,7 @@ def train(
     reward_learner: Optional[str] = None,
     obs_bounds: Optional[Sequence[Tuple[float, float]]] = None,
     max_steps: Optional[int] = None,
+    success: Any = None,
     **params: Any,
 ) -> Tuple[Policy, Curve]:
     """Phase III: learn a policy and its learning curve on the true reward.
@@ -220,7 +243,13 @@ def train(
     Discrete action space (stepped through Python; its bounds shape the RBF
     features, override them with ``obs_bounds``; its step limit is
     ``env.spec.max_episode_steps`` unless ``max_steps`` is given; an
-    evaluation copy is made with ``copy.deepcopy``).
+    evaluation copy is made with ``copy.deepcopy``). Success on such an
+    environment is ``info["is_success"]``; an environment that does not
+    report it needs ``success=``: another info key, or a callable
+    ``success(obs, reward, terminated, truncated, info) -> bool``. A
+    built-in domain made with ``swirl.envs.make`` or ``gym.make("swirl/..")``
+    (bare, or under Gymnasium's own TimeLimit at its step limit) is stepped
+    in Rust, as its name would be.
 
     ``method``: ``"swirl"`` (Q-learning on the augmented state with the
     learned ``rewards``, or, without them, Phases I and II first on
@@ -233,9 +262,21 @@ def train(
     """
     if isinstance(env, str):
         env_arg: Any = env
+        if success is not None:
+            raise ValueError("success applies to Gymnasium environments only (a built-in domain reports its own)")
     else:
-        env_arg = env
-        _check_gym_env(env)
+        native = _native_domain(env)
+        if native is not None:
+            if set:
+                raise ValueError("set applies to domain names only (the environment's parameters are its own)")
+            env_arg, set = native
+            if success is not None:
+                raise ValueError("success applies to Gymnasium environments only (a built-in domain reports its own)")
+        else:
+            env_arg = env
+            _check_gym_env(env)
+            if success is not None and not (isinstance(success, str) or callable(success)):
+                raise TypeError(f"success must be an info key (str) or a callable, got {type(success).__name__}")
     d = None
     acts = None
     if demos is not None:
@@ -243,15 +284,16 @@ def train(
         acts = _as_actions(actions, len(d))
     elif actions is not None:
         raise ValueError("actions given without demos")
-    if not isinstance(steps, (int, _np.integer)) or isinstance(steps, bool) or steps <= 0:
-        raise ValueError(f"steps must be a positive integer, got {steps!r}")
-    if not isinstance(seed, (int, _np.integer)) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    steps = _uint("steps", steps, 1)
+    seed = _uint("seed", seed)
+    eval_every = _opt_uint("eval_every", eval_every, 1)
+    eval_episodes = _uint("eval_episodes", eval_episodes, 1, (1 << 32) - 1)
+    max_steps = _opt_uint("max_steps", max_steps, 1, (1 << 32) - 1)
     return _swirl.train(
         env_arg,
         method,
-        int(steps),
-        int(seed),
+        steps,
+        seed,
         eval_every=eval_every,
         eval_episodes=eval_episodes,
         set=_set_pairs(set),
@@ -265,7 +307,31 @@ def train(
         sources=list(sources) if sources is not None else None,
         obs_bounds=[(float(a), float(b)) for a, b in obs_bounds] if obs_bounds is not None else None,
         max_steps=max_steps,
+        success=success,
     )
+
+
+def _native_domain(env: Any) -> Optional[Tuple[str, Dict[str, Any]]]:
+    """``(name, params)`` of a built-in domain under no wrapper that changes
+    what it does (Gymnasium's TimeLimit at the domain's own step limit,
+    OrderEnforcing and the passive checker), else None."""
+    try:
+        import gymnasium as gym
+        from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker, TimeLimit
+    except ImportError:  # pragma: no cover
+        return None
+    e = env
+    while isinstance(e, gym.Wrapper):
+        if isinstance(e, TimeLimit):
+            inner = e.unwrapped
+            if not isinstance(inner, envs.SwirlEnv) or e._max_episode_steps < inner.max_steps:
+                return None
+        elif not isinstance(e, (OrderEnforcing, PassiveEnvChecker)):
+            return None
+        e = e.env
+    if type(e) is envs.SwirlEnv:
+        return e.name, dict(e.params)
+    return None
 
 
 def _check_gym_env(env: Any) -> None:
@@ -290,7 +356,9 @@ def demonstrate(domain: str, n: int, seed: int = 0, *, set: Optional[Mapping[str
     arrays and of action arrays (``None`` where the domain records none),
     and the column names (the file form is ``swirl env demos``).
     """
-    pairs, cols = _swirl.demonstrate(domain, int(n), int(seed), set=_set_pairs(set))
+    n = _uint("n", n, 1, (1 << 32) - 1)
+    seed = _uint("seed", seed)
+    pairs, cols = _swirl.demonstrate(domain, n, seed, set=_set_pairs(set))
     return [p[0] for p in pairs], [p[1] for p in pairs], cols
 
 

@@ -12,6 +12,15 @@ library can serve as SWIRL's Phase III:
 
 Both are computed in Rust by the same code as the Q-learner's. The true
 reward stays available as ``info["true_reward"]``.
+
+An episode recorder (Gymnasium's ``RecordEpisodeStatistics``,
+Stable-Baselines3's ``Monitor``) records the rewards of the environment it
+wraps: put it inside, ``Swirl(Monitor(env), rewards)``, to log the task's
+return (its ``info["episode"]`` passes through); outside, it logs the
+learning reward.
+
+The wrapper pickles and deep-copies with its state (the stage reached and
+the potential of the last observation).
 """
 from __future__ import annotations
 
@@ -41,6 +50,10 @@ class Swirl(gym.Wrapper):
         shaping_temperature: float = 1.0,
         shaping_normalize: bool = True,
     ) -> None:
+        if not isinstance(rewards, _swirl.Rewards):
+            raise TypeError(
+                f"rewards must be a swirl.Rewards (the output of learn_rewards or Rewards.load), got {type(rewards).__name__}"
+            )
         super().__init__(env)
         obs_space = env.observation_space
         if not isinstance(obs_space, spaces.Box) or len(obs_space.shape) != 1:
@@ -83,6 +96,10 @@ class Swirl(gym.Wrapper):
         return self._augment(obs, v), info
 
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, dict]:
+        if not self.action_space.contains(action):
+            raise (TypeError if isinstance(action, (float, np.floating)) else ValueError)(
+                f"action must be an integer in [{self._start}, {self._start + self.action_space.n}), got {action!r}"
+            )
         obs, reward, terminated, truncated, info = self.env.step(action)
         r, v = self._tracker.step(
             np.asarray(obs, dtype=np.float64), int(action) - self._start, float(reward), bool(terminated)
