@@ -31,6 +31,11 @@ import swirl
 REPO = Path(__file__).resolve().parents[3]
 
 
+def REACHED(obs, reward, terminated, truncated, info):
+    """Acrobot-v1's success: it terminates exactly when the tip reaches the goal height."""
+    return terminated
+
+
 def rollout(env, policy, seed):
     obs, _ = env.reset(seed=seed)
     policy.reset()
@@ -57,7 +62,8 @@ def main():
 
     t0 = time.perf_counter()
     expert, ecurve = swirl.train(env, method="q", preset="acrobot", steps=a.expert_steps, seed=0,
-                                 eval_every=a.expert_steps // 5, eval_episodes=a.eval_episodes)
+                                 eval_every=a.expert_steps // 5, eval_episodes=a.eval_episodes,
+                                 success=REACHED)
     t_expert = time.perf_counter() - t0
     print(f"expert: {ecurve} in {t_expert:.1f}s")
 
@@ -84,7 +90,8 @@ def main():
             kw = dict(demos=demos) if method == "swirl" else {}
             t = time.perf_counter()
             pol, curve = swirl.train(env, method=method, preset="acrobot", steps=a.steps, seed=seed,
-                                     eval_every=a.steps // 20, eval_episodes=a.eval_episodes, **kw)
+                                     eval_every=a.steps // 20, eval_episodes=a.eval_episodes,
+                                     success=REACHED, **kw)
             dt = time.perf_counter() - t
             regions = len(pol.segmentation) if pol.segmentation is not None else 0
             print(f"{method} seed {seed}: {curve}, {regions} regions, {dt:.1f}s")

@@ -70,7 +70,8 @@ def main():
     # Q-learning (1000 RBFs, the paper's car settings) end to end: learning
     # steps per second with a single one-episode evaluation at the end.
     ls = a.learn_steps
-    t = best(lambda: swirl.train(acro, method="q", steps=ls, seed=0, eval_every=ls, eval_episodes=1), r)
+    t = best(lambda: swirl.train(acro, method="q", steps=ls, seed=0, eval_every=ls, eval_episodes=1,
+                                        success=lambda obs, r, term, trunc, info: term), r)
     rows.append((f"Q-learning on Gymnasium Acrobot-v1 through the bridge ({ls} steps)", ls / t))
     t = best(lambda: swirl.train("acrobot", method="q", preset="paper", steps=ls, seed=0, eval_every=ls, eval_episodes=1), r)
     rows.append((f"Q-learning on native `acrobot` ({ls} steps)", ls / t))
