@@ -1,45 +1,76 @@
 """Stable-Baselines3's DQN as SWIRL's Phase III, through `swirl.wrappers.Swirl`.
 
-The paper's future work: "the Q-Learning step could be replaced with ...".
 On the built-in GridWorld (two goals in order; the observation is the cell
 alone, so a stationary policy cannot know which goal is next):
 
 1. Phases I and II on the committed demonstrations
    (`fixtures/demos/gridworld`, GridWorld's Phase I settings, MaxEnt-IRL on
    the grid's model, as `swirl experiment gridworld` runs them).
-2. DQN on the plain environment, and DQN on the environment wrapped by
-   `swirl.wrappers.Swirl(env, rewards, mode="shaping")` (stage vector
-   appended, learned rewards as potential-based shaping of the true
-   reward), with the same hyperparameters, budget and seeds.
-3. Every `--eval-every` steps, 10 greedy episodes of each: mean true return
-   and success (both goals in order).
-
-The settings are fixed here before the run: SB3's DQN defaults except
-gamma 0.9 (the grid settings' discount), learning_starts 1000,
-exploration_fraction 0.3, target_update_interval 1000; 50,000 steps,
-evaluated every 5,000;
-seeds 0, 1, 2. Not a CI test (PyTorch is a large install).
+2. Settings chosen on the plain arm only: each candidate in CANDIDATES
+   trains DQN on the plain `gym.make("swirl/gridworld-v0")` with the
+   development seed (--dev-seed, not an evaluation seed); the candidate
+   with the highest plain-arm AUC (mean greedy true return summed over the
+   evaluation points) is kept. The wrapped arm never takes part in the
+   choice.
+3. With those settings, unchanged: DQN on the plain environment, and DQN on
+   `Swirl(env, rewards, mode="shaping", discount=gamma)` (stage vector
+   appended, learned rewards as potential-based shaping of the true reward
+   at the learner's own discount), seeds 0 .. --seeds - 1.
+4. Every --eval-every steps, --eval-episodes greedy episodes of each
+   (`deterministic=True`) on the true reward: mean return and success
+   (`info["is_success"]`: both goals in order).
 
     pip install stable-baselines3   # with torch
-    python crates/swirl-py/examples/sb3_dqn.py [--steps 50000] [--seeds 3]
+    python crates/swirl-py/examples/sb3_dqn.py [--steps 50000] [--seeds 5]
 
-Writes curves (arm,seed,step,mean_return,success_rate), a summary and an
-SVG of the mean success curves to --out (default docs/python/).
+Writes to --out (default docs/python/): the curves
+(phase,arm,candidate,seed,step,mean_return,success_rate), a summary with
+the per-point mean success and its 95% t-interval over seeds, and an SVG of
+the success curves with those intervals.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import DQN
 
 import swirl
+import swirl.wrappers
 
 REPO = Path(__file__).resolve().parents[3]
+
+#: The settings the plain arm chooses between (SB3's DQN defaults for
+#: everything not named). "small-grid": the defaults with the grid's
+#: discount and a slower exploration decay; "zoo-cartpole": RL Zoo's
+#: published DQN settings for CartPole-v1, a small discrete task.
+CANDIDATES = {
+    "small-grid": dict(gamma=0.9, learning_starts=1000, exploration_fraction=0.3, target_update_interval=1000),
+    "zoo-cartpole": dict(
+        gamma=0.99, learning_rate=2.3e-3, batch_size=64, buffer_size=100_000, learning_starts=1000,
+        target_update_interval=10, train_freq=256, gradient_steps=128, exploration_fraction=0.16,
+        exploration_final_eps=0.04, policy_kwargs=dict(net_arch=[256, 256]),
+    ),
+}
+
+# t quantiles (0.975) for 1..10 degrees of freedom.
+T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228]
+
+
+def interval(xs):
+    """Mean and 95% t-interval over seeds (clipped to [0, 1] for rates)."""
+    x = np.asarray(xs, dtype=float)
+    m = float(x.mean())
+    if len(x) < 2:
+        return m, m, m
+    h = T975[min(len(x) - 1, len(T975)) - 1] * float(x.std(ddof=1)) / math.sqrt(len(x))
+    return m, max(0.0, m - h), min(1.0, m + h)
 
 
 def evaluate(model, make_env, episodes, seed):
@@ -54,42 +85,57 @@ def evaluate(model, make_env, episodes, seed):
             total += float(info.get("true_reward", r))
             done = term or trunc
         ret.append(total)
-        succ.append(1.0 if info.get("success", False) else 0.0)
+        succ.append(1.0 if info["is_success"] else 0.0)
     return float(np.mean(ret)), float(np.mean(succ))
 
 
-def svg(curves, path):
+def run(make_env, settings, seed, steps, eval_every, episodes):
+    model = DQN("MlpPolicy", make_env(), seed=seed, device="cpu", verbose=0, **settings)
+    done, curve = 0, []
+    while done < steps:
+        model.learn(eval_every, reset_num_timesteps=False)
+        done += eval_every
+        r, s = evaluate(model, make_env, episodes, 10_000 + 100 * seed)
+        curve.append((done, r, s))
+    return curve
+
+
+def svg(stats, path, title):
     w, h, pad = 640, 360, 50
-    steps = sorted({s for arm in curves.values() for s in arm})
+    steps = sorted({s for arm in stats.values() for s in arm})
     xmax = max(steps)
     colors = {"dqn": "#d62728", "dqn+swirl": "#1f77b4"}
+    X = lambda s: pad + s / xmax * (w - 2 * pad)  # noqa: E731
+    Y = lambda v: h - pad - v * (h - 2 * pad)  # noqa: E731
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">',
            f'<rect width="{w}" height="{h}" fill="white"/>',
            f'<line x1="{pad}" y1="{h-pad}" x2="{w-pad}" y2="{h-pad}" stroke="black"/>',
            f'<line x1="{pad}" y1="{pad}" x2="{pad}" y2="{h-pad}" stroke="black"/>',
            f'<text x="{w/2}" y="{h-12}" text-anchor="middle">learning steps</text>',
-           f'<text x="14" y="{h/2}" transform="rotate(-90 14 {h/2})" text-anchor="middle">success rate (mean over seeds)</text>',
-           f'<text x="{w/2}" y="24" text-anchor="middle">GridWorld: SB3 DQN, plain and through swirl.wrappers.Swirl</text>']
+           f'<text x="14" y="{h/2}" transform="rotate(-90 14 {h/2})" text-anchor="middle">greedy success rate</text>',
+           f'<text x="{w/2}" y="24" text-anchor="middle">{title}</text>']
     for v in (0.0, 0.5, 1.0):
-        y = h - pad - v * (h - 2 * pad)
-        out.append(f'<text x="{pad-6}" y="{y+4}" text-anchor="end">{v:.1f}</text>')
+        out.append(f'<text x="{pad-6}" y="{Y(v)+4}" text-anchor="end">{v:.1f}</text>')
     for s in (0, xmax // 2, xmax):
-        x = pad + s / xmax * (w - 2 * pad)
-        out.append(f'<text x="{x}" y="{h-pad+16}" text-anchor="middle">{s}</text>')
-    for i, (arm, pts) in enumerate(curves.items()):
+        out.append(f'<text x="{X(s)}" y="{h-pad+16}" text-anchor="middle">{s}</text>')
+    for i, (arm, pts) in enumerate(stats.items()):
         xs = sorted(pts)
-        poly = " ".join(f"{pad + s / xmax * (w - 2 * pad):.1f},{h - pad - pts[s] * (h - 2 * pad):.1f}" for s in xs)
-        out.append(f'<polyline points="{poly}" fill="none" stroke="{colors[arm]}" stroke-width="2"/>')
-        out.append(f'<text x="{w-pad-120}" y="{pad+16*i+10}" fill="{colors[arm]}">{arm}</text>')
+        band = [f"{X(s):.1f},{Y(pts[s][2]):.1f}" for s in xs] + [f"{X(s):.1f},{Y(pts[s][1]):.1f}" for s in reversed(xs)]
+        out.append(f'<polygon points="{" ".join(band)}" fill="{colors[arm]}" fill-opacity="0.18" stroke="none"/>')
+        line = " ".join(f"{X(s):.1f},{Y(pts[s][0]):.1f}" for s in xs)
+        out.append(f'<polyline points="{line}" fill="none" stroke="{colors[arm]}" stroke-width="2"/>')
+        out.append(f'<text x="{w-pad-170}" y="{pad+16*i+10}" fill="{colors[arm]}">{arm} (mean, 95% t-interval)</text>')
     out.append("</svg>")
     path.write_text("\n".join(out) + "\n")
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps", type=int, default=50_000)
     ap.add_argument("--eval-every", type=int, default=5_000)
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--eval-episodes", type=int, default=10)
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--dev-seed", type=int, default=100)
     ap.add_argument("--out", type=Path, default=REPO / "docs" / "python")
     a = ap.parse_args()
     torch.set_num_threads(1)
@@ -97,43 +143,63 @@ def main():
     states, _, cols, sources = swirl.read_demos(REPO / "fixtures" / "demos" / "gridworld")
     seg = swirl.segment(states, columns=cols, sources=sources, preset="gridworld")
     rewards = swirl.learn_rewards(states, seg, model="gridworld", preset="gridworld", columns=cols)
-    arms = {
-        "dqn": lambda: swirl.envs.make("gridworld"),
-        "dqn+swirl": lambda: swirl.wrappers.Swirl(swirl.envs.make("gridworld"), rewards, mode="shaping"),
-    }
-    rows, summary = [], {"regions": len(seg), "steps": a.steps, "seeds": a.seeds, "arms": {}}
+    plain = lambda: gym.make("swirl/gridworld-v0")  # noqa: E731
+    rows = []
     t0 = time.time()
+
+    # Step 2: the plain arm chooses the settings.
+    auc = {}
+    for name, settings in CANDIDATES.items():
+        curve = run(plain, settings, a.dev_seed, a.steps, a.eval_every, a.eval_episodes)
+        auc[name] = sum(r for _, r, _ in curve)
+        rows += [f"select,dqn,{name},{a.dev_seed},{s},{r:.6f},{p:.3f}" for s, r, p in curve]
+    chosen = max(CANDIDATES, key=lambda n: auc[n])
+    settings = CANDIDATES[chosen]
+    gamma = settings["gamma"]
+
+    # Step 3: both arms with the chosen settings.
+    arms = {
+        "dqn": plain,
+        "dqn+swirl": lambda: swirl.wrappers.Swirl(gym.make("swirl/gridworld-v0"), rewards, mode="shaping", discount=gamma),
+    }
+    per = {arm: {} for arm in arms}
+    finals = {arm: [] for arm in arms}
     for arm, make_env in arms.items():
-        finals, maxes = [], []
         for seed in range(a.seeds):
-            env = make_env()
-            model = DQN("MlpPolicy", env, gamma=0.9, learning_starts=1000,
-                        exploration_fraction=0.3, target_update_interval=1000,
-                        seed=seed, device="cpu", verbose=0)
-            done_steps = 0
-            curve = []
-            while done_steps < a.steps:
-                model.learn(a.eval_every, reset_num_timesteps=False)
-                done_steps += a.eval_every
-                r, s = evaluate(model, make_env, 10, 10_000 + 100 * seed)
-                curve.append((done_steps, r, s))
-                rows.append(f"{arm},{seed},{done_steps},{r:.6f},{s:.3f}")
-            finals.append(curve[-1][2])
-            maxes.append(max(c[1] for c in curve))
-        summary["arms"][arm] = {"final_success": finals, "max_return": maxes,
-                                "mean_final_success": float(np.mean(finals)),
-                                "mean_max_return": float(np.mean(maxes))}
-    summary["seconds"] = round(time.time() - t0, 1)
+            curve = run(make_env, settings, seed, a.steps, a.eval_every, a.eval_episodes)
+            for s, r, p in curve:
+                rows.append(f"compare,{arm},{chosen},{seed},{s},{r:.6f},{p:.3f}")
+                per[arm].setdefault(s, []).append(p)
+            finals[arm].append(curve[-1][2])
+    stats = {arm: {s: interval(v) for s, v in d.items()} for arm, d in per.items()}
+    summary = {
+        "regions": len(seg),
+        "steps": a.steps,
+        "eval_every": a.eval_every,
+        "eval_episodes": a.eval_episodes,
+        "seeds": a.seeds,
+        "selection": {"dev_seed": a.dev_seed, "plain_auc": auc, "chosen": chosen},
+        "arms": {
+            arm: {
+                "final_success": finals[arm],
+                "seeds_reaching_both_goals_at_the_end": int(sum(f > 0 for f in finals[arm])),
+                "success_mean_ci95": {str(s): list(v) for s, v in stats[arm].items()},
+            }
+            for arm in arms
+        },
+        "seconds": round(time.time() - t0, 1),
+        "versions": {"swirl": swirl.__version__, "torch": torch.__version__,
+                     "stable_baselines3": __import__("stable_baselines3").__version__},
+    }
     a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / "sb3-dqn-gridworld-curves.csv").write_text("arm,seed,step,mean_return,success_rate\n" + "\n".join(rows) + "\n")
+    (a.out / "sb3-dqn-gridworld-curves.csv").write_text(
+        "phase,arm,candidate,seed,step,mean_return,success_rate\n" + "\n".join(rows) + "\n")
     (a.out / "sb3-dqn-gridworld-summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    mean = {}
-    for line in rows:
-        arm, seed, step, r, s = line.split(",")
-        mean.setdefault(arm, {}).setdefault(int(step), []).append(float(s))
-    svg({arm: {k: float(np.mean(v)) for k, v in d.items()} for arm, d in mean.items()},
-        a.out / "sb3-dqn-gridworld-success.svg")
-    print(json.dumps(summary, indent=2))
+    svg(stats, a.out / "sb3-dqn-gridworld-success.svg",
+        f"GridWorld, SB3 DQN ({chosen}), {a.seeds} seeds: plain and through swirl.wrappers.Swirl")
+    print(json.dumps({k: summary[k] for k in ("selection", "seconds")}, indent=2))
+    for arm in arms:
+        print(arm, "final success per seed:", finals[arm])
 
 
 if __name__ == "__main__":
