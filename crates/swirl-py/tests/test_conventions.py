@@ -202,6 +202,12 @@ def test_predict_bad_state(swirl_policy):
         swirl_policy.predict(np.array([[1.0, 1.0]]), state=np.array([99]), episode_start=np.array([False]))
 
 
+def test_demonstrate_acrobot_says_what_to_do_in_python():
+    with pytest.raises(ValueError, match=r"^domain: acrobot has no scripted demonstrator") as e:
+        swirl.demonstrate("acrobot", 3)
+    assert "::" not in str(e.value) and "swirl.train(" in str(e.value)
+
+
 def test_demonstrate_without_n_names_it():
     with pytest.raises(TypeError, match="'n'"):
         swirl.demonstrate("acrobot")

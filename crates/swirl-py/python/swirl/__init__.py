@@ -358,6 +358,13 @@ def demonstrate(domain: str, n: int, seed: int = 0, *, set: Optional[Mapping[str
     """
     n = _uint("n", n, 1, (1 << 32) - 1)
     seed = _uint("seed", seed)
+    if domain == "acrobot":
+        # The one domain without a scripted demonstrator.
+        raise ValueError(
+            "domain: acrobot has no scripted demonstrator (its demonstrations are rollouts of a "
+            "trained policy): train one with swirl.train(\"acrobot\", method=\"q\", ...) and record "
+            "its greedy episodes with Policy.act on swirl.envs.make(\"acrobot\")"
+        )
     pairs, cols = _swirl.demonstrate(domain, n, seed, set=_set_pairs(set))
     return [p[0] for p in pairs], [p[1] for p in pairs], cols
 
