@@ -30,3 +30,27 @@ def test_sb3_example_smoke(tmp_path):
         for step, (m, lo, hi) in summary["arms"][arm]["success_mean_ci95"].items():
             assert 0.0 <= lo <= m <= hi <= 1.0
     assert (tmp_path / "sb3-dqn-gridworld-success.svg").read_text().startswith("<svg")
+
+
+def test_sb3_subproc_vec_env_with_spawn():
+    """SB3's SubprocVecEnv with spawn sends the environments pickled."""
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    import swirl.envs
+
+    venv = SubprocVecEnv([lambda: gym.make("swirl/gridworld-v0")] * 2, start_method="spawn")
+    try:
+        venv.seed(3)
+        obs = venv.reset()
+        ref = [swirl.envs.make("gridworld"), swirl.envs.make("gridworld")]
+        want = np.stack([e.reset(seed=3 + i)[0] for i, e in enumerate(ref)])
+        assert np.array_equal(obs, want)
+        obs, r, done, infos = venv.step(np.array([0, 1]))
+        outs = [e.step(a) for e, a in zip(ref, [0, 1])]
+        assert np.array_equal(obs, np.stack([o[0] for o in outs]))
+        assert [i["is_success"] for i in infos] == [o[4]["is_success"] for o in outs]
+    finally:
+        venv.close()
