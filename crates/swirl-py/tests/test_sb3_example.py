@@ -54,3 +54,38 @@ def test_sb3_subproc_vec_env_with_spawn():
         assert [i["is_success"] for i in infos] == [o[4]["is_success"] for o in outs]
     finally:
         venv.close()
+
+
+def test_sb3_evaluate_policy_runs_a_swirl_policy():
+    """evaluate_policy drives Policy.predict with the stage as recurrent state:
+    its episode returns are those of act() on the same episodes."""
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    import swirl
+    from conftest import FIXTURES, read_demo_dir
+
+    states, _, cols, _ = read_demo_dir(FIXTURES / "demos" / "gridworld")
+    seg = swirl.segment(states, columns=cols, preset="gridworld")
+    rew = swirl.learn_rewards(states, seg, model="gridworld", preset="gridworld", columns=cols)
+    pol, _ = swirl.train("gridworld", rew, steps=20_000, seed=0, eval_every=10_000)
+
+    venv = DummyVecEnv([lambda: Monitor(gym.make("swirl/gridworld-v0"))])
+    venv.seed(5)
+    got, _ = evaluate_policy(pol, venv, n_eval_episodes=4, deterministic=True, return_episode_rewards=True)
+
+    env = gym.make("swirl/gridworld-v0")
+    want = []
+    for e in range(4):
+        obs, _ = env.reset(seed=5) if e == 0 else env.reset()
+        pol.reset()
+        total, done = 0.0, False
+        while not done:
+            obs, r, term, trunc, _ = env.step(pol.act(obs))
+            total += r
+            done = term or trunc
+        want.append(total)
+    assert got == pytest.approx(want) and max(want) > 1.0  # some episode reaches both goals
