@@ -20,6 +20,8 @@ sets=(
   "two-bridges|fixtures/demos/two-bridges|two-bridges|two-bridges|"
   "pp-fo|fixtures/demos/pp-fo|pp-fo|pp-fo|"
   "pp-po|fixtures/demos/pp-fo|pp-po|pp-po|"
+  "pp-fo-lane|fixtures/demos/pp-fo-lane|pp-fo-lane|pp-fo|layout=Lane"
+  "pp-po-lane|fixtures/demos/pp-fo-lane|pp-po-lane|pp-po|layout=Lane"
   "pp-fo-strict|fixtures/demos/pp-fo-strict|pp-fo-strict|pp-fo|layout=Strict"
   "pp-po-strict|fixtures/demos/pp-fo-strict|pp-po-strict|pp-po|layout=Strict"
   "acrobot|fixtures/demos/acrobot|acrobot|acrobot|"

@@ -102,8 +102,9 @@ pub struct LearnModel {
 }
 
 /// MaxEnt-IRL per segment (the paper's model-based Phase II); with
-/// [`swirl_core::SingleSegment`]'s one-region segmentation it is the
-/// whole-demonstration MaxEnt-IRL baseline.
+/// [`swirl_core::SingleSegment`]'s one-region segmentation, wrapped in
+/// [`swirl_core::StationaryLearner`], it is the whole-demonstration
+/// MaxEnt-IRL baseline (one stationary reward, no stage).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MaxEntLearner {
     params: MaxEntParams,
