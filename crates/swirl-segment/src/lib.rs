@@ -4,38 +4,33 @@
 //! sub-goal regions `ρ₁..ρₖ` and, for every demonstration, the step at which
 //! it reaches each of them. This is the Transition State Clustering (TSC)
 //! pipeline of the paper's Phase 1, with measured improvements
-//! (`docs/SEGMENTATION.md` gives the numbers):
+//! (`docs/SEGMENTATION.md` gives the numbers).
 //!
-//! 1. **Column screening** ([`SegmentParams::drop_velocity_columns`],
-//!    [`SegmentParams::drop_white_columns`]): constant columns, columns that
-//!    are a linear function of the others at `t` and `t − 1` (finite-difference
-//!    velocities) and temporally white columns (pure noise) are left out of
-//!    the clustering, each with a warning in the diagnostics. The regions
-//!    still live in the full feature space.
-//! 2. **Standardization** (on by default): every kept column to zero mean and
-//!    unit variance over the pooled states.
-//! 3. **Windows** of `w` states ([`SegmentParams::window`]), ending at `t`
-//!    by default ([`WindowAnchor`]), represented as the state and its one-step
-//!    differences ([`Representation::Differences`]) or stacked.
-//! 4. Optional **RBF kernel PCA** ([`kpca`]): exact eigendecomposition up to
-//!    [`SegmentParams::kpca_exact_max`] pooled windows, Nyström beyond.
-//! 5. A **variational DP-GMM** ([`dpgmm`]) over the pooled windows.
-//! 6. **Transitions**: single-step label flips smoothed, adjacent clusters
-//!    whose local affine laws agree where their runs meet merged, a
-//!    transition wherever the label changes, plus the last step of each
-//!    demonstration.
-//! 7. **State-then-time clustering** of the transition states (a DP-GMM in
-//!    state space, then a DP-GMM over times inside a state cluster that a
-//!    demonstration revisits), **pruning** of clusters held by too few
-//!    demonstrations, one **representative** transition per demonstration.
-//! 8. **Regions**: a Gaussian per surviving cluster in the original feature
-//!    space (regularized covariance, chi-square threshold, time interval),
-//!    ordered by median normalized time; per-demonstration times are the
-//!    demonstration's own transition, else its first entry into the region.
-//! 9. A **seed ensemble** ([`SegmentParams::seed_ensemble`], 3): the whole
-//!    pipeline at three seeds, in parallel (the third only when the first
-//!    two disagree); the first run whose number of regions most runs found
-//!    is returned (one run on lattice states).
+//! ## Stages
+//!
+//! [`TscSegmenter::run`] runs the seed ensemble; each member runs the stages
+//! below in this order over one context value (`pipeline::Context`). A
+//! stage reads the parameters named in its row and records its diagnostics
+//! under the keys named there (in `Segmentation::diagnostics`).
+//!
+//! | # | stage | module · function | parameters | diagnostics key |
+//! |---|---|---|---|---|
+//! | 0 | input checks, exact holds stripped, canonical order | `input` · `check_input`, `exact_hold`, `canonical_order` | `window` | |
+//! | 1 | column screening and standardization | `columns` · `screen_columns` | `drop_white_columns`, `white_autocorrelation`, `drop_velocity_columns`, `velocity_r2`, `standardize` | `dropped_columns`, `kept_columns`, `warnings` |
+//! | 2 | dwells left out, end arrival | `dwell` · `trim` | `trim_dwell`, `dwell_*`, `arrival_radius`, `arrival_noise`, `end_arrival_*`, `denoise_dwell*` | `kept_steps` |
+//! | 2b | noise ratio, smoothing of high noise | `noise` · `denoise` | `denoise_ratio`, `denoise_width`, `denoise_wide`, `denoise_edges` | `denoised` |
+//! | 3–5 | window features, kernel PCA, window DP-GMM | `windows` · `cluster` | `window`, `anchor`, `representation`, `denoise_features`, `kernel`, `kpca_*`, `truncation`, `dof`, `concentration*`, `window_restarts`, `weight_mass`, `tol`, `max_iter` | `kpca`, `window_dpgmm` |
+//! | 6 | labels: flips smoothed, merge, boundaries, short runs | `labels` · `clean`; `merge` · `TscSegmenter::merge` | `smooth_single_flips`, `merge`, `merge_*`, `denoise_merge`, `refine_boundaries`, `min_segment`, `denoise_min_segment` | `merges`, `boundaries_moved`, `window_clusters` |
+//! | 7 | transitions | `transitions` · `detect` | `stop_transitions*`, `end_transitions` | `stop_transitions`, `transitions_detected` |
+//! | 8 | state-then-time clustering, pruning | `cluster` · `cluster` | `transition_*`, `time_split*`, `prune`, `denoise_prune` | `state_clusters`, `time_splits`, `prune_fraction`, `prune_min_demos`, `pruned`, `end_cluster_restored` |
+//! | 9 | representatives, order, region filters | `regions::representatives` · `representatives` | `end_representative*`, `slow_representative_1d`, `arrival_slowdown_*`, `region_smooth_pass*`, `ordered_representatives` | `not_slowing`, `passed_smoothly`, `region_support` |
+//! | 10 | regions | `regions` · `build` | `region_probability`, `region_ridge`, `representative` | |
+//! | 11 | times | `timing` · `times` (`corner`, `pause`, `ramp`, `two_law`) | `own_transitions`, `entry_kept_columns`, `corner_*`, `dwell_pauses`, `pause_*`, `arrival_ramp*`, `two_law_*`, `denoise_pause_noise` | |
+//! | 12 | diagnostics | `diagnostics` · `finish` | | `params` |
+//! | — | seed ensemble | `ensemble` · `TscSegmenter::run` | `seed_ensemble`, `seed_ensemble_lattice`, `seed` | `seed_ensemble` |
+//!
+//! Shared helpers: `laws` (local affine laws, fixed points), `geometry`
+//! (turns, slowdowns and still runs of a path at one step).
 //!
 //! Everything random (k-means++ initializations, Nyström landmarks, time
 //! jitter) derives from [`SegmentParams::seed`]; results do not depend on
@@ -51,14 +46,34 @@ pub mod kpca;
 pub mod params;
 pub mod score;
 pub mod synthetic;
-mod tsc;
 
+mod cluster;
+mod columns;
+mod diagnostics;
+mod dwell;
+mod ensemble;
+mod geometry;
+mod input;
+mod labels;
+mod laws;
+mod merge;
+mod noise;
+mod pipeline;
+mod regions;
+#[cfg(test)]
+mod tests;
+mod timing;
+mod transitions;
+mod windows;
+
+pub use columns::DroppedColumn;
+pub use ensemble::UNSTABLE_COUNT;
 pub use error::SegmentError;
 pub use params::{
     DenoiseEdges, Dof, Kernel, MergeVariance, Representation, SegmentParams, TimeSplit,
     WindowAnchor,
 };
-pub use tsc::{DroppedColumn, TscSegmenter, UNSTABLE_COUNT};
+pub use pipeline::TscSegmenter;
 
 /// The README's examples, compiled and run as doctests.
 #[doc = include_str!("../README.md")]
