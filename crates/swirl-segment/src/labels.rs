@@ -158,7 +158,7 @@ pub(crate) fn clean(cx: &mut Context<'_>, labels: &mut [Vec<usize>]) {
         });
         let merges = seg.merge(
             labels,
-            if prm.denoise_merge { &zf } else { &cols.z },
+            if prm.denoise_merge { zf } else { &cols.z },
             (&cols.z, each, !smooth_lattice),
             q,
         );
@@ -169,7 +169,7 @@ pub(crate) fn clean(cx: &mut Context<'_>, labels: &mut [Vec<usize>]) {
     }
     if let (Some(m), true) = (prm.refine_boundaries, q > 0) {
         let moved =
-            seg.refine_boundaries(labels, if prm.denoise_merge { &zf } else { &cols.z }, q, m);
+            seg.refine_boundaries(labels, if prm.denoise_merge { zf } else { &cols.z }, q, m);
         diag.insert("boundaries_moved".into(), json!(moved));
     }
     let min_segment = match prm.denoise_min_segment {

@@ -135,7 +135,7 @@ pub(crate) fn cluster(cx: &mut Context<'_>) -> Result<Vec<Vec<usize>>> {
         }
     } else {
         let (mut feats, mut fdim) =
-            seg.features(if prm.denoise_features { &zf } else { &cols.z }, q, lens);
+            seg.features(if prm.denoise_features { zf } else { &cols.z }, q, lens);
         if let Kernel::Rbf { gamma } = prm.kernel {
             let e = kpca::embed(
                 &feats,
