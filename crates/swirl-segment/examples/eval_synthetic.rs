@@ -354,14 +354,6 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
         },
         "tol1e-4" => SegmentParams { tol: 1e-4, ..d },
         "tol1e-3" => SegmentParams { tol: 1e-3, ..d },
-        "minseg3" => SegmentParams {
-            min_segment: 3,
-            ..d
-        },
-        "+pauses" => SegmentParams {
-            dwell_pauses: true,
-            ..d
-        },
         "-dwell" => SegmentParams {
             trim_dwell: false,
             ..d
@@ -456,14 +448,6 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
             arrival_slowdown_near: v[8..].parse().ok()?,
             ..d
         },
-        v if v.starts_with("psmooth") => SegmentParams {
-            pause_smooth: v[7..].parse().ok()?,
-            ..d
-        },
-        v if v.starts_with("pnoise") => SegmentParams {
-            pause_noise: Some(v[6..].parse().ok()?),
-            ..d
-        },
         v if v.starts_with("slow1d") => SegmentParams {
             arrival_slowdown_1d: Some(v[6..].parse().ok()?),
             ..d
@@ -500,17 +484,8 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
             dwell_start_steps: v[2..].parse().ok()?,
             ..d
         },
-        v if v.starts_with("pt") => SegmentParams {
-            dwell_pauses: true,
-            pause_max_trend: v[2..].parse().ok()?,
-            ..d
-        },
         v if v.starts_with("de") => SegmentParams {
             dwell_max_trend_each: v[2..].parse().ok()?,
-            ..d
-        },
-        v if v.starts_with("turns") => SegmentParams {
-            merge_opposite_turns: Some(v[5..].parse().ok()?),
             ..d
         },
         "-nwide" => SegmentParams {
@@ -534,131 +509,10 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
             denoise_width: v[5..].parse().ok()?,
             ..d
         },
-        "+ndwellstart" => SegmentParams {
-            denoise_dwell_start: true,
-            ..d
-        },
-        v if v.starts_with("pass") => {
-            let (c, rest) = v[4..].split_once('-')?;
-            let (rest, places) = match rest.split_once("-n") {
-                Some((r, n)) => (r, n.parse().ok()?),
-                None => (rest, 1),
-            };
-            let (rest, t) = match rest.split_once("-t") {
-                Some((r, t)) => (r, Some(t.parse().ok()?)),
-                None => (rest, None),
-            };
-            let (sh, f) = match rest.split_once("-f") {
-                Some((sh, f)) => (sh, Some(f.parse().ok()?)),
-                None => (rest, None),
-            };
-            SegmentParams {
-                merge_smooth_pass: Some((c.parse().ok()?, sh.parse().ok()?)),
-                merge_smooth_pass_speed: f,
-                merge_smooth_pass_turns: t,
-                merge_smooth_pass_places: places,
-                ..d
-            }
-        }
-        v if v.starts_with("esm") => {
-            let (v, radius_states) = match v.strip_suffix("-r") {
-                Some(r) => (r, true),
-                None => (v, false),
-            };
-            let (w, time_only) = match v[3..].strip_suffix("-t") {
-                Some(w) => (w, true),
-                None => (&v[3..], false),
-            };
-            SegmentParams {
-                end_arrival_smooth: Some(w.parse().ok()?),
-                end_arrival_smooth_time_only: time_only,
-                end_arrival_smooth_radius_states: radius_states,
-                ..d
-            }
-        }
-        // `...-q`: only when the smoothing of high noise is off.
-        v if v.starts_with("stopt") => {
-            let (v, quiet) = v.strip_suffix("-q").map_or((v, false), |v| (v, true));
-            let (v, span) = match v.split_once("-m") {
-                Some((v, m)) => (v, m.parse().ok()?),
-                None => (v, 5),
-            };
-            let (r, t) = match v[5..].split_once("-t") {
-                Some((r, t)) => (r, Some(t.parse().ok()?)),
-                None => (&v[5..], None),
-            };
-            SegmentParams {
-                stop_transitions: Some(r.parse().ok()?),
-                stop_transitions_turn: t,
-                stop_transitions_turn_steps: span,
-                stop_transitions_quiet: quiet,
-                ..d
-            }
-        }
-        "ddany" => SegmentParams {
-            denoise_dwell_any: true,
-            ..d
-        },
         v if v.starts_with("edrift") => SegmentParams {
             dwell_max_drift: Some(v[6..].parse().ok()?),
             ..d
         },
-        v if v.starts_with("prn") => SegmentParams {
-            pause_after_ramp_noise: Some(v[3..].parse().ok()?),
-            ..d
-        },
-        v if v.starts_with("pramp") => {
-            let (v, noisy) = match v.strip_suffix("-q") {
-                Some(r) => (r, false),
-                None => (v, true),
-            };
-            let (f, start) = match v[5..].split_once("-s") {
-                Some((f, sc)) => {
-                    let (s, c) = sc.split_once("-c")?;
-                    (f, Some((s.parse().ok()?, c.parse().ok()?)))
-                }
-                None => (&v[5..], None),
-            };
-            SegmentParams {
-                pause_after_ramp: Some(f.parse().ok()?),
-                pause_after_ramp_start: start,
-                pause_after_ramp_noisy: noisy,
-                ..d
-            }
-        }
-        v if v.starts_with("ramp") => {
-            let (v, inside) = match v.strip_suffix("-in") {
-                Some(r) => (r, true),
-                None => (v, false),
-            };
-            let (rest, climb) = match v[4..].split_once("-c") {
-                Some((r, c)) => (r, Some(c.parse().ok()?)),
-                None => (&v[4..], None),
-            };
-            let (rest, stop) = match rest.split_once("-s") {
-                Some((r, s)) => (r, Some(s.parse().ok()?)),
-                None => (rest, None),
-            };
-            let (f, n) = match rest.split_once("-d") {
-                Some((f, n)) => (f, n.parse().ok()?),
-                None => (rest, 2),
-            };
-            SegmentParams {
-                arrival_ramp: Some(f.parse().ok()?),
-                arrival_ramp_steps: n,
-                arrival_ramp_stop: stop,
-                arrival_ramp_climb: climb,
-                arrival_ramp_inside: inside,
-                ..d
-            }
-        }
-        v if v.starts_with("stop") => {
-            let (sh, c) = v[4..].split_once('-')?;
-            SegmentParams {
-                merge_stop_turn: Some((sh.parse().ok()?, c.parse().ok()?)),
-                ..d
-            }
-        }
         "-pass" => SegmentParams {
             merge_smooth_pass: None,
             ..d
@@ -670,10 +524,6 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
         },
         "+order2" => SegmentParams {
             merge_order: 2,
-            ..d
-        },
-        "+nedge" => SegmentParams {
-            denoise_edges: swirl_segment::DenoiseEdges::Linear,
             ..d
         },
         "-ue" => SegmentParams {
@@ -688,10 +538,6 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
             denoise_dwell: Some(v[6..].parse().ok()?),
             ..d
         },
-        v if v.starts_with("nprune") => SegmentParams {
-            denoise_prune: Some(v[6..].parse().ok()?),
-            ..d
-        },
         "-noisy" => SegmentParams {
             denoise_ratio: None,
             ..d
@@ -704,10 +550,6 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
-        v if v.starts_with("refine") => SegmentParams {
-            refine_boundaries: Some(v[6..].parse().ok()?),
-            ..d
-        },
         // `r48`: the defaults before the forty-ninth round (no two-law
         // time, the per-demonstration union test from the noise ratio 0.7).
         "r48" => SegmentParams {
@@ -742,14 +584,6 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
             merge_union_each: Some(v[2..].parse().ok()?),
             ..d
         },
-        v if v.starts_with("un") => SegmentParams {
-            merge_union_noise: Some(v[2..].parse().ok()?),
-            ..d
-        },
-        v if v.starts_with("uf") => SegmentParams {
-            merge_union_f: Some(v[2..].parse().ok()?),
-            ..d
-        },
         "-slowrep1d" => SegmentParams {
             slow_representative_1d: false,
             ..d
@@ -762,42 +596,6 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
             transition_prior_sd_1d: Some(v[5..].parse().ok()?),
             ..d
         },
-        // `rb8-0.2`: keep clusters apart where the path bends the other way
-        // (blocks of 8 steps, bends of sine 0.2 at least).
-        v if v.starts_with("rb") => {
-            let (b, s) = v[2..].split_once('-')?;
-            SegmentParams {
-                merge_reverse_bend: Some((b.parse().ok()?, s.parse().ok()?)),
-                ..d
-            }
-        }
-        // `rsp0.4`: a region passed without turning or slowing down (share
-        // 0.4) is left out; `rsp0.4-1d` also with one kept column.
-        v if v.starts_with("rsp") => {
-            let (sh, one) = match v[3..].strip_suffix("-1d") {
-                Some(sh) => (sh, true),
-                None => (&v[3..], false),
-            };
-            SegmentParams {
-                region_smooth_pass: Some((0.9, sh.parse().ok()?)),
-                region_smooth_pass_1d: one,
-                ..d
-            }
-        }
-        // `eas3-3`: the end arrival a sustained entry (3 of the 3 states
-        // from it within the ball), at high noise only; `eas3-3all`: at any noise.
-        v if v.starts_with("eas") => {
-            let (body, all) = match v[3..].strip_suffix("all") {
-                Some(b) => (b, true),
-                None => (&v[3..], false),
-            };
-            let (m, k) = body.split_once('-')?;
-            SegmentParams {
-                end_arrival_sustain: Some((m.parse().ok()?, k.parse().ok()?)),
-                end_arrival_sustain_noisy: !all,
-                ..d
-            }
-        }
         // `seed7`: the defaults with another Phase I seed (how much of a
         // half's score is the seed's).
         v if v.starts_with("seed") => SegmentParams {
@@ -818,39 +616,6 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
-        // `hinge`, `hinge-all`: the end arrival as the knee of the approach,
-        // at high noise or at any noise (forty-second round).
-        "hinge" | "hinge-all" => SegmentParams {
-            end_arrival_hinge: true,
-            end_arrival_hinge_noisy: name == "hinge",
-            ..d
-        },
-        // `csteady0.5`: the time at a corner, (5, 15, 0.5), at steps passed
-        // at speed (forty-third round).
-        v if v.starts_with("csteady") => SegmentParams {
-            corner_time: Some((5, 15, 0.5)),
-            corner_steady: Some(v[7..].parse().ok()?),
-            ..d
-        },
-        // `cspeed0.5`: as `csteady0.5`, the time itself passed at speed and
-        // not when the smoothing is on (forty-fourth round).
-        v if v.starts_with("cspeed") => SegmentParams {
-            corner_time: Some((5, 15, 0.5)),
-            corner_steady: Some(v[6..].parse().ok()?),
-            corner_at_speed: true,
-            corner_quiet: true,
-            ..d
-        },
-        // `corner0.5`: the time at a corner, (5, 15, 0.5) (forty-first round).
-        v if v.starts_with("corner") => SegmentParams {
-            corner_time: Some((5, 15, v[6..].parse().ok()?)),
-            ..d
-        },
-        // `wr3`: three fits of the window DP-GMM, the best bound kept.
-        v if v.starts_with("wr") => SegmentParams {
-            window_restarts: v[2..].parse().ok()?,
-            ..d
-        },
         // `mt3.5`: the merge threshold; `mu0.6`: the union test's allowance.
         v if v.starts_with("mt") => SegmentParams {
             merge_threshold: v[2..].parse().ok()?,
@@ -876,38 +641,11 @@ fn one_variant(name: &str) -> Option<SegmentParams> {
                 ..d
             }
         }
-        // `mvcap2`: the merge's noise scale at most 2 times the one before any merge.
-        v if v.starts_with("mvcap") => SegmentParams {
-            merge_variance_cap: Some(v[5..].parse().ok()?),
-            ..d
-        },
-        // `dpn2`: the pause test's ball widened with the noise, at high noise only.
-        v if v.starts_with("dpn") => SegmentParams {
-            denoise_pause_noise: Some(v[3..].parse().ok()?),
-            ..d
-        },
         // `dms5`: `min_segment` 5 at high noise only.
         v if v.starts_with("dms") => SegmentParams {
             denoise_min_segment: Some(v[3..].parse().ok()?),
             ..d
         },
-        // `ms3`: window-cluster runs shorter than 3 windows absorbed.
-        v if v.starts_with("ms") => SegmentParams {
-            min_segment: v[2..].parse().ok()?,
-            ..d
-        },
-        // `pex5` / `pex5r1.5`: a pause judged against the region's other
-        // demonstrations, excess 5 states, ratio 2 (or the one given);
-        // `pex5s`: with the still test of the run's last half.
-        v if v.starts_with("pex") => {
-            let (v, still) = v.strip_suffix('s').map_or((v, false), |v| (v, true));
-            let (n, r) = v[3..].split_once('r').unwrap_or((&v[3..], "2"));
-            SegmentParams {
-                pause_excess: Some((n.parse().ok()?, r.parse().ok()?)),
-                pause_excess_still: still,
-                ..d
-            }
-        }
         v if v.starts_with("dt") => SegmentParams {
             dwell_max_trend: v[2..].parse().ok()?,
             ..d

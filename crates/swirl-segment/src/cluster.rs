@@ -72,18 +72,10 @@ pub(crate) fn revisits(members: &[usize], trans: &[Transition], labels: &[usize]
 /// clusters as indices into `trans`.
 pub(crate) fn cluster(cx: &mut Context<'_>, trans: &[Transition]) -> Result<Vec<Vec<usize>>> {
     let (seg, prm, q, n_demos) = (cx.seg, cx.prm, cx.q, cx.n_demos);
-    let denoised = cx.denoised();
     let (cols, lens) = (&cx.cols, &cx.lens);
     let mut diag = serde_json::Map::new();
     let mut warnings = Vec::new();
-    let (rho, need) = match prm.denoise_prune {
-        Some(r) if denoised => SegmentParams {
-            prune: Some(r),
-            ..prm.clone()
-        }
-        .prune_rule(n_demos),
-        _ => prm.prune_rule(n_demos),
-    };
+    let (rho, need) = prm.prune_rule(n_demos);
     diag.insert("prune_fraction".into(), json!(rho));
     diag.insert("prune_min_demos".into(), json!(need));
 

@@ -104,7 +104,7 @@ pub(crate) const FIXED_POINT_RANGE: f64 = 3.0;
 pub(crate) const FIXED_POINT_MIN_COSINE: f64 = 0.5;
 
 /// Two laws turn in opposite senses when the cosine of their turning parts
-/// is below this (`merge_opposite_turns`).
+/// is below this (`merge_smooth_pass_turns`).
 pub(crate) const OPPOSITE_TURN_COSINE: f64 = -0.5;
 
 /// The turning part of the affine law `Δz = J z + b` fitted by
@@ -137,7 +137,7 @@ pub(crate) fn turning(beta: &[f64], q: usize) -> Option<(Vec<f64>, f64)> {
 }
 
 /// Whether two laws turn in opposite senses, each turning for at least
-/// `share` of its Jacobian (`merge_opposite_turns`).
+/// `share` of its Jacobian (`merge_smooth_pass_turns`).
 pub(crate) fn opposite_turns(a: &[f64], b: &[f64], q: usize, share: f64) -> bool {
     match (turning(a, q), turning(b, q)) {
         (Some((sa, ra)), Some((sb, rb))) if ra >= share && rb >= share => {

@@ -18,14 +18,14 @@
 //! | 0 | input checks, exact holds stripped, canonical order | `input` · `check_input`, `exact_hold`, `canonical_order` | `window` | |
 //! | 1 | column screening and standardization | `columns` · `screen_columns` | `drop_white_columns`, `white_autocorrelation`, `drop_velocity_columns`, `velocity_r2`, `standardize` | `dropped_columns`, `kept_columns`, `warnings` |
 //! | 2 | dwells left out, end arrival | `dwell` · `trim` | `trim_dwell`, `dwell_*`, `arrival_radius`, `arrival_noise`, `end_arrival_*`, `denoise_dwell*` | `kept_steps` |
-//! | 2b | noise ratio, smoothing of high noise | `noise` · `denoise` | `denoise_ratio`, `denoise_width`, `denoise_wide`, `denoise_edges` | `denoised` |
-//! | 3–5 | window features, kernel PCA, window DP-GMM | `windows` · `cluster` | `window`, `anchor`, `representation`, `denoise_features`, `kernel`, `kpca_*`, `truncation`, `dof`, `concentration*`, `window_restarts`, `weight_mass`, `tol`, `max_iter` | `kpca`, `window_dpgmm` |
-//! | 6 | labels: flips smoothed, merge, boundaries, short runs | `labels` · `clean`; `merge` · `TscSegmenter::merge` | `smooth_single_flips`, `merge`, `merge_*`, `denoise_merge`, `refine_boundaries`, `min_segment`, `denoise_min_segment` | `merges`, `boundaries_moved`, `window_clusters` |
-//! | 7 | transitions | `transitions` · `detect` | `stop_transitions*`, `end_transitions` | `stop_transitions`, `transitions_detected` |
-//! | 8 | state-then-time clustering, pruning | `cluster` · `cluster` | `transition_*`, `time_split*`, `prune`, `denoise_prune` | `state_clusters`, `time_splits`, `prune_fraction`, `prune_min_demos`, `pruned`, `end_cluster_restored` |
-//! | 9 | representatives, order, region filters | `regions::representatives` · `representatives` | `end_representative*`, `slow_representative_1d`, `arrival_slowdown_*`, `region_smooth_pass*`, `ordered_representatives` | `not_slowing`, `passed_smoothly`, `region_support` |
+//! | 2b | noise ratio, smoothing of high noise | `noise` · `denoise` | `denoise_ratio`, `denoise_width`, `denoise_wide` | `denoised` |
+//! | 3–5 | window features, kernel PCA, window DP-GMM | `windows` · `cluster` | `window`, `anchor`, `representation`, `denoise_features`, `kernel`, `kpca_*`, `truncation`, `dof`, `concentration*`, `weight_mass`, `tol`, `max_iter` | `kpca`, `window_dpgmm` |
+//! | 6 | labels: flips smoothed, merge, short runs | `labels` · `clean`; `merge` · `TscSegmenter::merge` | `smooth_single_flips`, `merge`, `merge_*`, `denoise_merge`, `denoise_min_segment` | `merges`, `window_clusters` |
+//! | 7 | transitions | `transitions` · `detect` | `end_transitions` | `transitions_detected` |
+//! | 8 | state-then-time clustering, pruning | `cluster` · `cluster` | `transition_*`, `time_split*`, `prune` | `state_clusters`, `time_splits`, `prune_fraction`, `prune_min_demos`, `pruned`, `end_cluster_restored` |
+//! | 9 | representatives, order, region filters | `regions::representatives` · `representatives` | `end_representative*`, `slow_representative_1d`, `arrival_slowdown_*`, `ordered_representatives` | `not_slowing`, `region_support` |
 //! | 10 | regions | `regions` · `build` | `region_probability`, `region_ridge`, `representative` | |
-//! | 11 | times | `timing` · `times` (`corner`, `pause`, `ramp`, `two_law`) | `own_transitions`, `entry_kept_columns`, `corner_*`, `dwell_pauses`, `pause_*`, `arrival_ramp*`, `two_law_*`, `denoise_pause_noise` | |
+//! | 11 | times | `timing` · `times` (`pause`, `ramp`, `two_law`) | `own_transitions`, `entry_kept_columns`, `pause_min_steps`, `pause_after_ramp*`, `two_law_*` | |
 //! | 12 | diagnostics | `diagnostics` · `finish` | | `params` |
 //! | — | seed ensemble | `ensemble` · `TscSegmenter::run` | `seed_ensemble`, `seed_ensemble_lattice`, `seed` | `seed_ensemble` |
 //!
@@ -70,8 +70,7 @@ pub use columns::DroppedColumn;
 pub use ensemble::UNSTABLE_COUNT;
 pub use error::SegmentError;
 pub use params::{
-    DenoiseEdges, Dof, Kernel, MergeVariance, Representation, SegmentParams, TimeSplit,
-    WindowAnchor,
+    Dof, Kernel, MergeVariance, Representation, SegmentParams, TimeSplit, WindowAnchor,
 };
 pub use pipeline::TscSegmenter;
 

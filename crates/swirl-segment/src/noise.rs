@@ -5,7 +5,6 @@ use serde_json::json;
 use swirl_core::Demonstration;
 
 use crate::geometry::row_dist2;
-use crate::params::DenoiseEdges;
 use crate::pipeline::Context;
 
 /// The median of a χ²₁ variable.
@@ -61,29 +60,12 @@ pub(crate) fn noise_stats(z: &[Vec<f64>], q: usize) -> (f64, f64) {
 
 /// A centred moving average of `width` steps of each of the `q` columns of
 /// `z` (one row of `q` per step); near the ends the window is cut to the
-/// steps that exist, or with `edges` linear (and at least `width` steps)
-/// the first and last `width / 2` values are the least-squares line through
-/// the first (last) `width` states, evaluated there.
-pub(crate) fn moving_average(z: &[f64], q: usize, width: usize, edges: DenoiseEdges) -> Vec<f64> {
+/// steps that exist.
+pub(crate) fn moving_average(z: &[f64], q: usize, width: usize) -> Vec<f64> {
     let n = z.len().checked_div(q).unwrap_or(0);
     let h = width / 2;
     let mut out = vec![0.0; z.len()];
-    let linear = edges == DenoiseEdges::Linear && n >= width && h > 0;
     for t in 0..n {
-        if linear && (t < h || t + h >= n) {
-            // The line through `width` states from `a` on, at `t`.
-            let a = if t < h { 0 } else { n - width };
-            let c = (width - 1) as f64 / 2.0;
-            let sxx: f64 = (0..width).map(|u| (u as f64 - c).powi(2)).sum();
-            let x = (t - a) as f64 - c;
-            for j in 0..q {
-                let ys = (0..width).map(|u| z[(a + u) * q + j]);
-                let mean = ys.clone().sum::<f64>() / width as f64;
-                let slope = ys.enumerate().map(|(u, y)| (u as f64 - c) * y).sum::<f64>() / sxx;
-                out[t * q + j] = mean + slope * x;
-            }
-            continue;
-        }
         let (a, b) = (t.saturating_sub(h), (t + h).min(n - 1));
         for j in 0..q {
             out[t * q + j] = (a..=b).map(|u| z[u * q + j]).sum::<f64>() / (b + 1 - a) as f64;
@@ -118,8 +100,8 @@ pub(crate) fn step_noise_variance(z: &[Vec<f64>], q: usize) -> f64 {
 
 /// Stage 2b: the noise ratio of the kept columns (continuous states only,
 /// when an option reads it) and, above `denoise_ratio`, the kept columns
-/// smoothed by a moving average (`denoise_width`, `denoise_wide`,
-/// `denoise_edges`); diagnostics key `denoised`.
+/// smoothed by a moving average (`denoise_width`, `denoise_wide`);
+/// diagnostics key `denoised`.
 pub(crate) fn denoise(cx: &mut Context<'_>) {
     let prm = cx.prm;
     let q = cx.q;
@@ -140,12 +122,7 @@ pub(crate) fn denoise(cx: &mut Context<'_>) {
             "denoised".into(),
             json!({"noise_ratio": rho, "width": width}),
         );
-        cx.smoothed = Some(
-            cols.z
-                .iter()
-                .map(|z| moving_average(z, q, width, prm.denoise_edges))
-                .collect(),
-        );
+        cx.smoothed = Some(cols.z.iter().map(|z| moving_average(z, q, width)).collect());
     }
     cx.rho = rho;
 }

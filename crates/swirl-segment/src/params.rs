@@ -72,21 +72,6 @@ pub enum MergeVariance {
     Smaller,
 }
 
-/// What the noise-gated moving average (`denoise_ratio`) is at the first
-/// and last `⌊w/2⌋` states of a demonstration, where a centred window of
-/// `w` states does not fit.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum DenoiseEdges {
-    /// The mean of the states that exist (the window cut): on a moving
-    /// demonstration it lags, and its steps shrink towards the ends.
-    #[default]
-    Cut,
-    /// The least-squares line through the first (last) `w` states,
-    /// evaluated there: a steady motion keeps its steps.
-    Linear,
-}
-
 /// The prior degrees of freedom `ν₀` of the window DP-GMM.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -118,7 +103,7 @@ impl Dof {
 /// plain pipeline switched on. [`SegmentParams::plain`] is the paper's plain
 /// pipeline as the authors ran it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(deny_unknown_fields, default, remote = "Self")]
 pub struct SegmentParams {
     /// Window length `w` (states per window).
     pub window: usize,
@@ -164,10 +149,6 @@ pub struct SegmentParams {
     pub tol: f64,
     /// DP-GMM sweep limit.
     pub max_iter: usize,
-    /// Fits of the window DP-GMM from as many seeds; the one with the
-    /// largest evidence lower bound is kept (the first on a tie). 1: one
-    /// fit.
-    pub window_restarts: usize,
     /// Run the whole pipeline at this many seeds (the user's `seed`, then
     /// seeds derived from it) and keep the number of regions most of them
     /// find (on a tie, the one nearest the first run's, then the smaller);
@@ -195,28 +176,6 @@ pub struct SegmentParams {
     /// the union's residual sum of squares exceeds the two separate fits'
     /// by at most this fraction (`None`: no such test).
     pub merge_union: Option<f64>,
-    /// Also bound the union test's F statistic: the increase of the residual
-    /// sum of squares per parameter of one law, over the separate fits'
-    /// residual variance, `((S_u − S)/p) / (S/(N − 2p))` with `N` residuals
-    /// and `p = q(q + 1)` parameters. The ratio test alone ignores how many
-    /// steps the laws are fitted on; with many steps a small ratio is
-    /// already a different law. `None`: no such bound.
-    pub merge_union_f: Option<f64>,
-    /// The union test's allowance beyond the noise floor: with `λ`, one law
-    /// explains both clusters when its residual sum of squares exceeds the
-    /// separate fits' `S` by at most `merge_union · max(S − λ N σ̂², 0.05 S)`,
-    /// `N` the residuals and `σ̂²` the per-step noise variance estimated from
-    /// second differences (`median((Δ²z)²) / (2 · 0.455)`). At high noise `S`
-    /// is mostly noise, and a plain ratio lets two different laws pass.
-    /// `None`: the plain ratio.
-    pub merge_union_noise: Option<f64>,
-    /// Keep two clusters apart (for the disagreement and union tests; the
-    /// fixed-point test is unaffected) when their laws turn in opposite
-    /// senses, an S-curve: the turning parts `S = (J − Jᵀ)/2` of the laws'
-    /// Jacobians `J` have a cosine below −0.5 and each `‖S‖` is at least
-    /// this share of its `‖J‖` (Frobenius norms, standardized columns).
-    /// `None`: off.
-    pub merge_opposite_turns: Option<f64>,
     /// The union test also per demonstration, on the kept columns before
     /// any smoothing: over the demonstrations with at least `2(q + 1)` steps
     /// in each of the two clusters, each fits its own law to each cluster
@@ -240,11 +199,6 @@ pub struct SegmentParams {
     pub merge_union_each_ratio: Option<f64>,
     /// The noise scale of the merge test (`docs/SEGMENTATION.md`).
     pub merge_variance: MergeVariance,
-    /// With `Some(c)`, the merge test's noise scale is at most `c` times the
-    /// pooled residual variance of the window clusters before any merge: a
-    /// cluster that has absorbed others and fits worse no longer dilutes
-    /// its disagreement with every neighbour (the snowball). `None`: off.
-    pub merge_variance_cap: Option<f64>,
     /// Steps on each side of a boundary on which the two laws are compared.
     pub merge_context: usize,
     /// The order of the merge's laws: 1, `z_e − z_{e−1} = A z_{e−1} + b`;
@@ -252,62 +206,19 @@ pub struct SegmentParams {
     /// rest, whose step is a bell-shaped function of the position, follows
     /// one such law; a first-order law is the case `A₁ = 0`).
     pub merge_order: usize,
-    /// An arrival before a start from rest, for every region but the last:
-    /// when the steps just before a region's time shorten going back (at
-    /// most 15 steps, at least two) to a slowest one, and the step at the
-    /// time is at least `f` times that slowest, the time moves to the state
-    /// the demonstration started from (steps on the series the merge sees,
-    /// each the mean of the two ending there). `None`: off.
-    pub arrival_ramp: Option<f64>,
-    /// The fewest steps of descent `arrival_ramp` needs.
-    pub arrival_ramp_steps: usize,
-    /// With `arrival_ramp`: the smoothed step at the slowest state is at
-    /// most this share of the largest step over the 30 steps before it (the
-    /// demonstration nearly stopped there). `None`: no such condition.
-    pub arrival_ramp_stop: Option<f64>,
-    /// With `arrival_ramp`: the smoothed step at the time is at least this
-    /// share of the largest step over the 30 steps before the slowest state
-    /// (the ramp climbs back to a real speed). `None`: no such condition.
-    pub arrival_ramp_climb: Option<f64>,
-    /// With `arrival_ramp`: a moved time is kept only when its state lies
-    /// inside the region's ellipsoid (a time is a step inside its region).
-    pub arrival_ramp_inside: bool,
     /// A pause before a start from rest, for every region but the last:
-    /// when the pause test leaves a time where it was, the ramp walk of
-    /// `arrival_ramp` (factor `f`, at least two steps of descent) gives the
+    /// when the pause test leaves a time where it was, the ramp walk
+    /// (`timing::ramp::ramp_start`: factor `f`, at least two steps of descent) gives the
     /// state the demonstration started from, and the pause test is run
     /// again there; the time moves only when that test finds a pause.
     /// `None`: off.
     pub pause_after_ramp: Option<f64>,
     /// With `pause_after_ramp`: the ramp walk's stop and climb conditions
-    /// `(ρ, γ)` of `arrival_ramp_stop` and `arrival_ramp_climb` (a start
+    /// `(ρ, γ)`: the slowest step at most `ρ` of the largest before it, the
+    /// step at the time at least `γ` of that largest (a start
     /// from rest nearly stops and climbs back to a real speed; noise at
     /// the end of an approach does neither). `None`: no such conditions.
     pub pause_after_ramp_start: Option<(f64, f64)>,
-    /// With `pause_after_ramp`: also when the demonstrations are noisy
-    /// (the smoothing of `denoise_ratio` on); `false`: only when it is off.
-    pub pause_after_ramp_noisy: bool,
-    /// With `pause_after_ramp`: the re-test widens the pause test's radii
-    /// to this many median steps, with a winding run required (as
-    /// `pause_noise` does, for the re-test only). `None`: `pause_noise`.
-    pub pause_after_ramp_noise: Option<f64>,
-    /// A full stop between two motions inside a run of one window cluster
-    /// is a transition too: the slowest step of the run (mean of three step
-    /// lengths, at least 5 steps from its ends) when it is at most `ρ` of
-    /// the largest step before it and of the largest after it (one per
-    /// run; not on lattice states). `None`: off.
-    pub stop_transitions: Option<f64>,
-    /// With `stop_transitions`: the cosine between the net displacements
-    /// over the 5 steps before and after a stop is at most this (the
-    /// demonstration turns there). `None`: no such condition.
-    pub stop_transitions_turn: Option<f64>,
-    /// With `stop_transitions_turn`: the net displacements span this many
-    /// steps each side (at least 5, cut at the run's ends).
-    pub stop_transitions_turn_steps: usize,
-    /// With `stop_transitions`: only when the smoothing of `denoise_ratio`
-    /// is off (at high noise the slowest steps of a run are noise, not a
-    /// stop).
-    pub stop_transitions_quiet: bool,
     /// When the demonstrations are noisy by `denoise_ratio`'s condition
     /// (judged before any dwell is left out), the end arrival of each
     /// demonstration that dwells at its end sees the centred moving average
@@ -318,9 +229,6 @@ pub struct SegmentParams {
     /// region's time only (when after the previous one); the kept span the
     /// clustering sees stays as it is.
     pub end_arrival_smooth_time_only: bool,
-    /// With `end_arrival_smooth`: the arrival radius widens to the hold's
-    /// deviation on the states, not on the smoothed states.
-    pub end_arrival_smooth_radius_states: bool,
     /// Merge two adjacent clusters (before the disagreement and union
     /// tests) when, at two thirds or more of the places where one follows
     /// the other, the demonstration neither turns (the cosine between its
@@ -329,35 +237,15 @@ pub struct SegmentParams {
     /// the boundary is at least `s` of the largest over the 30 steps
     /// before): `Some((c, s))`. `None`: off.
     pub merge_smooth_pass: Option<(f64, f64)>,
-    /// With `merge_smooth_pass`, a place counts only when the speed also
-    /// changes there: the mean steps over the `merge_context` steps after
-    /// and before differ by at least this factor, either way (two arcs
-    /// meeting at an S-curve keep their speed). `None`: no such condition.
-    pub merge_smooth_pass_speed: Option<f64>,
     /// With `merge_smooth_pass`: the test applies only when two or more
     /// columns are kept, and a pair whose laws turn in opposite senses
-    /// (`merge_opposite_turns`' test at this share) is not merged by it.
+    /// (the antisymmetric parts of their Jacobians at a cosine below −0.5,
+    /// each at least this share of its Jacobian) is not merged by it.
     /// `None`: neither condition.
     pub merge_smooth_pass_turns: Option<f64>,
     /// With `merge_smooth_pass`: the fewest places where one cluster follows
     /// the other for the test to count (one place is one observation).
     pub merge_smooth_pass_places: usize,
-    /// Keep two adjacent clusters apart (for the disagreement and union
-    /// tests) when, at two thirds or more of the places (at least two)
-    /// where one follows the other, the demonstration nearly stops (step
-    /// share at most `s`) and turns (displacement cosine at most `c`):
-    /// `Some((s, c))`. Not on lattice states or a single kept column.
-    /// `None`: off.
-    pub merge_stop_turn: Option<(f64, f64)>,
-    /// Keep two adjacent clusters apart (for the disagreement and union
-    /// tests) when, at two thirds or more of the places (at least two)
-    /// where one follows the other, the path bends one way before and the
-    /// other way after (an S-curve through a sub-goal): `Some((b, s))`, the
-    /// bend of the net displacements over two blocks of `b` steps on each
-    /// side, each bend's sine at least `s`, the two bends' planes at a
-    /// cosine below −0.5. Not on lattice states or a single kept column.
-    /// `None`: off.
-    pub merge_reverse_bend: Option<(usize, f64)>,
     /// Also merge two adjacent window clusters whose affine laws lead to one
     /// point: both fixed points exist, both laws' predicted steps at the
     /// meeting states point towards them (mean cosine at least 0.5), and
@@ -372,11 +260,9 @@ pub struct SegmentParams {
     /// straight reach span one direction only, and the exact fixed point
     /// is then undetermined. `None`: off.
     pub merge_fixed_point_damping: Option<(f64, bool)>,
-    /// Runs shorter than this are absorbed into the preceding run (0: off).
-    pub min_segment: usize,
-    /// `min_segment` when the smoothing of `denoise_ratio` is on (the larger
-    /// of the two): at high noise short window-cluster runs that survive the
-    /// merge are noise. `None`: `min_segment` alone.
+    /// When the smoothing of `denoise_ratio` is on, window-cluster runs
+    /// shorter than this after the merge go to the run before them: at high
+    /// noise such runs are noise. `None`: off.
     pub denoise_min_segment: Option<usize>,
     /// Smooth the standardized kept columns (a centred moving average of
     /// `denoise_width` steps) for the window features and the merge's laws
@@ -389,60 +275,22 @@ pub struct SegmentParams {
     pub denoise_ratio: Option<f64>,
     /// The moving average's width for `denoise_ratio` (odd, at least 3).
     pub denoise_width: usize,
-    /// The moving average at the ends of each demonstration.
-    pub denoise_edges: DenoiseEdges,
     /// A wider average for the noisiest demonstrations: `(ρ₁, m₁)`, width
     /// `m₁` instead of `denoise_width` when the noise ratio exceeds `ρ₁`.
     /// `None`: one width.
     pub denoise_wide: Option<(f64, usize)>,
-    /// The pruning fraction when the smoothing of `denoise_ratio` is on,
-    /// instead of `prune`'s rule: at high noise a sub-goal's transition is
-    /// detected in fewer of the demonstrations. `None`: `prune`'s rule.
-    pub denoise_prune: Option<f64>,
     /// When the demonstrations are noisy by `denoise_ratio`'s condition
     /// (judged before any dwell is left out), the end-dwell test's spread
     /// bound becomes `max(dwell_max_spread, c σ̂) √q`, `σ̂` the step-noise
     /// deviation: a hold's own noise scatters wider than the fixed bound.
     /// `None`: the fixed bound.
     pub denoise_dwell: Option<f64>,
-    /// `denoise_dwell`'s bound whatever the noise ratio (never on lattice
-    /// states): a hold at a moderate noise scatters wider than the fixed
-    /// bound too.
-    pub denoise_dwell_any: bool,
-    /// `denoise_dwell`'s bound for the dwell at the start too.
-    pub denoise_dwell_start: bool,
     /// The merge's laws see the smoothed series too (`denoise_ratio`);
     /// otherwise only the window features do.
     pub denoise_merge: bool,
     /// The window features see the smoothed series too (`denoise_ratio`);
     /// otherwise only the merge's laws do.
     pub denoise_features: bool,
-    /// Change-point refinement after merging: each boundary between two
-    /// window clusters in a demonstration moves by at most this many steps
-    /// (never past a neighbouring boundary) to where the summed squared
-    /// residuals of the steps before under the first cluster's law and after
-    /// under the second's are smallest. `None`: off.
-    pub refine_boundaries: Option<usize>,
-    /// The time at a corner (`Some((k, m, c))`, forty-first round): at an
-    /// intermediate region, before the pause tests, a demonstration's time
-    /// `t` moves to the step `u` within `m` steps of it (after the previous
-    /// time, `k` steps on both sides) where the cosine between the net
-    /// displacements over the `k` steps before and after `u` is smallest,
-    /// when that cosine is at most `c` (ties: the step nearest `t`). Not on
-    /// lattice states or with one kept column. `None`: off.
-    pub corner_time: Option<(usize, usize, f64)>,
-    /// With `corner_time`: a step is a corner's candidate only when both
-    /// its net displacements are at least this share of the largest net
-    /// displacement over `k` steps that ends within the 30 steps before it
-    /// (forty-third round). `None`: every step is a candidate.
-    pub corner_steady: Option<f64>,
-    /// With `corner_time` and `corner_steady`: a time moves only when it
-    /// passes the steady test itself (a switch at rest or at a slowdown is
-    /// no corner; forty-fourth round).
-    pub corner_at_speed: bool,
-    /// `corner_time` not when the smoothing of high noise is on
-    /// (`denoise_ratio`; forty-fourth round).
-    pub corner_quiet: bool,
     /// The time between two laws (`Some(m)`, forty-fifth round): at an
     /// intermediate region, a demonstration's time `t` that no pause or
     /// ramp test moved moves to the step `u` within `m` steps of it, between
@@ -463,10 +311,6 @@ pub struct SegmentParams {
     /// sub-goal (`pause_min_steps`, `arrival_radius`) as any time does.
     /// Default on.
     pub two_law_guard: bool,
-    /// With `two_law_time`: each of the two pieces spans at most this many
-    /// steps from the split (forty-sixth round). `None`: from the previous
-    /// time to the next.
-    pub two_law_span: Option<usize>,
     /// With `two_law_time` and `arrival_radius` (forty-seventh round): the
     /// first region's first piece starts where the demonstration has left
     /// its first state (its last step within `arrival_radius` of it), and
@@ -544,15 +388,6 @@ pub struct SegmentParams {
     /// `arrival_slowdown_1d` when the clustering keeps two or more columns,
     /// with the step's Euclidean length on the kept columns. `None`: off.
     pub arrival_slowdown_nd: Option<f64>,
-    /// With `Some((c, s))`, a region other than the last is left out when
-    /// the demonstrations pass its times without turning or slowing down
-    /// (`merge_smooth_pass`'s test at `(c, s)` over `merge_context` steps)
-    /// at two thirds or more of its representatives (at least two): a cut
-    /// in the middle of one reach, not an arrival. Two or more kept columns
-    /// only, unless `region_smooth_pass_1d`. `None`: off.
-    pub region_smooth_pass: Option<(f64, f64)>,
-    /// Apply `region_smooth_pass` with a single kept column too.
-    pub region_smooth_pass_1d: bool,
     /// Steps either side of a region's time over which the slowdown tests
     /// (`arrival_slowdown_1d`, `arrival_slowdown_nd`) take the smallest
     /// step: a reported time may be a few steps off the arrival, or the
@@ -602,9 +437,6 @@ pub struct SegmentParams {
     /// the sub-goal is larger than the noise, yet small beside the ball the
     /// arrival is found in. `None`: the drift in deviations alone.
     pub dwell_max_drift: Option<f64>,
-    /// Also report the arrival, not the departure, at a sub-goal where a
-    /// demonstration pauses (a still run ending at its time).
-    pub dwell_pauses: bool,
     /// Leave out the dwell at the start too (with `trim_dwell`).
     pub dwell_start: bool,
     /// Largest radius of a dwell (`dwell_radius` × the held states'
@@ -627,56 +459,6 @@ pub struct SegmentParams {
     /// their centre; its time is then the arrival, the first step within
     /// `arrival_radius` of that centre. `None`: no such test.
     pub pause_min_steps: Option<usize>,
-    /// Widen the pause test's radii (`arrival_radius` and its half) to this
-    /// many median step lengths of the `pause_min_steps` steps up to the
-    /// time, when larger, and then require a winding run (its net
-    /// displacement at most half its path): at high noise a pause's states
-    /// scatter beyond the fixed ball. `None`: the fixed radii.
-    pub pause_noise: Option<f64>,
-    /// The pause test's ball sees each state as the mean of this many
-    /// states up to it (the noise of a held state shrinks, the drift of a
-    /// slow approach does not); 0 or 1: the states themselves.
-    pub pause_smooth: usize,
-    /// `pause_noise` when the smoothing of `denoise_ratio` is on (instead of
-    /// `pause_noise`): a noisy pause's states scatter beyond the fixed
-    /// ball. `None`: `pause_noise` at every noise.
-    pub denoise_pause_noise: Option<f64>,
-    /// A pause judged against the other demonstrations at the same region
-    /// (`(excess, ratio)`): at an intermediate region, a demonstration whose
-    /// still run up to its time (the states within `arrival_radius / 2` of
-    /// its state there, one outside tolerated, the run `pause_min_steps`
-    /// counts) is at least `excess` states longer than the region's lower
-    /// quartile run, and at least `ratio` times it, paused there; its time
-    /// becomes the pause's arrival as for `pause_min_steps`. A slow approach
-    /// that every demonstration shares does not stand out. Not at high
-    /// noise (the smoothing of `denoise_ratio` on). `None`: no such test.
-    pub pause_excess: Option<(usize, f64)>,
-    /// With `pause_excess`, also require the run's last half (4 to
-    /// `dwell_min_steps` states) to hold still by the end dwell's test: a
-    /// drift ratio at most `dwell_max_trend`, or an absolute drift at most
-    /// `dwell_max_drift × arrival_radius`. A slowed approach drifts, a held
-    /// state does not.
-    pub pause_excess_still: bool,
-    /// With `Some((m, k))`, the end arrival is the first step within the
-    /// arrival radius of the hold's centre from which at least `m` of the
-    /// `k` states are within it too: at high noise an approach state can
-    /// fall inside the ball by chance. `None`: the first step within it.
-    pub end_arrival_sustain: Option<(usize, usize)>,
-    /// Apply `end_arrival_sustain` only when the demonstrations are noisy
-    /// by `denoise_ratio`'s condition (before any dwell is left out).
-    pub end_arrival_sustain_noisy: bool,
-    /// The end arrival as the knee of the approach (forty-second round):
-    /// for a demonstration whose end dwells, the distance of each state to
-    /// the hold's centre (the mean of its last `dwell_min_steps` states) is
-    /// fitted by least squares as a hinge `a + s · max(0, τ − u)`, `s > 0`,
-    /// over the steps from `b − max(T − b, dwell_min_steps)` on (`b` the end
-    /// arrival, `T` the length); the knee `τ` of least squared error
-    /// replaces the last region's time (when after the previous one). The
-    /// kept span the clustering sees stays as it is. Not on lattice states.
-    pub end_arrival_hinge: bool,
-    /// Apply `end_arrival_hinge` only when the demonstrations are noisy by
-    /// `denoise_ratio`'s condition (before any dwell is left out).
-    pub end_arrival_hinge_noisy: bool,
     /// Widen the end arrival radius to this many deviations `s` of the
     /// demonstration's end dwell (`max(arrival_radius, f · s)`): a noisy
     /// hold is reached when the state comes within its spread. `None`: the
@@ -687,11 +469,92 @@ pub struct SegmentParams {
     pub dwell_start_each: bool,
     /// Number of states at the start that must hold still for a dwell there.
     pub dwell_start_steps: usize,
-    /// The drift bound of a pause (`dwell_max_trend` for one demonstration
-    /// and one sub-goal).
-    pub pause_max_trend: f64,
     /// Seed of every random choice.
     pub seed: u64,
+}
+
+/// Fields measured, not kept and removed from the code
+/// (`docs/SEGMENTATION.md`, *Tried and not kept*); the tag
+/// [`REMOVED_TAG`] still has them. Naming one is refused with one line
+/// that says so.
+pub const REMOVED_FIELDS: &[&str] = &[
+    "corner_time",
+    "corner_steady",
+    "corner_at_speed",
+    "corner_quiet",
+    "refine_boundaries",
+    "stop_transitions",
+    "stop_transitions_turn",
+    "stop_transitions_turn_steps",
+    "stop_transitions_quiet",
+    "merge_stop_turn",
+    "merge_reverse_bend",
+    "end_arrival_hinge",
+    "end_arrival_hinge_noisy",
+    "pause_excess",
+    "pause_excess_still",
+    "region_smooth_pass",
+    "region_smooth_pass_1d",
+    "window_restarts",
+    "merge_variance_cap",
+    "merge_union_f",
+    "merge_union_noise",
+    "denoise_prune",
+    "arrival_ramp",
+    "arrival_ramp_steps",
+    "arrival_ramp_stop",
+    "arrival_ramp_climb",
+    "arrival_ramp_inside",
+    "denoise_dwell_any",
+    "denoise_dwell_start",
+    "merge_opposite_turns",
+    "pause_after_ramp_noisy",
+    "pause_after_ramp_noise",
+    "dwell_pauses",
+    "pause_max_trend",
+    "min_segment",
+    "end_arrival_smooth_radius_states",
+    "two_law_span",
+    "merge_smooth_pass_speed",
+    "end_arrival_sustain",
+    "end_arrival_sustain_noisy",
+    "pause_noise",
+    "denoise_pause_noise",
+    "pause_smooth",
+    "denoise_edges",
+];
+
+/// The git tag at which the [`REMOVED_FIELDS`] are still in the code.
+pub const REMOVED_TAG: &str = "phase1-before-prune";
+
+/// The one-line message for a field that was removed.
+fn removed_message(field: &str) -> String {
+    format!(
+        "`{field}` was removed from the Phase I parameters (tried and not kept, docs/SEGMENTATION.md; git tag {REMOVED_TAG} still has it)"
+    )
+}
+
+impl Serialize for SegmentParams {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        SegmentParams::serialize(self, s)
+    }
+}
+
+/// As the derived form, with an unknown field that is one of the
+/// [`REMOVED_FIELDS`] reported as removed.
+impl<'de> Deserialize<'de> for SegmentParams {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        SegmentParams::deserialize(d).map_err(|e| {
+            let msg = e.to_string();
+            match REMOVED_FIELDS
+                .iter()
+                .find(|f| msg.contains(&format!("`{f}`")))
+            {
+                Some(f) => serde::de::Error::custom(removed_message(f)),
+                None => e,
+            }
+        })
+    }
 }
 
 impl Default for SegmentParams {
@@ -718,7 +581,6 @@ impl Default for SegmentParams {
             weight_mass: 1.0,
             tol: 1e-3,
             max_iter: 300,
-            window_restarts: 1,
             seed_ensemble: 3,
             seed_ensemble_lattice: false,
             smooth_single_flips: true,
@@ -726,65 +588,31 @@ impl Default for SegmentParams {
             merge_threshold: 4.0,
             merge_leverage: true,
             merge_union: Some(0.5),
-            merge_union_f: None,
-            merge_union_noise: None,
-            merge_opposite_turns: None,
             merge_union_each: Some(8.0),
             merge_union_each_noisy: true,
             merge_union_each_ratio: Some(0.56),
             merge_variance: MergeVariance::Pair,
-            merge_variance_cap: None,
             merge_context: 3,
             merge_order: 1,
-            arrival_ramp: None,
-            arrival_ramp_steps: 2,
-            arrival_ramp_stop: None,
-            arrival_ramp_climb: None,
-            arrival_ramp_inside: false,
             pause_after_ramp: Some(3.0),
             pause_after_ramp_start: Some((0.25, 0.3)),
-            pause_after_ramp_noisy: false,
-            pause_after_ramp_noise: None,
-            stop_transitions: None,
-            stop_transitions_turn: None,
-            stop_transitions_turn_steps: 5,
-            stop_transitions_quiet: false,
             end_arrival_smooth: None,
             end_arrival_smooth_time_only: false,
-            end_arrival_smooth_radius_states: false,
             merge_smooth_pass: Some((0.9, 0.4)),
-            merge_smooth_pass_speed: None,
             merge_smooth_pass_turns: Some(0.5),
             merge_smooth_pass_places: 2,
-            merge_stop_turn: None,
-            merge_reverse_bend: None,
             merge_fixed_point: Some(0.7),
             merge_fixed_point_damping: Some((0.03, false)),
-            end_arrival_sustain: None,
-            end_arrival_sustain_noisy: true,
-            end_arrival_hinge: false,
-            end_arrival_hinge_noisy: true,
-            min_segment: 0,
-            refine_boundaries: None,
-            corner_time: None,
-            corner_steady: None,
-            corner_at_speed: false,
-            corner_quiet: false,
             two_law_time: Some(10),
             two_law_quiet: true,
             two_law_guard: true,
-            two_law_span: None,
             two_law_still: true,
             two_law_margin: None,
             denoise_ratio: Some(0.8),
             denoise_width: 3,
-            denoise_edges: DenoiseEdges::Cut,
             denoise_wide: Some((1.0, 7)),
-            denoise_prune: None,
             denoise_min_segment: Some(5),
             denoise_dwell: Some(6.0),
-            denoise_dwell_any: false,
-            denoise_dwell_start: false,
             denoise_merge: true,
             denoise_features: true,
             end_transitions: true,
@@ -803,8 +631,6 @@ impl Default for SegmentParams {
             slow_representative_1d: true,
             arrival_slowdown_1d: Some(0.2),
             arrival_slowdown_nd: None,
-            region_smooth_pass: None,
-            region_smooth_pass_1d: false,
             arrival_slowdown_near: 2,
             own_transitions: true,
             entry_kept_columns: false,
@@ -817,21 +643,14 @@ impl Default for SegmentParams {
             dwell_max_trend: 1.8,
             dwell_max_trend_each: 100.0,
             dwell_max_drift: Some(0.25),
-            dwell_pauses: false,
             dwell_start: true,
             dwell_max_spread: 0.2,
             dwell_spread_each: Some(1.5),
             arrival_radius: Some(0.12),
             pause_min_steps: Some(10),
-            pause_noise: None,
-            pause_smooth: 0,
-            denoise_pause_noise: None,
-            pause_excess: None,
-            pause_excess_still: false,
             arrival_noise: Some(1.5),
             dwell_start_each: true,
             dwell_start_steps: 8,
-            pause_max_trend: 1.0,
             seed: 0,
         }
     }
@@ -872,7 +691,6 @@ impl SegmentParams {
             arrival_slowdown_nd: None,
             denoise_ratio: None,
             denoise_dwell: None,
-            pause_noise: None,
             pause_after_ramp: None,
             own_transitions: false,
             entry_kept_columns: false,
@@ -905,6 +723,9 @@ impl SegmentParams {
     /// [`validate`](Self::validate).
     pub fn with_field(self, field: &str, value: &str) -> std::result::Result<Self, String> {
         let mut all = serde_json::to_value(self).map_err(|e| e.to_string())?;
+        if REMOVED_FIELDS.contains(&field) {
+            return Err(removed_message(field));
+        }
         let Some(slot) = all.as_object_mut().and_then(|o| o.get_mut(field)) else {
             return Err(format!(
                 "`{field}` is not a field of the Phase I parameters"
@@ -931,20 +752,6 @@ impl SegmentParams {
         if self.window > 64 {
             return Err(SegmentError::param("window", "must be at most 64"));
         }
-        if let Some((k, _, c)) = self.corner_time
-            && (k == 0 || !(-1.0..=1.0).contains(&c))
-        {
-            return Err(SegmentError::param(
-                "corner_time",
-                "needs k ≥ 1 steps and a cosine c in [-1, 1]",
-            ));
-        }
-        if self.two_law_span.is_some_and(|w| w < 2) {
-            return Err(SegmentError::param(
-                "two_law_span",
-                "must be at least 2 steps",
-            ));
-        }
         if self.two_law_margin.is_some_and(|p| !(p > 0.0 && p < 1.0)) {
             return Err(SegmentError::param(
                 "two_law_margin",
@@ -955,17 +762,6 @@ impl SegmentParams {
             return Err(SegmentError::param(
                 "two_law_time",
                 "must be at least 1 step",
-            ));
-        }
-        if let Some(rho) = self.corner_steady
-            && !(0.0..=1.0).contains(&rho)
-        {
-            return Err(SegmentError::param("corner_steady", "must be in [0, 1]"));
-        }
-        if self.corner_at_speed && self.corner_steady.is_none() {
-            return Err(SegmentError::param(
-                "corner_at_speed",
-                "needs corner_steady (the share the time's displacements are tested against)",
             ));
         }
         if !(self.velocity_r2 > 0.0 && self.velocity_r2 <= 1.0) {
@@ -1013,30 +809,6 @@ impl SegmentParams {
                 "needs a cosine in [-1, 1] and a share >= 0",
             ));
         }
-        if let Some(c) = self.merge_variance_cap
-            && !(c.is_finite() && c > 0.0)
-        {
-            return Err(SegmentError::param(
-                "merge_variance_cap",
-                "needs a finite factor > 0",
-            ));
-        }
-        if let Some((c, sh)) = self.region_smooth_pass
-            && !(c.is_finite() && (-1.0..=1.0).contains(&c) && sh.is_finite() && sh >= 0.0)
-        {
-            return Err(SegmentError::param(
-                "region_smooth_pass",
-                "needs a cosine in [-1, 1] and a share >= 0",
-            ));
-        }
-        if let Some((m, k)) = self.end_arrival_sustain
-            && !(m >= 1 && m <= k)
-        {
-            return Err(SegmentError::param(
-                "end_arrival_sustain",
-                "needs 1 <= m <= k",
-            ));
-        }
         if self.seed_ensemble == 0 {
             return Err(SegmentError::param("seed_ensemble", "needs at least 1 run"));
         }
@@ -1048,22 +820,6 @@ impl SegmentParams {
                 "needs a finite ridge > 0",
             ));
         }
-        if let Some((b, sine)) = self.merge_reverse_bend
-            && (b == 0 || !(0.0..=1.0).contains(&sine))
-        {
-            return Err(SegmentError::param(
-                "merge_reverse_bend",
-                "needs a block of at least 1 step and a sine in [0, 1]",
-            ));
-        }
-        if let Some((sh, c)) = self.merge_stop_turn
-            && !(sh.is_finite() && sh >= 0.0 && c.is_finite() && (-1.0..=1.0).contains(&c))
-        {
-            return Err(SegmentError::param(
-                "merge_stop_turn",
-                "needs a share >= 0 and a cosine in [-1, 1]",
-            ));
-        }
         if let Some(share) = self.merge_smooth_pass_turns
             && !(share.is_finite() && (0.0..=1.0).contains(&share))
         {
@@ -1072,12 +828,7 @@ impl SegmentParams {
                 "must be a share in [0, 1]",
             ));
         }
-        factor("merge_smooth_pass_speed", self.merge_smooth_pass_speed)?;
-        factor("arrival_ramp", self.arrival_ramp)?;
         factor("pause_after_ramp", self.pause_after_ramp)?;
-        if let Some(f) = self.pause_after_ramp_noise {
-            pos("pause_after_ramp_noise", f)?;
-        }
         if let Some((rho, gamma)) = self.pause_after_ramp_start
             && !(rho.is_finite() && rho > 0.0 && gamma.is_finite() && gamma > 0.0)
         {
@@ -1086,11 +837,6 @@ impl SegmentParams {
                 "both shares must be positive",
             ));
         }
-        if let Some(rho) = self.stop_transitions
-            && !(rho.is_finite() && rho > 0.0 && rho < 1.0)
-        {
-            return Err(SegmentError::param("stop_transitions", "must be in (0, 1)"));
-        }
         if !(1..=2).contains(&self.merge_order) {
             return Err(SegmentError::param("merge_order", "must be 1 or 2"));
         }
@@ -1098,14 +844,6 @@ impl SegmentParams {
             return Err(SegmentError::param("merge_context", "must be at least 1"));
         }
         pos("transition_prior_sd", self.transition_prior_sd)?;
-        if let Some(l) = self.merge_union_noise
-            && !(l.is_finite() && (0.0..=1.0).contains(&l))
-        {
-            return Err(SegmentError::param(
-                "merge_union_noise",
-                "must be a share in [0, 1]",
-            ));
-        }
         if let Some((r, w)) = self.denoise_wide {
             pos("denoise_wide", r)?;
             if w < 3 || w.is_multiple_of(2) {
@@ -1118,11 +856,6 @@ impl SegmentParams {
         if let Some(c) = self.denoise_dwell {
             pos("denoise_dwell", c)?;
         }
-        if let Some(r) = self.denoise_prune
-            && !(r > 0.0 && r <= 1.0)
-        {
-            return Err(SegmentError::param("denoise_prune", "must be in (0, 1]"));
-        }
         if let Some(r) = self.denoise_ratio {
             pos("denoise_ratio", r)?;
             if self.denoise_width < 3 || self.denoise_width.is_multiple_of(2) {
@@ -1132,22 +865,11 @@ impl SegmentParams {
                 ));
             }
         }
-        if let Some(f) = self.merge_union_f {
-            pos("merge_union_f", f)?;
-        }
         if let Some(r) = self.merge_union_each_ratio {
             pos("merge_union_each_ratio", r)?;
         }
         if let Some(z) = self.merge_union_each {
             pos("merge_union_each", z)?;
-        }
-        if let Some(share) = self.merge_opposite_turns
-            && !(share.is_finite() && (0.0..=1.0).contains(&share))
-        {
-            return Err(SegmentError::param(
-                "merge_opposite_turns",
-                "must be a share in [0, 1]",
-            ));
         }
         if let Some(sd) = self.transition_prior_sd_1d {
             pos("transition_prior_sd_1d", sd)?;
@@ -1173,7 +895,6 @@ impl SegmentParams {
         if let Some(f) = self.dwell_max_drift {
             pos("dwell_max_drift", f)?;
         }
-        pos("pause_max_trend", self.pause_max_trend)?;
         pos("dwell_max_spread", self.dwell_max_spread)?;
         if let Some(f) = self.dwell_spread_each {
             pos("dwell_spread_each", f)?;
@@ -1192,20 +913,6 @@ impl SegmentParams {
         }
         if let Some(f) = self.arrival_slowdown_nd {
             pos("arrival_slowdown_nd", f)?;
-        }
-        if let Some((n, f)) = self.pause_excess
-            && (n == 0 || !(f.is_finite() && f >= 1.0))
-        {
-            return Err(SegmentError::param(
-                "pause_excess",
-                "needs an excess of at least 1 state and a finite ratio of at least 1",
-            ));
-        }
-        if let Some(f) = self.denoise_pause_noise {
-            pos("denoise_pause_noise", f)?;
-        }
-        if let Some(f) = self.pause_noise {
-            pos("pause_noise", f)?;
         }
         if self.dwell_min_steps < 3 || self.dwell_start_steps < 3 {
             return Err(SegmentError::param(
@@ -1266,23 +973,14 @@ mod tests {
         assert_eq!(p.time_split, TimeSplit::Always);
         let e = d.clone().with_field("no_such_field", "1").unwrap_err();
         assert!(e.contains("`no_such_field` is not a field"), "{e}");
+        let e = d
+            .clone()
+            .with_field("corner_time", "[5, 15, 0.5]")
+            .unwrap_err();
+        assert!(e.contains("`corner_time` was removed"), "{e}");
+        assert!(e.contains(REMOVED_TAG), "{e}");
         assert!(d.clone().with_field("merge_threshold", "abc").is_err());
         assert!(d.with_field("window", "[1, 2]").is_err());
-    }
-
-    #[test]
-    fn corner_at_speed_needs_its_share() {
-        let p = SegmentParams {
-            corner_at_speed: true,
-            ..Default::default()
-        };
-        let e = p.validate().unwrap_err().to_string();
-        assert!(e.contains("corner_at_speed"), "{e}");
-        let p = SegmentParams {
-            corner_steady: Some(0.5),
-            ..p
-        };
-        assert!(p.validate().is_ok());
     }
 
     #[test]
@@ -1331,13 +1029,6 @@ mod tests {
         .validate()
         .unwrap_err();
         assert!(e.to_string().contains("`pause_after_ramp_start`"), "{e}");
-        let e = SegmentParams {
-            stop_transitions: Some(1.0),
-            ..Default::default()
-        }
-        .validate()
-        .unwrap_err();
-        assert!(e.to_string().contains("`stop_transitions`"), "{e}");
         let e = SegmentParams {
             dwell_max_drift: Some(-0.25),
             ..Default::default()

@@ -115,9 +115,8 @@ impl TscSegmenter {
 }
 
 /// Stages 3 to 5: the window features, the kernel PCA (diagnostics key
-/// `kpca`) and the window DP-GMM (`window_dpgmm`, restarts by
-/// `window_restarts`); returns each demonstration's window labels (window
-/// index `i` ↔ time `t = i + left`).
+/// `kpca`) and the window DP-GMM (`window_dpgmm`); returns each
+/// demonstration's window labels (window index `i` ↔ time `t = i + left`).
 pub(crate) fn cluster(cx: &mut Context<'_>) -> Result<Vec<Vec<usize>>> {
     let (seg, prm, q, n_demos) = (cx.seg, cx.prm, cx.q, cx.n_demos);
     let (left, right) = (cx.left, cx.right);
@@ -161,24 +160,7 @@ pub(crate) fn cluster(cx: &mut Context<'_>) -> Result<Vec<Vec<usize>>> {
             Some(prm.dof.value(fdim)),
             1,
         )?;
-        let mut fit = gm.fit(&feats, fdim)?;
-        // Restarts from other seeds (`window_restarts`): the fit with the
-        // largest evidence bound is kept (the first on a tie).
-        for r in 1..prm.window_restarts.max(1) {
-            let other = seg
-                .dpgmm(
-                    prm.truncation,
-                    CovarianceType::Full,
-                    Some(prm.dof.value(fdim)),
-                    1000 + r as u64,
-                )?
-                .fit(&feats, fdim)?;
-            let bound =
-                |f: &crate::dpgmm::DpGmmFit| f.elbo.last().copied().unwrap_or(f64::NEG_INFINITY);
-            if bound(&other) > bound(&fit) {
-                fit = other;
-            }
-        }
+        let fit = gm.fit(&feats, fdim)?;
         let flat = if prm.weight_mass < 1.0 {
             fit.labels_within_mass(prm.weight_mass)
         } else {

@@ -3,14 +3,13 @@
 //! (`trim_dwell`, `dwell_*`, `arrival_radius`, `end_arrival_*`).
 pub(crate) mod still;
 
-pub(crate) use still::{end_stats, still_run, still_stats};
+pub(crate) use still::end_stats;
 
 use swirl_core::Demonstration;
 
 use crate::noise::{moving_average, noise_ratio, noise_stats, on_lattice};
-use crate::params::DenoiseEdges;
 use crate::pipeline::Context;
-use still::{arrival_within, dwell_bounds, end_knee, within_spread};
+use still::{arrival_within, dwell_bounds, within_spread};
 
 /// Decide the dwells at the start and the end of every demonstration and
 /// leave them out: fills the context's demonstrations, offsets, lengths,
@@ -37,7 +36,7 @@ pub(crate) fn trim(cx: &mut Context<'_>, demos: &[&dyn Demonstration], offsets: 
         let noisy = match (prm.denoise_dwell, prm.denoise_ratio) {
             (Some(c), Some(r0)) if q > 0 && !lattice => {
                 let (rho, s2) = noise_stats(&cols.z, q);
-                (rho > r0 || prm.denoise_dwell_any).then(|| c * s2.sqrt())
+                (rho > r0).then(|| c * s2.sqrt())
             }
             _ => None,
         };
@@ -106,7 +105,7 @@ pub(crate) fn trim(cx: &mut Context<'_>, demos: &[&dyn Demonstration], offsets: 
                     within_spread(
                         prm.dwell_radius * sd,
                         prm.dwell_radius * med_sd,
-                        if at_end || prm.denoise_dwell_start {
+                        if at_end {
                             spread_bound
                         } else {
                             prm.dwell_max_spread * (q as f64).sqrt()
@@ -138,14 +137,7 @@ pub(crate) fn trim(cx: &mut Context<'_>, demos: &[&dyn Demonstration], offsets: 
     };
     let end_smooth = prm.end_arrival_smooth.filter(|&w| w > 1 && noisy());
     let time_only = prm.end_arrival_smooth_time_only;
-    // A sustained entry into the hold's ball (`end_arrival_sustain`),
-    // at any noise or only where the smoothing of high noise applies.
-    let sustain = prm
-        .end_arrival_sustain
-        .filter(|_| !prm.end_arrival_sustain_noisy || noisy());
     let mut end_times: Vec<Option<usize>> = vec![None; n_demos];
-    // The end arrival as the knee of the approach (`end_arrival_hinge`).
-    let hinge = prm.end_arrival_hinge && !lattice && (!prm.end_arrival_hinge_noisy || noisy());
     let trims: Vec<(usize, usize)> = cols
         .z
         .iter()
@@ -166,25 +158,19 @@ pub(crate) fn trim(cx: &mut Context<'_>, demos: &[&dyn Demonstration], offsets: 
                             (
                                 arrival_within(r, hold, prm.arrival_noise),
                                 prm.dwell_min_steps,
-                                sustain,
                             )
                         }),
                     )
                 };
                 let kept = bounds_with(z, ends[i], ends[i]);
-                let kept = match (end_smooth, ends[i]) {
+                match (end_smooth, ends[i]) {
                     (Some(w), Some(_)) => {
-                        let zs = moving_average(z, q, w, DenoiseEdges::Cut);
+                        let zs = moving_average(z, q, w);
                         // The hold's deviation on the smoothed states.
                         let sd = end_stats(&zs, q, n0, min_len, true)
                             .map(|s| s.1)
                             .or(ends[i]);
-                        let hold = if prm.end_arrival_smooth_radius_states {
-                            ends[i]
-                        } else {
-                            sd
-                        };
-                        let (_, b) = bounds_with(&zs, sd, hold);
+                        let (_, b) = bounds_with(&zs, sd, sd);
                         if time_only {
                             // Only the last time moves (step 16).
                             end_times[i] = b.checked_sub(kept.0);
@@ -196,12 +182,7 @@ pub(crate) fn trim(cx: &mut Context<'_>, demos: &[&dyn Demonstration], offsets: 
                         }
                     }
                     _ => kept,
-                };
-                if hinge && ends[i].is_some() {
-                    let knee = end_knee(z, q, kept.1, prm.dwell_min_steps);
-                    end_times[i] = knee.checked_sub(kept.0);
                 }
-                kept
             } else {
                 (0, lens0[i] - 1)
             }

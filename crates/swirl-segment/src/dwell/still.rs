@@ -92,10 +92,9 @@ pub(crate) fn end_stats(
     }
 }
 
-/// How the end arrival is found ([`end_arrival_sustained`]): the arrival
-/// radius, the number of last states whose centre it is taken around, and
-/// the sustained entry (`end_arrival_sustain`).
-pub(crate) type EndArrival = (f64, usize, Option<(usize, usize)>);
+/// How the end arrival is found ([`end_arrival`]): the arrival radius and
+/// the number of last states whose centre it is taken around.
+pub(crate) type EndArrival = (f64, usize);
 
 /// The steps `[a, b]` of a demonstration between its dwell at the start and
 /// its dwell at the end, keeping at least `min_len` steps. `start` and `end`
@@ -113,7 +112,7 @@ pub(crate) fn dwell_bounds(
 ) -> (usize, usize) {
     let t = z.len() / q;
     let b = end.map_or(t - 1, |sd| match arrival {
-        Some((r, n, sustain)) => end_arrival_sustained(z, q, radius * sd, r, n, sustain),
+        Some((r, n)) => end_arrival(z, q, radius * sd, r, n),
         None => still_run(z, q, t - 1, false, radius * sd),
     });
     let a = start.map_or(0, |sd| still_run(z, q, 0, true, radius * sd));
@@ -151,72 +150,11 @@ pub(crate) fn arrival_within(r: f64, sd: Option<f64>, f: Option<f64>) -> f64 {
 /// forward to the first state within `r` of the centre of the last `n`
 /// states. A sub-goal is reached within `r` of where the demonstration holds,
 /// however small or large the noise of the hold.
-#[cfg(test)]
 pub(crate) fn end_arrival(z: &[f64], q: usize, still: f64, r: f64, n: usize) -> usize {
-    end_arrival_sustained(z, q, still, r, n, None)
-}
-
-/// [`end_arrival`], with `sustain = Some((m, k))` the first step within `r`
-/// of the hold's centre from which at least `m` of the `k` states (as many
-/// as there are, at the end) are within `r` too (`end_arrival_sustain`):
-/// at high noise an approach state can fall inside the ball by chance.
-pub(crate) fn end_arrival_sustained(
-    z: &[f64],
-    q: usize,
-    still: f64,
-    r: f64,
-    n: usize,
-    sustain: Option<(usize, usize)>,
-) -> usize {
     let t = z.len() / q;
     let w = still_run(z, q, t - 1, false, still.max(r));
     let n = n.clamp(1, t);
     let c = mean_rows(z, q, t - n..t);
     let within = |u: usize| row_dist2(z, q, u, &c) <= r * r;
-    let held = |u: usize| match sustain {
-        Some((m, k)) => {
-            let hi = (u + k.max(1)).min(t);
-            (u..hi).filter(|&v| within(v)).count() >= m.min(hi - u)
-        }
-        None => true,
-    };
-    (w..t).find(|&u| within(u) && held(u)).unwrap_or(w)
-}
-
-/// The knee of the approach to the hold at the end of a row-major `T × q`
-/// series (`end_arrival_hinge`): the distances `d_u` of the states to the
-/// centre of the last `n` states, for `u` from `b − max(T − b, n)` on,
-/// fitted by least squares as `a + s · max(0, τ − u)` with `s > 0`; the knee
-/// `τ` (from two steps into that span to `n` steps before the end) of least
-/// squared error, the earliest on a tie. `b` when no knee has `s > 0`.
-pub(crate) fn end_knee(z: &[f64], q: usize, b: usize, n: usize) -> usize {
-    let t = z.len() / q;
-    let n = n.clamp(1, t);
-    let c = mean_rows(z, q, t - n..t);
-    let lo = b.saturating_sub((t - b.min(t)).max(n));
-    let d: Vec<f64> = (lo..t).map(|u| row_dist2(z, q, u, &c).sqrt()).collect();
-    let m = d.len() as f64;
-    let sd: f64 = d.iter().sum();
-    let sdd: f64 = d.iter().map(|v| v * v).sum();
-    let mut best: Option<(f64, usize)> = None;
-    for tau in lo + 2..=t.saturating_sub(n) {
-        // The regressor x_u = τ − u before the knee, 0 from it on.
-        let (mut sx, mut sxx, mut sxd) = (0.0, 0.0, 0.0);
-        for (u, &du) in (lo..tau).zip(&d) {
-            let x = (tau - u) as f64;
-            sx += x;
-            sxx += x * x;
-            sxd += x * du;
-        }
-        let vxx = sxx - sx * sx / m;
-        let vxd = sxd - sx * sd / m;
-        if vxx <= 0.0 || vxd <= 0.0 {
-            continue;
-        }
-        let sse = (sdd - sd * sd / m) - vxd * vxd / vxx;
-        if best.is_none_or(|(e, _)| sse < e) {
-            best = Some((sse, tau));
-        }
-    }
-    best.map_or(b, |(_, tau)| tau)
+    (w..t).find(|&u| within(u)).unwrap_or(w)
 }

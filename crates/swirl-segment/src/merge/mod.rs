@@ -4,19 +4,14 @@ pub(crate) mod union;
 
 pub(crate) use union::cluster_steps;
 
-use crate::geometry::{bend_reversal, passes_smoothly, turn_and_share};
+use crate::geometry::passes_smoothly;
 use crate::laws::{
     FIXED_POINT_MIN_COSINE, Law, affine_fit, affine_predict, damped_fixed_point, first_order,
     fixed_point, leverage, opposite_turns,
 };
-use crate::noise::step_noise_variance;
 use crate::params::MergeVariance;
 use crate::pipeline::TscSegmenter;
 use union::union_each_apart;
-
-/// The union test's allowance keeps at least this share of the separate
-/// fits' residual sum of squares (`merge_union_noise`).
-pub(crate) const UNION_NOISE_FLOOR: f64 = 0.05;
 
 impl TscSegmenter {
     /// Merge adjacent clusters whose affine laws `z_e − z_{e−1} = A z_{e−1} + b`
@@ -50,7 +45,6 @@ impl TscSegmenter {
         // and refitted only when a merge changes the cluster.
         let mut laws: std::collections::BTreeMap<usize, Law> = Default::default();
         let mut initial_sigma2: Option<f64> = None;
-        let noise2 = prm.merge_union_noise.map(|_| step_noise_variance(z, q));
         loop {
             let mut ids: Vec<usize> = labels.iter().flatten().cloned().collect();
             ids.sort_unstable();
@@ -140,14 +134,6 @@ impl TscSegmenter {
             // all such places (`merge_smooth_pass`).
             let mut passes: std::collections::BTreeMap<(usize, usize), (usize, usize)> =
                 Default::default();
-            // Per pair: the places where the demonstration nearly stops and
-            // turns, and all places (`merge_stop_turn`).
-            let mut stops: std::collections::BTreeMap<(usize, usize), (usize, usize)> =
-                Default::default();
-            // Per pair: the places where the path bends the other way, and
-            // all places (`merge_reverse_bend`).
-            let mut bends: std::collections::BTreeMap<(usize, usize), (usize, usize)> =
-                Default::default();
             let mut pa = vec![0.0; q];
             let mut pb = vec![0.0; q];
             for (d, l) in labels.iter().enumerate() {
@@ -156,39 +142,12 @@ impl TscSegmenter {
                         continue;
                     }
                     let (a, b) = (l[k].min(l[k + 1]), l[k].max(l[k + 1]));
-                    if let Some((smax, cmax)) = prm.merge_stop_turn.filter(|_| smooth_ok && q >= 2)
-                    {
-                        let t = k + 1 + left + right;
-                        let e = stops.entry((a, b)).or_insert((0, 0));
-                        e.1 += 1;
-                        e.0 += usize::from(
-                            turn_and_share(&z[d], q, t, m)
-                                .is_some_and(|(turn, share)| share <= smax && turn <= cmax),
-                        );
-                    }
-                    if let Some((blk, sine)) =
-                        prm.merge_reverse_bend.filter(|_| smooth_ok && q >= 2)
-                    {
-                        let t = k + 1 + left + right;
-                        if let Some(rev) = bend_reversal(&z[d], q, t, blk, sine) {
-                            let e = bends.entry((a, b)).or_insert((0, 0));
-                            e.1 += 1;
-                            e.0 += usize::from(rev);
-                        }
-                    }
                     if let Some(limits) = prm.merge_smooth_pass.filter(|_| smooth_ok) {
                         // The first step of the second cluster's run.
                         let t = k + 1 + left + right;
                         let e = passes.entry((a, b)).or_insert((0, 0));
                         e.1 += 1;
-                        e.0 += usize::from(passes_smoothly(
-                            &z[d],
-                            q,
-                            t,
-                            m,
-                            limits,
-                            prm.merge_smooth_pass_speed,
-                        ));
+                        e.0 += usize::from(passes_smoothly(&z[d], q, t, m, limits));
                     }
                     let lo = (k + 1).saturating_sub(m);
                     let hi = (k + m).min(l.len() - 1);
@@ -200,10 +159,6 @@ impl TscSegmenter {
                         }
                         MergeVariance::Initial => initial_sigma2.unwrap_or(1.0),
                         MergeVariance::Smaller => own(la).min(own(lb)),
-                    };
-                    let sigma2 = match (prm.merge_variance_cap, initial_sigma2) {
-                        (Some(c), Some(s0)) => sigma2.min(c * s0),
-                        _ => sigma2,
                     };
                     let entry = pairs.entry((a, b)).or_insert((0.0, 0));
                     for kk in lo..=hi {
@@ -275,51 +230,13 @@ impl TscSegmenter {
                 if dis >= prm.merge_threshold {
                     continue;
                 }
-                // Where the demonstrations stop and turn: a sub-goal.
-                if stops
-                    .get(&(a, b))
-                    .is_some_and(|&(p, n)| n >= 2 && 3 * p >= 2 * n)
-                {
-                    continue;
-                }
-                // Where the path bends the other way: an S-curve's sub-goal.
-                if bends
-                    .get(&(a, b))
-                    .is_some_and(|&(p, n)| n >= 2 && 3 * p >= 2 * n)
-                {
-                    continue;
-                }
-                if prm.merge_opposite_turns.is_some_and(|share| {
-                    opposite_turns(
-                        &first_order(&laws[&a].0, q, order),
-                        &first_order(&laws[&b].0, q, order),
-                        q,
-                        share,
-                    )
-                }) {
-                    continue;
-                }
                 if let Some(tau) = prm.merge_union {
                     // One law must explain both clusters' steps.
                     let (x, y) = collect(&[a, b]);
                     let (_, sse_u, _) = affine_fit(&x, &y, qi, q, 1e-6);
                     let sep = laws[&a].1 + laws[&b].1;
-                    let base = match (prm.merge_union_noise, noise2) {
-                        (Some(l), Some(s2)) => {
-                            (sep - l * y.len() as f64 * s2).max(UNION_NOISE_FLOOR * sep)
-                        }
-                        _ => sep,
-                    };
-                    if sse_u > sep + tau * base {
+                    if sse_u > sep + tau * sep {
                         continue;
-                    }
-                    if let Some(fmax) = prm.merge_union_f {
-                        let p = (q * (qi + 1)) as f64;
-                        let df = (y.len() as f64 - 2.0 * p).max(1.0);
-                        let f = ((sse_u - sep).max(0.0) / p) / (sep / df).max(1e-300);
-                        if f > fmax {
-                            continue;
-                        }
                     }
                 }
                 if each.is_some_and(|zq| {

@@ -4,7 +4,7 @@
 use serde_json::json;
 
 use crate::cluster::transition_sd;
-use crate::geometry::{passes_smoothly, step_share};
+use crate::geometry::step_share;
 use crate::params::SegmentParams;
 use crate::pipeline::Context;
 use crate::transitions::{Transition, state};
@@ -194,38 +194,6 @@ pub(crate) fn representatives(
         });
         diag.insert("not_slowing".into(), json!(dropped));
     }
-    // A region whose times the demonstrations pass without turning or
-    // slowing down is a cut inside one reach.
-    if let Some(limits) = prm
-        .region_smooth_pass
-        .filter(|_| q >= 2 || (q == 1 && prm.region_smooth_pass_1d))
-    {
-        let last = drafts.len().saturating_sub(1);
-        let mut k = 0;
-        let mut dropped = 0;
-        drafts.retain(|dr| {
-            let keep = k == last || {
-                let (mut p, mut n) = (0usize, 0usize);
-                for &m in dr.reps.iter().flatten() {
-                    n += 1;
-                    p += usize::from(passes_smoothly(
-                        &cols.z[trans[m].demo],
-                        q,
-                        trans[m].t,
-                        prm.merge_context,
-                        limits,
-                        None,
-                    ));
-                }
-                !(n >= 2 && 3 * p >= 2 * n)
-            };
-            k += 1;
-            dropped += !keep as usize;
-            keep
-        });
-        diag.insert("passed_smoothly".into(), json!(dropped));
-    }
-
     // Representatives in task order: for every demonstration, one
     // transition per region with increasing times, the set closest to
     // the regions' centres in total (a region may be skipped, at the cost

@@ -97,27 +97,6 @@ fn the_one_dimensional_prior_applies_to_one_kept_column_only() {
         };
         assert!(TscSegmenter::new(p).is_err(), "{bad}");
     }
-    for bad in [-0.1, 1.5, f64::NAN] {
-        let p = SegmentParams {
-            merge_opposite_turns: Some(bad),
-            ..SegmentParams::default()
-        };
-        assert!(TscSegmenter::new(p).is_err(), "{bad}");
-    }
-    for bad in [0.0, -1.0] {
-        let p = SegmentParams {
-            merge_union_f: Some(bad),
-            ..SegmentParams::default()
-        };
-        assert!(TscSegmenter::new(p).is_err(), "{bad}");
-    }
-    for bad in [0.0, 1.5, f64::NAN] {
-        let p = SegmentParams {
-            denoise_prune: Some(bad),
-            ..SegmentParams::default()
-        };
-        assert!(TscSegmenter::new(p).is_err(), "{bad}");
-    }
     for wide in [(0.0, 7), (1.0, 4), (1.0, 1)] {
         let p = SegmentParams {
             denoise_wide: Some(wide),

@@ -4,7 +4,7 @@ use super::*;
 fn the_moving_average_is_centred_and_cut_at_the_ends() {
     // Two columns: t and t².
     let z: Vec<f64> = (0..6).flat_map(|t| [t as f64, (t * t) as f64]).collect();
-    let m = moving_average(&z, 2, 3, DenoiseEdges::Cut);
+    let m = moving_average(&z, 2, 3);
     // Interior: the mean of t−1, t, t+1 (exact for a line; t² gains 2/3).
     for t in 1..5 {
         assert!((m[t * 2] - t as f64).abs() < 1e-12);
@@ -13,39 +13,7 @@ fn the_moving_average_is_centred_and_cut_at_the_ends() {
     // Ends: the two steps that exist.
     assert!((m[0] - 0.5).abs() < 1e-12 && (m[1] - 0.5).abs() < 1e-12);
     assert!((m[10] - 4.5).abs() < 1e-12 && (m[11] - 20.5).abs() < 1e-12);
-    assert_eq!(
-        moving_average(&[], 2, 3, DenoiseEdges::Cut),
-        Vec::<f64>::new()
-    );
-}
-
-#[test]
-fn linear_ends_keep_a_steady_motion_and_fit_a_line_elsewhere() {
-    // A line 1 + 2t and a parabola t², width 5 over 9 steps.
-    let z: Vec<f64> = (0..9)
-        .flat_map(|t| [1.0 + 2.0 * t as f64, (t * t) as f64])
-        .collect();
-    let m = moving_average(&z, 2, 5, DenoiseEdges::Linear);
-    let cut = moving_average(&z, 2, 5, DenoiseEdges::Cut);
-    for t in 0..9 {
-        // The line is reproduced at every step, the ends included.
-        assert!((m[t * 2] - (1.0 + 2.0 * t as f64)).abs() < 1e-12, "t {t}");
-    }
-    // The interior is the centred mean, as with the cut ends.
-    for t in 2..7 {
-        assert_eq!(m[t * 2 + 1], cut[t * 2 + 1]);
-    }
-    // At the first step the parabola's least-squares line over t = 0..4
-    // (slope 4, mean 6 at t = 2) gives 6 − 8 = −2; the cut mean 5/3.
-    assert!((m[1] + 2.0).abs() < 1e-12);
-    assert!((cut[1] - 5.0 / 3.0).abs() < 1e-12);
-    assert!((cut[0] - 3.0).abs() < 1e-12);
-    // Fewer steps than the width: the cut mean.
-    let short = &z[..6];
-    assert_eq!(
-        moving_average(short, 2, 5, DenoiseEdges::Linear),
-        moving_average(short, 2, 5, DenoiseEdges::Cut)
-    );
+    assert_eq!(moving_average(&[], 2, 3), Vec::<f64>::new());
 }
 
 #[test]
@@ -132,23 +100,21 @@ fn a_smooth_pass_neither_turns_nor_slows_down() {
         z
     };
     let lim = (0.9, 0.4);
-    // Straight at constant speed: a pass, but not with a speed change asked for.
+    // Straight at constant speed: a pass.
     let line = series(&|_| [0.1, 0.0]);
-    assert!(passes_smoothly(&line, 2, 10, 3, lim, None));
-    assert!(!passes_smoothly(&line, 2, 10, 3, lim, Some(1.2)));
-    // Speeding up ×2 at step 11 on the same line: a pass, with or without it.
+    assert!(passes_smoothly(&line, 2, 10, 3, lim));
+    // Speeding up ×2 at step 11 on the same line: a pass.
     let faster = series(&|t| [if t > 10 { 0.2 } else { 0.1 }, 0.0]);
-    assert!(passes_smoothly(&faster, 2, 10, 3, lim, None));
-    assert!(passes_smoothly(&faster, 2, 10, 3, lim, Some(1.2)));
+    assert!(passes_smoothly(&faster, 2, 10, 3, lim));
     // A right angle at step 10: a turn.
     let corner = series(&|t| if t > 10 { [0.0, 0.1] } else { [0.1, 0.0] });
-    assert!(!passes_smoothly(&corner, 2, 10, 3, lim, None));
+    assert!(!passes_smoothly(&corner, 2, 10, 3, lim));
     // Nearly stopping at step 10 (step share 0.05): an arrival.
     let stop = series(&|t| [if t == 10 { 0.005 } else { 0.1 }, 0.0]);
-    assert!(!passes_smoothly(&stop, 2, 10, 3, lim, None));
+    assert!(!passes_smoothly(&stop, 2, 10, 3, lim));
     // Within `m` steps of an end: no verdict.
-    assert!(!passes_smoothly(&line, 2, 3, 3, lim, None));
-    assert!(!passes_smoothly(&line, 2, 17, 3, lim, None));
+    assert!(!passes_smoothly(&line, 2, 3, 3, lim));
+    assert!(!passes_smoothly(&line, 2, 17, 3, lim));
 }
 
 #[test]
@@ -198,57 +164,6 @@ fn a_boundary_passed_without_slowing_or_turning_is_merged() {
     let z: Vec<Vec<f64>> = (0..3).map(|d| path(false, 0.1 * d as f64)).collect();
     let mut labels = vec![labels0.clone(); 3];
     assert_eq!(seg.merge(&mut labels, &z, (&z, None, false), 2), 0);
-}
-
-#[test]
-fn a_boundary_moves_to_where_the_two_laws_fit_best() {
-    // One column: a decay towards 0 (Δz = −0.5 z), then from step 12 a
-    // constant climb (Δz = +0.3). Windows of 2 states ending at t.
-    let mut z = vec![8.0];
-    for t in 1..24 {
-        let prev: f64 = z[t - 1];
-        z.push(if t <= 12 {
-            prev - 0.5 * prev
-        } else {
-            prev + 0.3
-        });
-    }
-    let seg = TscSegmenter::new(SegmentParams {
-        window: 2,
-        ..SegmentParams::default()
-    })
-    .unwrap();
-    // 23 windows (k = 0..22, window k is the step pair (k, k + 1)).
-    // The true boundary is after window 11 (the last decay step 11 → 12).
-    // Put it three windows early, then three late, but keep six of each
-    // run on its own side so each law is fitted on its own steps.
-    for (given, want) in [(8usize, 11usize), (14, 11), (11, 11)] {
-        let mut labels = vec![
-            (0..23)
-                .map(|k| if k <= given { 0 } else { 1 })
-                .collect::<Vec<_>>(),
-        ];
-        // The fitted laws see the mislabelled steps too; with m = 4 the
-        // boundary reaches the true one.
-        let moved = seg.refine_boundaries(&mut labels, std::slice::from_ref(&z), 1, 4);
-        let b = labels[0].iter().position(|&c| c == 1).unwrap() - 1;
-        assert_eq!(b, want, "from {given}: {:?}", labels[0]);
-        assert_eq!(moved, usize::from(given != want));
-    }
-    // m = 1 moves it by one window at most.
-    let mut labels = vec![
-        (0..23)
-            .map(|k| if k <= 8 { 0 } else { 1 })
-            .collect::<Vec<_>>(),
-    ];
-    seg.refine_boundaries(&mut labels, std::slice::from_ref(&z), 1, 1);
-    assert_eq!(labels[0].iter().position(|&c| c == 1).unwrap() - 1, 9);
-    // One cluster only: nothing to move.
-    let mut one = vec![vec![3; 23]];
-    assert_eq!(
-        seg.refine_boundaries(&mut one, std::slice::from_ref(&z), 1, 4),
-        0
-    );
 }
 
 #[test]

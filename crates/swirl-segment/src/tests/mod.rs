@@ -85,8 +85,8 @@ proptest! {
 pub(crate) use crate::{
     cluster::*, columns::*, dwell::still::*, dwell::*, ensemble::*, geometry::*, input::*,
     labels::*, laws::*, merge::union::*, merge::*, noise::*, params::*, pipeline::*,
-    regions::representatives::*, regions::*, timing::corner::*, timing::pause::*, timing::ramp::*,
-    timing::two_law::*, timing::*, transitions::*, windows::*,
+    regions::representatives::*, regions::*, timing::pause::*, timing::ramp::*, timing::two_law::*,
+    timing::*, transitions::*, windows::*,
 };
 
 /// Brute force over every sequence of region counts: whenever the first

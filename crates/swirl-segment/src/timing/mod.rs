@@ -1,22 +1,18 @@
 //! Stage 11, the times: for every demonstration, the step at which it
 //! reaches each region, in region order, and the tests that move a time to
-//! the arrival (`own_transitions`, `entry_kept_columns`, `corner_time`,
-//! `dwell_pauses`, `pause_*`, `arrival_ramp*`, `two_law_*`, `pause_excess`).
-pub(crate) mod corner;
+//! the arrival (`own_transitions`, `entry_kept_columns`, `pause_min_steps`,
+//! `pause_after_ramp*`, `two_law_*`).
 pub(crate) mod pause;
 pub(crate) mod ramp;
 pub(crate) mod two_law;
 
 use swirl_core::{Demonstration, EllipsoidRegion, TransitionRegion};
 
-use crate::dwell::{still_run, still_stats};
 use crate::error::{Result, SegmentError};
 use crate::pipeline::Context;
 use crate::regions::Draft;
 use crate::transitions::Transition;
-use corner::corner_near;
-use pause::{pause_arrival, pause_before_start, pause_by_excess};
-use ramp::ramp_start;
+use pause::{pause_arrival, pause_before_start};
 use two_law::{TWO_LAW_HELD_STEPS, held_after, held_from_start, two_law_split_within};
 
 /// Each demonstration's times, in region order and non-decreasing, as steps
@@ -31,7 +27,6 @@ pub(crate) fn times(
     let denoised = cx.denoised();
     let (cols, zf, off, end_times) = (&cx.cols, cx.zf(), &cx.off, &cx.end_times);
     let demos = &swirl_core::as_dyn(&cx.demos);
-    let n0 = prm.dwell_min_steps;
     // Per-demo transition times, in region order, non-decreasing.
     let mut transitions = Vec::with_capacity(n_demos);
     // The regions an entry is tested against: the marginals on the kept
@@ -47,11 +42,6 @@ pub(crate) fn times(
         Vec::new()
     };
     let entry_regions: &[EllipsoidRegion] = if use_kept { &marginals } else { regions };
-    // The pause test's widening at an intermediate sub-goal.
-    let pause_noise = match prm.denoise_pause_noise {
-        Some(f) if denoised => Some(f),
-        _ => prm.pause_noise,
-    };
     // The hold radius of `two_law_still`.
     let still = prm.arrival_radius.filter(|_| prm.two_law_still);
     for (i, d) in demos.iter().enumerate() {
@@ -88,91 +78,24 @@ pub(crate) fn times(
                             .unwrap_or(len - 1)
                     })
             });
-            // The sharpest turn near this time (`corner_time`).
-            let t = match prm.corner_time {
-                Some((k, m, c))
-                    if q >= 2
-                        && !lattice
-                        && out.len() + 1 < drafts.len()
-                        && !(prm.corner_quiet && denoised) =>
-                {
-                    corner_near(
-                        &cols.z[i],
-                        q,
-                        t,
-                        after,
-                        (k, m, c),
-                        prm.corner_steady,
-                        prm.corner_at_speed,
-                    )
-                }
-                _ => t,
-            };
             let t_raw = t;
-            // A pause before this time: report the arrival, the first
-            // step of the still run that ends here.
-            let t = if prm.trim_dwell
-                && prm.dwell_pauses
-                && q > 0
-                && t + 1 < len
-                && t + 1 >= after + n0
-            {
-                match still_stats(&cols.z[i], q, t + 1 - n0, t) {
-                    Some((ratio, sd)) if ratio <= prm.pause_max_trend => {
-                        still_run(&cols.z[i], q, t, false, prm.dwell_radius * sd).max(after)
-                    }
-                    _ => t,
-                }
-            } else {
-                t
-            };
             // A pause at an intermediate sub-goal: the arrival, the
             // first step near where the demonstration held.
             let t = match (prm.pause_min_steps, prm.arrival_radius) {
                 (Some(m), Some(r)) if q > 0 && t + 1 < len && out.len() + 1 < drafts.len() => {
-                    let pause = |at: usize, noise: Option<f64>| {
-                        pause_arrival(&cols.z[i], q, at, after, r, m, noise, prm.pause_smooth)
-                    };
-                    let moved = pause(t, pause_noise);
+                    let pause = |at: usize| pause_arrival(&cols.z[i], q, at, after, r, m);
+                    let moved = pause(t);
                     // A pause before a start from rest: the test again
-                    // at the state the demonstration started from, its
-                    // ball widened with the noise when
-                    // `pause_after_ramp_noise` says so.
+                    // at the state the demonstration started from (not at
+                    // high noise).
                     match prm.pause_after_ramp {
-                        Some(f) if moved == t && (prm.pause_after_ramp_noisy || !denoised) => {
+                        Some(f) if moved == t && !denoised => {
                             let (stop, climb) = prm
                                 .pause_after_ramp_start
                                 .map_or((None, None), |(rho, gamma)| (Some(rho), Some(gamma)));
-                            let noise = prm.pause_after_ramp_noise.or(prm.pause_noise);
-                            let retest = |at: usize| pause(at, noise);
-                            pause_before_start(&zf[i], q, t, after, retest, (f, stop, climb))
+                            pause_before_start(&zf[i], q, t, after, pause, (f, stop, climb))
                         }
                         _ => moved,
-                    }
-                }
-                _ => t,
-            };
-            // A start from rest just before this time: the state it
-            // started from.
-            let t = match prm.arrival_ramp {
-                Some(f) if q > 0 && out.len() + 1 < drafts.len() => {
-                    let moved = ramp_start(
-                        &zf[i],
-                        q,
-                        t,
-                        after,
-                        (
-                            f,
-                            prm.arrival_ramp_steps.max(1),
-                            prm.arrival_ramp_stop,
-                            prm.arrival_ramp_climb,
-                        ),
-                    );
-                    // Never out of the region (`arrival_ramp_inside`).
-                    if moved == t || !prm.arrival_ramp_inside || reg.contains(&sub(moved)) {
-                        moved
-                    } else {
-                        t
                     }
                 }
                 _ => t,
@@ -207,7 +130,7 @@ pub(crate) fn times(
                         (lo, out[j + 1]),
                         out[j],
                         m,
-                        (prm.two_law_guard, prm.two_law_span),
+                        prm.two_law_guard,
                         prm.two_law_margin,
                     );
                     // The moved time through the pause test, as any
@@ -216,16 +139,7 @@ pub(crate) fn times(
                     out[j] = match (prm.pause_min_steps, prm.arrival_radius) {
                         (Some(n), Some(r)) if prm.two_law_guard && u != out[j] => {
                             let after = if j == 0 { 0 } else { out[j - 1] + 1 };
-                            pause_arrival(
-                                &cols.z[i],
-                                q,
-                                u,
-                                after,
-                                r,
-                                n,
-                                pause_noise,
-                                prm.pause_smooth,
-                            )
+                            pause_arrival(&cols.z[i], q, u, after, r, n)
                         }
                         _ => u,
                     };
@@ -241,19 +155,6 @@ pub(crate) fn times(
             }
         }
         transitions.push(out);
-    }
-    if let (Some(ex), Some(r)) = (prm.pause_excess, prm.arrival_radius)
-        && q > 0
-        && !denoised
-    {
-        let still = prm.pause_excess_still.then(|| {
-            (
-                prm.dwell_min_steps,
-                prm.dwell_max_trend,
-                prm.dwell_max_drift.map(|f| f * r),
-            )
-        });
-        pause_by_excess(&mut transitions, &cols.z, q, r, ex, still);
     }
     for (tr, &o) in transitions.iter_mut().zip(off) {
         for t in tr.iter_mut() {

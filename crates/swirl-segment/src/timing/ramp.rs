@@ -1,11 +1,12 @@
-//! A start from rest just before a time ([`SegmentParams::arrival_ramp`]).
+//! A start from rest just before a time: the ramp walk of
+//! `pause_after_ramp`.
 use crate::geometry::{ARRIVAL_PEAK_STEPS, row_dist2};
 
 /// Steps walked back by [`ramp_start`] at most.
 pub(crate) const RAMP_LOOKBACK: usize = 15;
 
 /// The state a demonstration started from rest before step `t` of a
-/// row-major `T × q` series (`arrival_ramp`): walking back from `t` while
+/// row-major `T × q` series: walking back from `t` while
 /// the smoothed step (the mean of the two steps ending at a state) keeps
 /// shortening, at most [`RAMP_LOOKBACK`] steps and not before `lo`, to the
 /// slowest `u`; when that is at least `n` steps back and the smoothed step

@@ -42,15 +42,14 @@ pub(crate) fn piece_sse(z: &[f64], q: usize, a: usize, b: usize, y: &mut Vec<f64
 /// summed squared residuals (ties: the nearest to `t`, then the earlier);
 /// `t` itself when no step qualifies.
 /// With `own` (`two_law_guard`), `t` stays unless it is itself a
-/// candidate; with `Some(w)` (`two_law_span`), each piece spans at most `w`
-/// steps from the split.
+/// candidate.
 pub(crate) fn two_law_split_within(
     z: &[f64],
     q: usize,
     (lo, hi): (usize, usize),
     t: usize,
     m: usize,
-    (own, span): (bool, Option<usize>),
+    own: bool,
     margin: Option<f64>,
 ) -> usize {
     let len = z.len() / q.max(1);
@@ -64,10 +63,7 @@ pub(crate) fn two_law_split_within(
     // number of steps they span.
     let mut y = Vec::with_capacity((hi - lo) * q);
     let mut split_sse = |u: usize| {
-        let (a, b) = match span {
-            Some(w) => (lo.max(u.saturating_sub(w)), hi.min(u + w)),
-            None => (lo, hi),
-        };
+        let (a, b) = (lo, hi);
         let first = piece_sse(z, q, a, u, &mut y);
         (first + piece_sse(z, q, u, b, &mut y), b - a)
     };
