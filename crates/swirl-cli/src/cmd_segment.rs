@@ -88,7 +88,7 @@ pub struct Args {
     #[arg(long)]
     seed: Option<u64>,
     /// Set one field of `SegmentParams` (`docs/SEGMENTATION.md`,
-    /// *Parameters*), after the other options: `FIELD=VALUE`, the value
+    /// *Parameters, by stage*), after the other options: `FIELD=VALUE`, the value
     /// in JSON (`merge_threshold=3.2`, `pause_min_steps=null`,
     /// `merge_smooth_pass=[0.85,0.4]`; a bare word is a string, as in
     /// `time_split=always`). Repeatable.
