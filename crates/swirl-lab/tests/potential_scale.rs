@@ -87,10 +87,19 @@ fn the_within_segment_term_varies_along_every_segment() {
             .unwrap(),
     ];
     // The defect the scale removes is present in this data: unscaled, the
-    // term of some MaxEnt segment is constant (saturated) along it.
+    // term of some segment of a MaxEnt reward on the per-dimension
+    // quadratic features is constant (saturated) along it.
+    let quadratic = MaxEntLearner::new(swirl_reward::MaxEntParams {
+        features: swirl_reward::FeatureKind::Quadratic,
+        angles: false,
+        ..preset.maxent.clone()
+    })
+    .unwrap()
+    .learn_rewards(&dd, &seg, Some(&*model))
+    .unwrap();
     let saturated = (0..seg.len())
         .filter(|&j| {
-            let (lo, hi) = term_range(&learned[0], &dd, &seg, j, false);
+            let (lo, hi) = term_range(&quadratic, &dd, &seg, j, false);
             hi - lo < 1e-3
         })
         .count();
