@@ -36,6 +36,9 @@ def test_maxent_rewards_on_gridworld_match_cli(swirl_bin, tmp_path):
     run_cli(
         swirl_bin, "reward", "--demos", str(GRID), "--segmentation", str(seg_path),
         "--model", "gridworld", "--preset", "gridworld", "--out", str(rew_path),
+        # The reach check rolls policies out in the domain: a diagnostic of
+        # `swirl reward` that `learn_rewards` does not run.
+        "--rollouts", "0",
     )
     states, actions, cols, sources = read_demo_dir(GRID)
     seg = swirl.segment(states, columns=cols, sources=sources, preset="gridworld")
