@@ -508,20 +508,14 @@ const LANE: ParkingGeometry = ParkingGeometry {
 /// 0.2 m/s², walls stop the car, start alongside the front parked car still
 /// rolling forward at up to 0.45 m/s.
 const CALIBRATED: ParkingGeometry = ParkingGeometry {
-    axle_offset: 0.0,
     slot_length: 1.0,
-    slot_depth: 0.2,
-    obstacle_length: 0.6,
     tolerance: 0.07,
-    zero_speed: ZeroSpeed::OneIncrement,
-    walls: Walls::Stop,
     start_x: (0.55, 0.75),
-    start_y: (-0.65, -0.6),
-    start_heading: 5.0,
     start_speed: (0.0, 0.45),
     max_speed: 0.45,
     acceleration: 0.2,
     parked: Parked::BetweenCars,
+    ..LANE
 };
 
 /// Which layout a parking domain uses.

@@ -296,6 +296,17 @@ pub fn reach_quality(
         locator: &locator,
         locate,
     };
+    if let Some(&bad) = starts
+        .iter()
+        .filter_map(|st| st.actions.as_ref())
+        .flatten()
+        .find(|&&a| a >= mdp.n_actions)
+    {
+        return Err(RewardError::Invalid(format!(
+            "a demonstration action {bad} is out of range (the environment has {} actions)",
+            mdp.n_actions
+        )));
+    }
     let mut hits = [0usize; 3];
     let mut replayed = 0usize;
     let mut total = 0usize;
@@ -320,12 +331,6 @@ pub fn reach_quality(
                 &mut |_, o, x| Some(task.act(o, x)),
             )?);
             if let Some(actions) = &st.actions {
-                if let Some(&bad) = actions.iter().find(|&&a| a >= mdp.n_actions) {
-                    return Err(RewardError::Invalid(format!(
-                        "a demonstration action {bad} is out of range (the environment has {} actions)",
-                        mdp.n_actions
-                    )));
-                }
                 replayed += 1;
                 hits[2] += usize::from(reaches(
                     env,
