@@ -3,10 +3,11 @@
 //! and so into the `swirl` binary: an installed binary runs `swirl
 //! experiment NAME` without the source tree.
 //!
-//! The files are taken from the repository this crate sits in
-//! (`crates/swirl-lab/../../envs`). A build outside the repository (for
-//! example from the published crate) embeds none; `swirl experiment` then
-//! finds experiment files on its search path only (docs/EXPERIMENTS.md).
+//! The files are read from this crate's `shipped/` directory: in the
+//! repository, `shipped/envs` and `shipped/fixtures/demos` are links to the
+//! repository's `envs/` and `fixtures/demos/`; the published package (and
+//! the Python source distribution, which carries this crate) holds copies
+//! of them, so every build embeds the same files.
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -24,9 +25,10 @@ fn main() {
         "cargo::rustc-env=SWIRL_SOURCE_HASH={}",
         source_hash(&root, &manifest, in_repo)
     );
-    let envs = root.join("envs");
+    let shipped = manifest.join("shipped");
+    let envs = shipped.join("envs");
     let mut files: Vec<(String, PathBuf)> = vec![];
-    if in_repo && envs.is_dir() {
+    if envs.is_dir() {
         println!("cargo::rerun-if-changed={}", envs.display());
         let mut rons: Vec<PathBuf> = std::fs::read_dir(&envs)
             .expect("envs/ is readable")
@@ -48,7 +50,7 @@ fn main() {
             }
         }
         for v in dirs {
-            let dir = root.join(&v);
+            let dir = shipped.join(&v);
             if !dir.is_dir() {
                 continue; // reported at run time, naming the experiment
             }
@@ -70,11 +72,11 @@ fn main() {
         }
     }
     let mut code = format!(
-        "/// Whether the binary was built inside the repository (and so embeds its files).\n\
-         pub const IN_REPOSITORY: bool = {};\n\
+        "/// Whether the build found the shipped files (`shipped/envs`) to embed.\n\
+         pub const EMBEDS_FILES: bool = {};\n\
          /// Built-in files: (virtual path, contents), sorted by path.\n\
          pub static FILES: &[(&str, &str)] = &[\n",
-        in_repo && envs.is_dir()
+        envs.is_dir()
     );
     files.sort();
     for (v, p) in &files {

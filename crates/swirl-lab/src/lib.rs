@@ -89,10 +89,10 @@ pub fn resolve(name: &str) -> Result<Source, Error> {
     if shipped::experiment(name).is_some() {
         return Ok(Source::BuiltIn(name.to_string()));
     }
-    let note = if shipped::IN_REPOSITORY {
+    let note = if shipped::EMBEDS_FILES {
         ""
     } else {
-        " (this binary was built outside the repository and has no built-in experiments; see $SWIRL_EXPERIMENTS)"
+        " (this build has no built-in experiments: its `swirl-lab` had no `shipped/envs`; see $SWIRL_EXPERIMENTS)"
     };
     Err(Error::Invalid(format!(
         "unknown experiment `{name}`: expected one of table1, {} or a path to an experiment file{note}",

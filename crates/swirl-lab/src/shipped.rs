@@ -1,6 +1,7 @@
 //! The experiment files and demonstration fixtures built into the binary
-//! (by `build.rs`, from the repository's `envs/*.ron` and the fixture
-//! directories they name), addressed by virtual paths such as
+//! (by `build.rs`, from `shipped/envs/*.ron` and the fixture directories
+//! they name: links to the repository's `envs/` and `fixtures/demos/`, and
+//! copies of them in the published package), addressed by virtual paths such as
 //! `envs/gridworld.ron` and `fixtures/demos/gridworld/demo-00.csv`.
 use swirl_core::io::{self, Format};
 use swirl_core::{Error, Result, Trajectory};
@@ -99,12 +100,12 @@ mod tests {
 
     #[test]
     fn every_built_in_experiment_finds_its_fixture() {
-        // A binary built in the repository embeds every shipped experiment
+        // Every build with `shipped/` (the repository, the published package,
+        // the Python source distribution) embeds every shipped experiment
         // file; each fixture directory it names is built in and parses.
         let names = experiment_names();
-        // Built from the published package, the binary embeds nothing.
-        assert_eq!(names.is_empty(), !IN_REPOSITORY, "{names:?}");
-        if IN_REPOSITORY {
+        assert_eq!(names.is_empty(), !EMBEDS_FILES, "{names:?}");
+        if EMBEDS_FILES {
             assert!(names.iter().any(|n| n == "gridworld"), "{names:?}");
         }
         for n in &names {

@@ -26,7 +26,7 @@ use swirl_core::{
     Demonstration, EllipsoidRegion, Env, LearningCurve, Policy, PolicyTask, RewardSeq,
     Segmentation, Stage, StepOutcome, TrainBudget, Trajectory, TransitionRegion, as_dyn,
 };
-use swirl_envs::DomainConfig;
+use swirl_envs::{DomainConfig, VecEnv, VecOut, VecSnapshot};
 use swirl_lab::preset::Preset;
 use swirl_policy::{
     QLearner, QModel, QParams, QPolicy, RewardMode, SvmLearner, SvmParams, SvmPolicy, argmax_first,
@@ -1951,28 +1951,18 @@ impl NativeEnv {
     }
 }
 
-/// `num` copies of a built-in domain stepped together in Rust, with
-/// Gymnasium's next-step autoreset: the step after a copy's episode ended
-/// resets that copy (its reward 0, neither terminated nor truncated) and
-/// ignores its action.
+/// `num` copies of a built-in domain stepped together in Rust
+/// ([`swirl_envs::VecEnv`]: next-step autoreset, a replay log per copy,
+/// which is how it pickles).
 #[pyclass(module = "swirl._swirl", name = "NativeVecEnv", frozen)]
 struct NativeVecEnv {
-    inner: Mutex<VecState>,
+    inner: Mutex<VecEnv>,
+    name: String,
+    set: Vec<(String, String)>,
+    /// The limit the caller gave (`None`: the domain's own).
+    given_limit: Option<usize>,
     num: usize,
-    /// Episode step limit (truncation), at most the domain's own.
-    limit: usize,
     obs_dim: usize,
-    n_actions: usize,
-}
-
-struct VecState {
-    envs: Vec<Box<dyn Env>>,
-    /// Copies whose episode ended at the last step (reset at the next).
-    pending: Vec<bool>,
-    /// Steps of every copy's current episode.
-    t: Vec<usize>,
-    started: bool,
-    obs: Vec<f64>,
 }
 
 /// What one vector step returns.
@@ -1982,8 +1972,35 @@ type VecStep<'py> = (
     Bound<'py, PyArray1<bool>>,
     Bound<'py, PyArray1<bool>>,
     Bound<'py, PyArray1<bool>>,
-    Bound<'py, PyArray1<bool>>,
 );
+
+/// What a vector environment pickles as: the domain, its parameters, the
+/// number of copies, the limit given and the [`VecSnapshot`] as JSON.
+type VecPickle = (String, Vec<(String, String)>, usize, Option<usize>, String);
+
+impl NativeVecEnv {
+    fn wrap(
+        name: &str,
+        set: Vec<(String, String)>,
+        num: usize,
+        limit: Option<usize>,
+        snapshot: Option<VecSnapshot>,
+    ) -> Res<NativeVecEnv> {
+        let config = domain_config(name, &set)?;
+        let v = match snapshot {
+            None => VecEnv::new(&config, num, limit)?,
+            Some(s) => VecEnv::restore(&config, num, limit, s)?,
+        };
+        Ok(NativeVecEnv {
+            name: name.to_string(),
+            set,
+            given_limit: limit,
+            num,
+            obs_dim: v.obs_dim(),
+            inner: Mutex::new(v),
+        })
+    }
+}
 
 #[pymethods]
 impl NativeVecEnv {
@@ -1995,33 +2012,13 @@ impl NativeVecEnv {
         set: Option<Vec<(String, String)>>,
         limit: Option<usize>,
     ) -> PyResult<NativeVecEnv> {
-        if num == 0 {
-            return Err(value_error("num_envs must be positive"));
-        }
-        if limit == Some(0) {
-            return Err(value_error("max_episode_steps must be positive"));
-        }
-        let config = to_py(domain_config(name, &set.unwrap_or_default()))?;
-        let envs = (0..num)
-            .map(|_| config.build_env())
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(value_error)?;
-        let obs_dim = envs[0].obs_dim();
-        let n_actions = envs[0].n_actions();
-        let limit = limit.unwrap_or(usize::MAX).min(envs[0].max_steps());
-        Ok(NativeVecEnv {
-            limit,
-            inner: Mutex::new(VecState {
-                envs,
-                t: vec![0; num],
-                pending: vec![false; num],
-                started: false,
-                obs: vec![0.0; num * obs_dim],
-            }),
+        to_py(NativeVecEnv::wrap(
+            name,
+            set.unwrap_or_default(),
             num,
-            obs_dim,
-            n_actions,
-        })
+            limit,
+            None,
+        ))
     }
     /// Reset every copy, copy `i` with `seeds[i]` (`None`: continue its stream).
     fn reset<'py>(
@@ -2029,103 +2026,52 @@ impl NativeVecEnv {
         py: Python<'py>,
         seeds: Vec<Option<u64>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        if seeds.len() != self.num {
-            return Err(value_error(format!(
-                "seed: {} seeds for {} environments",
-                seeds.len(),
-                self.num
-            )));
-        }
-        let d = self.obs_dim;
-        let obs = py.detach(|| {
-            let mut st = self.inner.lock().unwrap();
-            let VecState {
-                envs,
-                pending,
-                t,
-                started,
-                obs,
-            } = &mut *st;
-            for (i, e) in envs.iter_mut().enumerate() {
-                obs[i * d..(i + 1) * d].copy_from_slice(e.reset(seeds[i]));
-                pending[i] = false;
-                t[i] = 0;
-            }
-            *started = true;
-            obs.clone()
+        let (n, d) = (self.num, self.obs_dim);
+        let obs = py.detach(|| -> Res<Vec<f64>> {
+            let mut obs = vec![0.0; n * d];
+            self.inner.lock().unwrap().reset(&seeds, &mut obs)?;
+            Ok(obs)
         });
-        Ok(Array2::from_shape_vec((self.num, d), obs)
+        Ok(Array2::from_shape_vec((n, d), to_py(obs)?)
             .expect("num × obs_dim")
             .into_pyarray(py))
     }
     /// One step of every copy: `(obs, rewards, terminated, truncated,
-    /// success, reset)`, `reset[i]` telling that copy `i` was reset by this
-    /// step (next-step autoreset) instead of stepped.
+    /// success)`. A copy whose episode ended at the last step is reset
+    /// instead (next-step autoreset): reward 0, neither flag set.
     fn step<'py>(
         &self,
         py: Python<'py>,
         actions: PyReadonlyArray1<'py, i64>,
     ) -> PyResult<VecStep<'py>> {
         let acts = actions.as_slice().map_err(value_error)?;
-        if acts.len() != self.num {
+        if let Some(i) = acts.iter().position(|&a| a < 0) {
             return Err(value_error(format!(
-                "actions: {} actions for {} environments",
-                acts.len(),
-                self.num
+                "actions[{i}] = {} out of range: actions are non-negative",
+                acts[i]
             )));
         }
-        if let Some(i) = acts
-            .iter()
-            .position(|&a| a < 0 || a as usize >= self.n_actions)
-        {
-            return Err(value_error(format!(
-                "actions[{i}] = {} out of range: the domain has {} actions",
-                acts[i], self.n_actions
-            )));
-        }
+        let acts: Vec<usize> = acts.iter().map(|&a| a as usize).collect();
         let (n, d) = (self.num, self.obs_dim);
-        let acts = acts.to_vec();
         let out = py.detach(|| -> Res<_> {
-            let mut st = self.inner.lock().unwrap();
-            if !st.started {
-                return Err("step() before reset(): call reset() to start the episodes".into());
-            }
-            let mut rew = vec![0.0; n];
-            let mut term = vec![false; n];
-            let mut trunc = vec![false; n];
-            let mut succ = vec![false; n];
-            let mut was_reset = vec![false; n];
-            let limit = self.limit;
-            let VecState {
-                envs,
-                pending,
-                t,
-                obs,
-                ..
-            } = &mut *st;
-            for (i, e) in envs.iter_mut().enumerate() {
-                if pending[i] {
-                    obs[i * d..(i + 1) * d].copy_from_slice(e.reset(None));
-                    pending[i] = false;
-                    t[i] = 0;
-                    was_reset[i] = true;
-                    continue;
-                }
-                let mut o = e.step(acts[i] as usize);
-                t[i] += 1;
-                if !o.terminated && t[i] >= limit {
-                    o.truncated = true;
-                }
-                obs[i * d..(i + 1) * d].copy_from_slice(e.observation());
-                rew[i] = o.reward;
-                term[i] = o.terminated;
-                trunc[i] = o.truncated;
-                succ[i] = e.success();
-                pending[i] = o.terminated || o.truncated;
-            }
-            Ok((obs.clone(), rew, term, trunc, succ, was_reset))
+            let mut obs = vec![0.0; n * d];
+            let mut reward = vec![0.0; n];
+            let mut terminated = vec![false; n];
+            let mut truncated = vec![false; n];
+            let mut success = vec![false; n];
+            self.inner.lock().unwrap().step(
+                &acts,
+                VecOut {
+                    obs: &mut obs,
+                    reward: &mut reward,
+                    terminated: &mut terminated,
+                    truncated: &mut truncated,
+                    success: &mut success,
+                },
+            )?;
+            Ok((obs, reward, terminated, truncated, success))
         });
-        let (obs, rew, term, trunc, succ, was_reset) = to_py(out)?;
+        let (obs, rew, term, trunc, succ) = to_py(out)?;
         Ok((
             Array2::from_shape_vec((n, d), obs)
                 .expect("num × obs_dim")
@@ -2134,13 +2080,41 @@ impl NativeVecEnv {
             term.into_pyarray(py),
             trunc.into_pyarray(py),
             succ.into_pyarray(py),
-            was_reset.into_pyarray(py),
         ))
     }
     /// Number of copies.
     #[getter]
     fn num_envs(&self) -> usize {
         self.num
+    }
+    /// Pickling and copying: the domain, its parameters and every copy's
+    /// replay log (see [`VecPickle`]).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, VecPickle)> {
+        let snap = self.inner.lock().unwrap().snapshot();
+        Ok((
+            py.get_type::<NativeVecEnv>().getattr("_restore")?,
+            (
+                self.name.clone(),
+                self.set.clone(),
+                self.num,
+                self.given_limit,
+                serde_json::to_string(&snap).map_err(value_error)?,
+            ),
+        ))
+    }
+    #[staticmethod]
+    fn _restore(
+        py: Python<'_>,
+        name: String,
+        set: Vec<(String, String)>,
+        num: usize,
+        limit: Option<usize>,
+        snapshot: String,
+    ) -> PyResult<NativeVecEnv> {
+        run_detached(py, None, move || {
+            let snap: VecSnapshot = serde_json::from_str(&snapshot)?;
+            NativeVecEnv::wrap(&name, set, num, limit, Some(snap))
+        })
     }
 }
 

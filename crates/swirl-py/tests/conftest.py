@@ -10,8 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[3]
-FIXTURES = REPO / "fixtures"
+HERE = Path(__file__).resolve().parent
+# The repository, when the tests run inside it (for its `swirl` build).
+REPO = HERE.parents[2]
+# A link to the repository's fixtures; the source distribution holds a copy,
+# so the tests run outside the repository too.
+FIXTURES = HERE / "fixtures"
 
 
 def read_csv_demo(path: Path):

@@ -197,3 +197,37 @@ def test_train_accepts_wrapped_envs():
     assert len(curve) == 3 and pol.kind == "q"
     _, native = swirl.train("gridworld", method="q", steps=3000, seed=0, eval_every=1000)
     assert len(native) == 3
+
+
+@pytest.mark.parametrize("name", DOMAINS)
+def test_vector_env_mid_run_copies_continue_identically(name):
+    """A vector env pickled past autoresets (mid-episode, with a reset
+    pending on some copies) continues exactly as the original."""
+    n = 3
+    vec = gym.make_vec(f"swirl/{name}-v0", num_envs=n, max_episode_steps=7)
+    vec.reset(seed=3)
+    rng = np.random.default_rng(0)
+    for _ in range(16):  # past two episode ends of every copy
+        vec.step(rng.integers(vec.single_action_space.n, size=n))
+    copies = roundtrips(vec.unwrapped)
+    for c in copies:
+        assert c.num_envs == n and c.single_observation_space == vec.single_observation_space
+    ref = copy.deepcopy(vec.unwrapped)
+    for _ in range(40):
+        acts = rng.integers(vec.single_action_space.n, size=n)
+        outs = [v.step(acts) for v in [vec.unwrapped, ref, *copies]]
+        for o in outs[1:]:
+            for x, y in zip(o[:4], outs[0][:4]):
+                assert np.array_equal(x, y)
+            assert np.array_equal(o[4]["is_success"], outs[0][4]["is_success"])
+    o, _ = copies[0].reset(seed=9)
+    o2, _ = ref.reset(seed=9)
+    assert np.array_equal(o, o2)
+
+
+def test_vector_env_before_reset_pickles_and_still_needs_reset():
+    vec = swirl.vector.SwirlVectorEnv("gridworld", num_envs=2)
+    for c in roundtrips(vec):
+        with pytest.raises(ValueError, match="before reset"):
+            c.step(np.zeros(2, dtype=np.int64))
+        c.reset(seed=0)

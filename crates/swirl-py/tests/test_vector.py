@@ -61,8 +61,10 @@ def test_bad_input():
         vec.step(np.array([1.7, 0.0]))
     with pytest.raises(ValueError, match=r"^actions must have shape \(2,\)"):
         vec.step(np.zeros(3, dtype=np.int64))
-    with pytest.raises(ValueError, match=r"^actions\[1\] = 9 out of range"):
+    with pytest.raises(ValueError, match=r"^invalid parameter `actions\[1\]`: 9 out of range"):
         vec.step(np.array([0, 9]))
+    with pytest.raises(ValueError, match=r"^actions\[0\] = -1 out of range"):
+        vec.step(np.array([-1, 0]))
     with pytest.raises(ValueError, match=r"^num_envs must be positive"):
         swirl.vector.SwirlVectorEnv("gridworld", num_envs=0)
     with pytest.raises(ValueError, match=r"^seed\[0\] must be a non-negative"):

@@ -140,8 +140,8 @@ class NativeVecEnv:
         npt.NDArray[np.bool_],
         npt.NDArray[np.bool_],
         npt.NDArray[np.bool_],
-        npt.NDArray[np.bool_],
     ]: ...
+    def __reduce__(self) -> Tuple[Any, ...]: ...
 
 class StageTracker:
     """The stage vector and learning reward of `swirl.wrappers.Swirl`."""

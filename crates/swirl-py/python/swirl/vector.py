@@ -64,6 +64,9 @@ class SwirlVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.render_mode = None
         self._seeded = False
+        # Every copy reports `is_success`: one read-only mask for every step.
+        self._ones = np.ones(self.num_envs, dtype=bool)
+        self._ones.flags.writeable = False
 
     def reset(
         self,
@@ -103,7 +106,8 @@ class SwirlVectorEnv(VectorEnv):
             raise TypeError(f"actions must be integers, got an array of {a.dtype}")
         if a.shape != (self.num_envs,):
             raise ValueError(f"actions must have shape ({self.num_envs},), got {a.shape}")
-        obs, rew, term, trunc, succ, _ = self._native.step(np.ascontiguousarray(a, dtype=np.int64))
-        ones = np.ones(self.num_envs, dtype=bool)
-        info = {"is_success": succ, "_is_success": ones, "success": succ.copy(), "_success": ones.copy()}
+        obs, rew, term, trunc, succ = self._native.step(np.ascontiguousarray(a, dtype=np.int64))
+        ones = self._ones
+        # `success` is an alias: the same array as `is_success`.
+        info = {"is_success": succ, "_is_success": ones, "success": succ, "_success": ones}
         return obs, rew, term, trunc, info
