@@ -14,13 +14,10 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 use swirl_core::io::{Format, atomic_write, read_demos_with, write_value};
-use swirl_core::{
-    Demonstration, LearningCurve, PolicyTask, RewardSeq, Segmenter, TrainBudget, Trajectory, as_dyn,
-};
+use swirl_core::{LearningCurve, PolicyTask, RewardSeq, TrainBudget, Trajectory, as_dyn};
 use swirl_envs::DomainConfig;
 use swirl_policy::{QLearner, QModel, QParams, SvmLearner, SvmParams, SvmPolicy};
-use swirl_reward::{LearnedRewards, MaxEntLearner, QuadraticLearner};
-use swirl_segment::TscSegmenter;
+use swirl_reward::LearnedRewards;
 
 use crate::CliResult;
 use swirl_lab::preset::Preset;
@@ -244,11 +241,8 @@ pub fn run(args: Args) -> CliResult {
     Ok(())
 }
 
-/// Phases I and II on `demos` with the preset's settings: the segmentation
-/// (on the demonstrations' own columns) and the rewards (on the columns the
-/// environment observes, `obs`). Writes `segmentation.json` and
-/// `rewards.json` into the output directory. Returns the demonstrations
-/// projected onto `obs` and the rewards.
+/// Phases I and II on `--demos` (`swirl_lab::phases`, the step Python's
+/// `train` runs too), their outputs written beside the policy.
 fn phases_one_two(
     args: &Args,
     config: &DomainConfig,
@@ -256,59 +250,37 @@ fn phases_one_two(
     demos: &[Trajectory],
     obs: &[String],
 ) -> Result<(Vec<Trajectory>, LearnedRewards), Box<dyn std::error::Error>> {
-    let seg = TscSegmenter::new(preset.segment.clone())?.segment(&as_dyn(demos))?;
-    // A number of regions the seed decides is worth a line.
-    if let Some(w) = seg.diagnostics.get("warnings").and_then(|w| w.as_array()) {
-        for m in w.iter().filter_map(|m| m.as_str()) {
-            if m.starts_with(swirl_segment::UNSTABLE_COUNT) {
-                eprintln!("swirl: warning: Phase I: {m}");
-            }
-        }
-    }
-    let (demos, seg) = match swirl_lab::engine::projection(demos[0].column_names(), obs)? {
-        None => (demos.to_vec(), seg),
-        Some(idx) => (
-            demos
-                .iter()
-                .map(|d| d.select_columns(&idx))
-                .collect::<swirl_core::Result<Vec<_>>>()?,
-            seg.marginal(&idx)?,
-        ),
-    };
-    let dd: Vec<&dyn Demonstration> = as_dyn(&demos);
+    use swirl_lab::phases::{self, ChoiceError};
     let model = config.build_model()?;
-    let learner = match args.reward_learner.as_deref() {
-        Some("maxent") => "maxent",
-        Some("quadratic") => "quadratic",
-        None if model.is_some() => "maxent",
-        None => "quadratic",
-        Some(s) => {
-            return Err(format!("--reward-learner must be maxent or quadratic, not `{s}`").into());
-        }
-    };
-    let rewards = if learner == "maxent" {
-        let model = model.ok_or_else(|| {
-            format!(
+    let learner = phases::choose_reward_learner(args.reward_learner.as_deref(), model.is_some())
+        .map_err(|e| match e {
+            ChoiceError::Unknown(s) => {
+                format!("--reward-learner must be maxent or quadratic, not `{s}`")
+            }
+            ChoiceError::NoModel => format!(
                 "domain `{}` has no dynamics model for MaxEnt-IRL; use --reward-learner quadratic",
                 args.domain
-            )
+            ),
         })?;
-        MaxEntLearner::new(preset.maxent.clone())?.learn_rewards(&dd, &seg, Some(&*model))?
-    } else {
-        QuadraticLearner::new(preset.quadratic)?.learn_rewards(&dd, &seg)?
-    };
+    let out = phases::phases_one_two(preset, demos, Some(obs), model.as_deref(), learner)?;
+    // A number of regions the seed decides is worth a line.
+    for m in &out.warnings {
+        eprintln!("swirl: warning: Phase I: {m}");
+    }
     write_value(
         &args.out.join("segmentation.json"),
-        &seg,
+        &out.segmentation,
         Some(Format::Json),
     )?;
-    rewards.write(&args.out.join("rewards.json"), Some(Format::Json))?;
+    out.rewards
+        .write(&args.out.join("rewards.json"), Some(Format::Json))?;
     println!(
-        "Phase I: {} regions from {} demonstrations; Phase II: {} local rewards ({learner}); settings of {}",
-        seg.len(),
-        demos.len(),
-        rewards.len(),
+        "Phase I: {} regions from {} demonstrations; Phase II: {} local rewards ({}); settings of {}",
+        out.segmentation.len(),
+        out.demos.len(),
+        out.rewards.len(),
+        learner.name(),
         preset.source
     );
-    Ok((demos, rewards))
+    Ok((out.demos, out.rewards))
 }

@@ -10,8 +10,9 @@
 //! units of work (point, method, seed) in parallel and resumably against a
 //! [`engine::Lab`], [`lab`] is the shipped lab of the paper's domains and
 //! methods, [`report`] and [`plot`] write the outputs, [`shipped`] holds the
-//! experiment files and fixtures built into the crate, and [`preset`] takes
-//! an experiment's phase settings for the phase commands.
+//! experiment files and fixtures built into the crate, [`preset`] takes
+//! an experiment's phase settings for the phase commands, and [`phases`] is
+//! the Phase I → II step that `swirl train` and Python's `train` share.
 #![deny(missing_docs)]
 use std::path::{Path, PathBuf};
 
@@ -19,6 +20,7 @@ use swirl_core::{Error, Segmentation, Trajectory, io};
 
 pub mod engine;
 pub mod lab;
+pub mod phases;
 pub mod plot;
 pub mod preset;
 pub mod report;

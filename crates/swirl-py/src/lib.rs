@@ -1487,7 +1487,7 @@ fn train_on(
     }
 }
 
-/// Phases I and II as `swirl train` runs them.
+/// Phases I and II as `swirl train` runs them (`swirl_lab::phases`).
 fn phases_one_two(
     config: Option<&DomainConfig>,
     domain: &str,
@@ -1496,49 +1496,26 @@ fn phases_one_two(
     demos: &[Trajectory],
     obs: &[String],
 ) -> Res<(Vec<Trajectory>, Segmentation, LearnedRewards)> {
-    let seg = TscSegmenter::new(preset.segment.clone())?.run(&as_dyn(demos))?;
-    // A bridged environment names its features x0..; demonstrations given
-    // as arrays have those names too unless columns were passed.
-    let proj = if config.is_some() {
-        swirl_lab::engine::projection(demos[0].column_names(), obs)?
-    } else {
-        None
-    };
-    let (demos, seg) = match proj {
-        None => (demos.to_vec(), seg),
-        Some(idx) => (
-            demos
-                .iter()
-                .map(|d| d.select_columns(&idx))
-                .collect::<swirl_core::Result<Vec<_>>>()?,
-            seg.marginal(&idx)?,
-        ),
-    };
-    let dd: Vec<&dyn Demonstration> = as_dyn(&demos);
+    use swirl_lab::phases::{self, ChoiceError};
     let model = match config {
         Some(c) => c.build_model()?,
         None => None,
     };
-    let learner = match reward_learner {
-        Some("maxent") => "maxent",
-        Some("quadratic") => "quadratic",
-        None if model.is_some() => "maxent",
-        None => "quadratic",
-        Some(s) => {
-            return Err(format!("reward_learner must be maxent or quadratic, not `{s}`").into());
-        }
-    };
-    let rewards = if learner == "maxent" {
-        let model = model.ok_or_else(|| {
-            format!(
+    let learner =
+        phases::choose_reward_learner(reward_learner, model.is_some()).map_err(|e| match e {
+            ChoiceError::Unknown(s) => {
+                format!("reward_learner must be maxent or quadratic, not `{s}`")
+            }
+            ChoiceError::NoModel => format!(
                 "`{domain}` has no dynamics model for MaxEnt-IRL; use reward_learner=\"quadratic\""
-            )
+            ),
         })?;
-        MaxEntLearner::new(preset.maxent.clone())?.learn_rewards(&dd, &seg, Some(&*model))?
-    } else {
-        QuadraticLearner::new(preset.quadratic)?.learn_rewards(&dd, &seg)?
-    };
-    Ok((demos, seg, rewards))
+    // A bridged environment names its features x0..; demonstrations given
+    // as arrays have those names too unless columns were passed, so only a
+    // built-in domain's demonstrations are projected.
+    let observed = config.map(|_| obs);
+    let out = phases::phases_one_two(preset, demos, observed, model.as_deref(), learner)?;
+    Ok((out.demos, out.segmentation, out.rewards))
 }
 
 /// Phase III on a built-in domain (stepped in Rust) or on a Gymnasium
