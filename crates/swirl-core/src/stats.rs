@@ -2,9 +2,11 @@
 //! log-sum-exp, special functions and the chi-square quantile used for
 //! region membership.
 //!
-//! Special functions are checked against closed forms in the tests
-//! (Γ(n) = (n−1)!, ψ(1) = −γ, chi-square with 2 degrees of freedom has the
-//! closed-form quantile −2 ln(1−p)) to `1e-10`.
+//! The special functions (`ln_gamma`, `digamma`, `gamma_p`,
+//! `chi2_quantile`, `t975`) are the `statrs` crate's, checked in the tests
+//! against closed forms (Γ(n) = (n−1)!, ψ(1) = −γ, chi-square with 2 degrees
+//! of freedom has the closed-form quantile −2 ln(1−p), P(1, x) = 1 − e⁻ˣ)
+//! and published tables.
 
 /// Mean of `n` row-major rows of dimension `d`.
 pub fn mean(rows: &[f64], d: usize) -> Vec<f64> {
@@ -122,133 +124,45 @@ pub fn ln_at_least_one(z: f64) -> f64 {
     e * LN2_HI + (2.0 * u * p + e * LN2_LO)
 }
 
-/// `ln Γ(x)` for `x > 0` (Lanczos, g = 7, 9 terms; relative error < 1e-13).
+/// `ln Γ(x)` for `x > 0` (`statrs`).
 pub fn ln_gamma(x: f64) -> f64 {
-    const G: f64 = 7.0;
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        // Reflection.
-        let pi = std::f64::consts::PI;
-        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let mut a = C[0];
-    let t = x + G + 0.5;
-    for (i, c) in C.iter().enumerate().skip(1) {
-        a += c / (x + i as f64);
-    }
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
+    statrs::function::gamma::ln_gamma(x)
 }
 
-/// Digamma ψ(x) for `x > 0` (recurrence to x ≥ 10, then the asymptotic series).
-pub fn digamma(mut x: f64) -> f64 {
-    let mut r = 0.0;
-    while x < 10.0 {
-        r -= 1.0 / x;
-        x += 1.0;
-    }
-    let f = 1.0 / (x * x);
-    r + x.ln()
-        - 0.5 / x
-        - f * (1.0 / 12.0 - f * (1.0 / 120.0 - f * (1.0 / 252.0 - f * (1.0 / 240.0 - f / 132.0))))
+/// Digamma ψ(x) for `x > 0` (`statrs`).
+pub fn digamma(x: f64) -> f64 {
+    statrs::function::gamma::digamma(x)
 }
 
-/// Regularized lower incomplete gamma P(a, x).
+/// Regularized lower incomplete gamma P(a, x) for `a > 0` (`statrs`); 0 for
+/// `x ≤ 0`.
 pub fn gamma_p(a: f64, x: f64) -> f64 {
     if x <= 0.0 {
         return 0.0;
     }
-    if x < a + 1.0 {
-        // Series.
-        let mut sum = 1.0 / a;
-        let mut term = sum;
-        let mut n = a;
-        for _ in 0..1000 {
-            n += 1.0;
-            term *= x / n;
-            sum += term;
-            if term.abs() < sum.abs() * 1e-16 {
-                break;
-            }
-        }
-        (sum.ln() - x + a * x.ln() - ln_gamma(a)).exp()
-    } else {
-        // Continued fraction for Q (Lentz).
-        let tiny = 1e-300;
-        let mut b = x + 1.0 - a;
-        let mut c = 1.0 / tiny;
-        let mut d = 1.0 / b;
-        let mut h = d;
-        for i in 1..1000 {
-            let an = -(i as f64) * (i as f64 - a);
-            b += 2.0;
-            d = an * d + b;
-            if d.abs() < tiny {
-                d = tiny;
-            }
-            c = b + an / c;
-            if c.abs() < tiny {
-                c = tiny;
-            }
-            d = 1.0 / d;
-            let del = d * c;
-            h *= del;
-            if (del - 1.0).abs() < 1e-16 {
-                break;
-            }
-        }
-        1.0 - (-x + a * x.ln() - ln_gamma(a)).exp() * h
-    }
+    statrs::function::gamma::gamma_lr(a, x)
 }
 
 /// Quantile of the chi-square distribution with `k` degrees of freedom:
-/// the `x` with P(χ²ₖ ≤ x) = p, found by bisection to 1e-12.
+/// the `x` with P(χ²ₖ ≤ x) = p (`statrs`).
 pub fn chi2_quantile(p: f64, k: usize) -> f64 {
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
     assert!(p > 0.0 && p < 1.0 && k > 0);
-    let a = k as f64 / 2.0;
-    let (mut lo, mut hi) = (0.0, (k as f64).max(1.0));
-    while gamma_p(a, hi / 2.0) < p {
-        hi *= 2.0;
-    }
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if gamma_p(a, mid / 2.0) < p {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo < 1e-12 * hi.max(1.0) {
-            break;
-        }
-    }
-    0.5 * (lo + hi)
+    ChiSquared::new(k as f64)
+        .expect("k > 0 degrees of freedom")
+        .inverse_cdf(p)
 }
 
-/// Student-t critical value t_{0.975, ν} for a 95% two-sided interval,
-/// tabulated for ν ≤ 30 and the normal 1.96 beyond.
+/// Student-t critical value t_{0.975, ν} for a 95% two-sided interval
+/// (`statrs`); infinite for ν = 0.
 pub fn t975(nu: usize) -> f64 {
-    const T: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
-        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
-        2.052, 2.048, 2.045, 2.042,
-    ];
+    use statrs::distribution::{ContinuousCDF, StudentsT};
     if nu == 0 {
-        f64::INFINITY
-    } else if nu <= 30 {
-        T[nu - 1]
-    } else {
-        1.96
+        return f64::INFINITY;
     }
+    StudentsT::new(0.0, 1.0, nu as f64)
+        .expect("ν > 0 degrees of freedom")
+        .inverse_cdf(0.975)
 }
 
 /// Mean and 95% Student-t interval `(mean, lo, hi)` of a sample.
@@ -401,6 +315,38 @@ mod tests {
     }
 
     #[test]
+    fn incomplete_gamma_closed_forms() {
+        // P(1, x) = 1 − e⁻ˣ; P(1/2, x) = erf(√x), erf(1) tabulated.
+        for x in [0.01, 0.5, 1.0, 3.0, 20.0] {
+            assert!(
+                (gamma_p(1.0, x) - (1.0 - (-x).exp())).abs() < 1e-12,
+                "x={x}"
+            );
+        }
+        assert!((gamma_p(0.5, 1.0) - 0.842_700_792_949_714_9).abs() < 1e-12);
+        assert_eq!(gamma_p(2.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn t_critical_values_match_the_table() {
+        // The published three-decimal table of t_{0.975, ν}.
+        for (nu, t) in [
+            (1, 12.706),
+            (2, 4.303),
+            (5, 2.571),
+            (10, 2.228),
+            (30, 2.042),
+            (60, 2.000),
+        ] {
+            assert!((t975(nu) - t).abs() < 5e-4, "ν={nu}: {}", t975(nu));
+        }
+        // Toward the normal's 1.959964 as ν grows (statrs's inverse CDF is
+        // within 1.2e-4 of it at ν = 10⁶).
+        assert!((t975(1_000_000) - 1.959_963_984_540_054).abs() < 5e-4);
+        assert_eq!(t975(0), f64::INFINITY);
+    }
+
+    #[test]
     fn chi2_quantiles() {
         for &p in &[0.5, 0.9, 0.95, 0.99] {
             let want = -2.0 * (1.0_f64 - p).ln();
@@ -433,7 +379,7 @@ mod tests {
     fn ci_contains_mean() {
         let (m, lo, hi) = mean_ci95(&[1.0, 2.0, 3.0]);
         assert_eq!(m, 2.0);
-        assert!((hi - m - 4.303 * (1.0f64 / 3.0).sqrt()).abs() < 1e-12);
+        assert!((hi - m - 4.302_652_729_911_275 * (1.0f64 / 3.0).sqrt()).abs() < 1e-9);
         assert!(lo < m);
     }
 }
