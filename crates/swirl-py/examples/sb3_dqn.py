@@ -6,8 +6,9 @@ alone, so a stationary policy cannot know which goal is next):
 1. Phases I and II on the committed demonstrations
    (`fixtures/demos/gridworld`, GridWorld's Phase I settings, MaxEnt-IRL on
    the grid's model, as `swirl experiment gridworld` runs them).
-2. Settings chosen on the plain arm only: each candidate in CANDIDATES
-   trains DQN on the plain `gym.make("swirl/gridworld-v0")` with the
+2. Settings chosen on the plain arm only: each candidate in CANDIDATES (DQN
+   settings and an observation encoding: the cell's two coordinates, or
+   the cell one-hot) trains DQN on the plain `gym.make("swirl/gridworld-v0")` with the
    development seed (--dev-seed, not an evaluation seed); the candidate
    with the highest plain-arm AUC (mean greedy true return summed over the
    evaluation points) is kept. The wrapped arm never takes part in the
@@ -21,7 +22,7 @@ alone, so a stationary policy cannot know which goal is next):
    (`info["is_success"]`: both goals in order).
 
     pip install stable-baselines3   # with torch
-    python crates/swirl-py/examples/sb3_dqn.py [--steps 50000] [--seeds 5]
+    python crates/swirl-py/examples/sb3_dqn.py [--steps 50000] [--seeds 5] [--jobs 2]
 
 Writes to --out (default docs/python/): the curves
 (phase,arm,candidate,seed,step,mean_return,success_rate), a summary with
@@ -50,14 +51,56 @@ REPO = Path(__file__).resolve().parents[3]
 #: everything not named). "small-grid": the defaults with the grid's
 #: discount and a slower exploration decay; "zoo-cartpole": RL Zoo's
 #: published DQN settings for CartPole-v1, a small discrete task.
+#: "small-grid-onehot": "small-grid" with the cell given to the network
+#: as a one-hot vector instead of its two integer coordinates (`OneHotCell`,
+#: the same encoding on both arms; the wrapped arm's stage vector follows
+#: it). Each candidate is (DQN settings, observation encoding).
+SMALL_GRID = dict(gamma=0.9, learning_starts=1000, exploration_fraction=0.3, target_update_interval=1000)
 CANDIDATES = {
-    "small-grid": dict(gamma=0.9, learning_starts=1000, exploration_fraction=0.3, target_update_interval=1000),
-    "zoo-cartpole": dict(
-        gamma=0.99, learning_rate=2.3e-3, batch_size=64, buffer_size=100_000, learning_starts=1000,
-        target_update_interval=10, train_freq=256, gradient_steps=128, exploration_fraction=0.16,
-        exploration_final_eps=0.04, policy_kwargs=dict(net_arch=[256, 256]),
+    "small-grid": (SMALL_GRID, "raw"),
+    "zoo-cartpole": (
+        dict(
+            gamma=0.99, learning_rate=2.3e-3, batch_size=64, buffer_size=100_000, learning_starts=1000,
+            target_update_interval=10, train_freq=256, gradient_steps=128, exploration_fraction=0.16,
+            exploration_final_eps=0.04, policy_kwargs=dict(net_arch=[256, 256]),
+        ),
+        "raw",
     ),
+    "small-grid-onehot": (SMALL_GRID, "onehot"),
 }
+
+
+class OneHotCell(gym.ObservationWrapper):
+    """The first two observation components (GridWorld's integer cell
+    coordinates, within the observation bounds) as one one-hot vector over
+    the cells; any further components (the wrapper's stage vector) kept."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        space = env.observation_space
+        self.lo = space.low[:2].astype(int)
+        self.shape = (space.high[:2].astype(int) - self.lo + 1)
+        self.cells = int(np.prod(self.shape))
+        rest = space.shape[0] - 2
+        low = np.concatenate([np.zeros(self.cells), space.low[2:]])
+        high = np.concatenate([np.ones(self.cells), space.high[2:]])
+        self.observation_space = gym.spaces.Box(low=low, high=high, dtype=np.float64)
+        self.rest = rest
+
+    def observation(self, obs):
+        x, y = (np.rint(obs[:2]).astype(int) - self.lo)
+        one = np.zeros(self.cells)
+        one[x * self.shape[1] + y] = 1.0
+        return np.concatenate([one, obs[2:]])
+
+
+def make_env(arm, encoding, rewards, gamma):
+    """One environment of an arm: plain or through `swirl.wrappers.Swirl`,
+    then the candidate's observation encoding."""
+    env = gym.make("swirl/gridworld-v0")
+    if arm == "dqn+swirl":
+        env = swirl.wrappers.Swirl(env, rewards, mode="shaping", discount=gamma)
+    return OneHotCell(env) if encoding == "onehot" else env
 
 # t quantiles (0.975) for 1..10 degrees of freedom.
 T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228]
@@ -89,15 +132,32 @@ def evaluate(model, make_env, episodes, seed):
     return float(np.mean(ret)), float(np.mean(succ))
 
 
-def run(make_env, settings, seed, steps, eval_every, episodes):
-    model = DQN("MlpPolicy", make_env(), seed=seed, device="cpu", verbose=0, **settings)
+def run(job):
+    """One learning run: `job` is (arm, candidate, seed, steps, eval_every,
+    episodes, rewards). Top-level and picklable, for the process pool."""
+    arm, candidate, seed, steps, eval_every, episodes, rewards = job
+    torch.set_num_threads(1)
+    settings, encoding = CANDIDATES[candidate]
+    env = lambda: make_env(arm, encoding, rewards, settings["gamma"])  # noqa: E731
+    model = DQN("MlpPolicy", env(), seed=seed, device="cpu", verbose=0, **settings)
     done, curve = 0, []
     while done < steps:
         model.learn(eval_every, reset_num_timesteps=False)
         done += eval_every
-        r, s = evaluate(model, make_env, episodes, 10_000 + 100 * seed)
+        r, s = evaluate(model, env, episodes, 10_000 + 100 * seed)
         curve.append((done, r, s))
     return curve
+
+
+def run_all(jobs, workers):
+    """Every job's curve, in job order (each run is seeded: the same
+    curves for any number of workers)."""
+    if workers <= 1:
+        return [run(j) for j in jobs]
+    import multiprocessing
+
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        return pool.map(run, jobs, chunksize=1)
 
 
 def svg(stats, path, title):
@@ -137,40 +197,36 @@ def main():
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--dev-seed", type=int, default=100)
     ap.add_argument("--out", type=Path, default=REPO / "docs" / "python")
+    ap.add_argument("--jobs", type=int, default=1, help="learning runs in parallel (processes)")
     a = ap.parse_args()
     torch.set_num_threads(1)
 
     states, _, cols, sources = swirl.read_demos(REPO / "fixtures" / "demos" / "gridworld")
     seg = swirl.segment(states, columns=cols, sources=sources, preset="gridworld")
     rewards = swirl.learn_rewards(states, seg, model="gridworld", preset="gridworld", columns=cols)
-    plain = lambda: gym.make("swirl/gridworld-v0")  # noqa: E731
     rows = []
     t0 = time.time()
+    job = lambda arm, name, seed: (arm, name, seed, a.steps, a.eval_every, a.eval_episodes, rewards)  # noqa: E731
 
     # Step 2: the plain arm chooses the settings.
     auc = {}
-    for name, settings in CANDIDATES.items():
-        curve = run(plain, settings, a.dev_seed, a.steps, a.eval_every, a.eval_episodes)
+    curves = run_all([job("dqn", name, a.dev_seed) for name in CANDIDATES], a.jobs)
+    for name, curve in zip(CANDIDATES, curves):
         auc[name] = sum(r for _, r, _ in curve)
         rows += [f"select,dqn,{name},{a.dev_seed},{s},{r:.6f},{p:.3f}" for s, r, p in curve]
     chosen = max(CANDIDATES, key=lambda n: auc[n])
-    settings = CANDIDATES[chosen]
-    gamma = settings["gamma"]
 
     # Step 3: both arms with the chosen settings.
-    arms = {
-        "dqn": plain,
-        "dqn+swirl": lambda: swirl.wrappers.Swirl(gym.make("swirl/gridworld-v0"), rewards, mode="shaping", discount=gamma),
-    }
+    arms = ["dqn", "dqn+swirl"]
+    jobs = [(arm, seed) for arm in arms for seed in range(a.seeds)]
+    curves = run_all([job(arm, chosen, seed) for arm, seed in jobs], a.jobs)
     per = {arm: {} for arm in arms}
     finals = {arm: [] for arm in arms}
-    for arm, make_env in arms.items():
-        for seed in range(a.seeds):
-            curve = run(make_env, settings, seed, a.steps, a.eval_every, a.eval_episodes)
-            for s, r, p in curve:
-                rows.append(f"compare,{arm},{chosen},{seed},{s},{r:.6f},{p:.3f}")
-                per[arm].setdefault(s, []).append(p)
-            finals[arm].append(curve[-1][2])
+    for (arm, seed), curve in zip(jobs, curves):
+        for s, r, p in curve:
+            rows.append(f"compare,{arm},{chosen},{seed},{s},{r:.6f},{p:.3f}")
+            per[arm].setdefault(s, []).append(p)
+        finals[arm].append(curve[-1][2])
     stats = {arm: {s: interval(v) for s, v in d.items()} for arm, d in per.items()}
     summary = {
         "regions": len(seg),
@@ -178,7 +234,8 @@ def main():
         "eval_every": a.eval_every,
         "eval_episodes": a.eval_episodes,
         "seeds": a.seeds,
-        "selection": {"dev_seed": a.dev_seed, "plain_auc": auc, "chosen": chosen},
+        "selection": {"dev_seed": a.dev_seed, "plain_auc": auc, "chosen": chosen,
+                      "encoding": CANDIDATES[chosen][1]},
         "arms": {
             arm: {
                 "final_success": finals[arm],

@@ -16,15 +16,17 @@ def test_sb3_example_smoke(tmp_path):
     pytest.importorskip("stable_baselines3")
     out = subprocess.run(
         [sys.executable, str(EXAMPLE), "--steps", "1200", "--eval-every", "600", "--eval-episodes", "2",
-         "--seeds", "2", "--out", str(tmp_path)],
+         "--seeds", "2", "--jobs", "2", "--out", str(tmp_path)],
         capture_output=True, text=True,
     )
     assert out.returncode == 0, out.stderr
     summary = json.loads((tmp_path / "sb3-dqn-gridworld-summary.json").read_text())
     assert summary["selection"]["chosen"] in summary["selection"]["plain_auc"]
     rows = list(csv.DictReader((tmp_path / "sb3-dqn-gridworld-curves.csv").open()))
-    # 2 candidates x 1 dev seed + 2 arms x 2 seeds, 2 evaluation points each.
-    assert len(rows) == (2 + 4) * 2
+    # 3 candidates x 1 dev seed + 2 arms x 2 seeds, 2 evaluation points each.
+    assert len(rows) == (3 + 4) * 2
+    assert {r["candidate"] for r in rows if r["phase"] == "select"} == {
+        "small-grid", "zoo-cartpole", "small-grid-onehot"}
     assert {r["arm"] for r in rows if r["phase"] == "compare"} == {"dqn", "dqn+swirl"}
     for arm in ("dqn", "dqn+swirl"):
         for step, (m, lo, hi) in summary["arms"][arm]["success_mean_ci95"].items():
