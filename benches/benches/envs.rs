@@ -112,16 +112,14 @@ fn planner(c: &mut Criterion) {
 /// `N` copies of acrobot stepped per call, next-step autoreset, the replay
 /// log kept; throughput in env steps (vector steps × `N`).
 fn vector(c: &mut Criterion) {
-    use swirl_envs::{VecEnv, VecOut};
+    use swirl_envs::{VecBuffers, VecEnv};
     const VSTEPS: usize = 100;
     let config = DomainConfig::from_name("acrobot").unwrap();
     let mut g = c.benchmark_group("vec_env_step");
     for n in [1usize, 8, 64, 256] {
         let mut v = VecEnv::new(&config, n, None).unwrap();
-        let d = v.obs_dim();
         let na = v.n_actions();
-        let (mut obs, mut rew) = (vec![0.0; n * d], vec![0.0; n]);
-        let (mut term, mut trunc, mut succ) = (vec![false; n], vec![false; n], vec![false; n]);
+        let mut buf = VecBuffers::for_env(&v);
         let seeds: Vec<Option<u64>> = (0..n as u64).map(Some).collect();
         let acts: Vec<Vec<usize>> = (0..VSTEPS)
             .map(|t| (0..n).map(|i| (t * 7 + i * 3 + t / 3) % na).collect())
@@ -130,21 +128,11 @@ fn vector(c: &mut Criterion) {
         g.bench_function(format!("acrobot_n{n}"), |b| {
             b.iter(|| {
                 // A seeded reset clears the logs: their length stays bounded.
-                v.reset(&seeds, &mut obs).unwrap();
+                v.reset(&seeds, &mut buf.obs).unwrap();
                 for a in &acts {
-                    v.step(
-                        black_box(a),
-                        VecOut {
-                            obs: &mut obs,
-                            reward: &mut rew,
-                            terminated: &mut term,
-                            truncated: &mut trunc,
-                            success: &mut succ,
-                        },
-                    )
-                    .unwrap();
+                    v.step(black_box(a), buf.out()).unwrap();
                 }
-                black_box(obs[0] + rew[0])
+                black_box(buf.obs[0] + buf.reward[0])
             })
         });
     }

@@ -50,7 +50,7 @@ pub use acrobot::{Acrobot, AcrobotModel, AcrobotParams};
 pub mod cutting;
 pub mod vector;
 pub use cutting::{CutLine, Cutting, CuttingErrors, CuttingParams, cutting_errors};
-pub use vector::{VecEnv, VecOut, VecSnapshot};
+pub use vector::{VecBuffers, VecEnv, VecOut, VecSnapshot};
 
 /// The README's examples, compiled and run as doctests.
 #[doc = include_str!("../README.md")]

@@ -53,6 +53,45 @@ pub struct VecOut<'a> {
     pub success: &'a mut [bool],
 }
 
+/// Owned output buffers of a [`VecEnv`] step, sized for `N` copies.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VecBuffers {
+    /// Observations, `N × obs_dim`, copy after copy.
+    pub obs: Vec<f64>,
+    /// Rewards.
+    pub reward: Vec<f64>,
+    /// Episode ended in a terminal state.
+    pub terminated: Vec<bool>,
+    /// Episode ended at the step limit.
+    pub truncated: Vec<bool>,
+    /// The domain's success signal.
+    pub success: Vec<bool>,
+}
+
+impl VecBuffers {
+    /// Zeroed buffers for `v`'s copies.
+    pub fn for_env(v: &VecEnv) -> VecBuffers {
+        let n = v.num_envs();
+        VecBuffers {
+            obs: vec![0.0; n * v.obs_dim()],
+            reward: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            success: vec![false; n],
+        }
+    }
+    /// The buffers as a step's output.
+    pub fn out(&mut self) -> VecOut<'_> {
+        VecOut {
+            obs: &mut self.obs,
+            reward: &mut self.reward,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            success: &mut self.success,
+        }
+    }
+}
+
 /// What rebuilds a [`VecEnv`] of the same domain: per copy the last reset
 /// seed, the log since, whether a reset is pending and the episode's steps.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -276,19 +315,6 @@ impl VecEnv {
 mod tests {
     use super::*;
 
-    /// Observations, rewards, terminated, truncated, success.
-    type Bufs = (Vec<f64>, Vec<f64>, Vec<bool>, Vec<bool>, Vec<bool>);
-
-    fn out_bufs(n: usize, d: usize) -> Bufs {
-        (
-            vec![0.0; n * d],
-            vec![0.0; n],
-            vec![false; n],
-            vec![false; n],
-            vec![false; n],
-        )
-    }
-
     /// The vector environment against `N` single environments driven by
     /// hand with the same seeds, actions and next-step autoreset.
     #[test]
@@ -302,31 +328,25 @@ mod tests {
             let mut singles: Vec<Box<dyn Env>> =
                 (0..n).map(|_| config.build_env().unwrap()).collect();
             let seeds: Vec<Option<u64>> = (0..n as u64).map(|i| Some(40 + i)).collect();
-            let (mut obs, mut rew, mut term, mut trunc, mut succ) = out_bufs(n, d);
-            v.reset(&seeds, &mut obs).unwrap();
+            let mut b = VecBuffers::for_env(&v);
+            v.reset(&seeds, &mut b.obs).unwrap();
             for (i, e) in singles.iter_mut().enumerate() {
-                assert_eq!(&obs[i * d..(i + 1) * d], e.reset(seeds[i]), "{name}");
+                assert_eq!(&b.obs[i * d..(i + 1) * d], e.reset(seeds[i]), "{name}");
             }
             let mut pending = vec![false; n];
             let mut t = vec![0; n];
             let mut ends = 0;
             for k in 0..30 {
                 let acts: Vec<usize> = (0..n).map(|i| (k * 7 + i * 3) % v.n_actions()).collect();
-                v.step(
-                    &acts,
-                    VecOut {
-                        obs: &mut obs,
-                        reward: &mut rew,
-                        terminated: &mut term,
-                        truncated: &mut trunc,
-                        success: &mut succ,
-                    },
-                )
-                .unwrap();
+                v.step(&acts, b.out()).unwrap();
                 for (i, e) in singles.iter_mut().enumerate() {
+                    let obs = &b.obs[i * d..(i + 1) * d];
                     if pending[i] {
-                        assert_eq!(&obs[i * d..(i + 1) * d], e.reset(None), "{name}");
-                        assert!(rew[i] == 0.0 && !term[i] && !trunc[i], "{name}");
+                        assert_eq!(obs, e.reset(None), "{name}");
+                        assert!(
+                            b.reward[i] == 0.0 && !b.terminated[i] && !b.truncated[i],
+                            "{name}"
+                        );
                         pending[i] = false;
                         t[i] = 0;
                         continue;
@@ -334,9 +354,9 @@ mod tests {
                     let o = e.step(acts[i]);
                     t[i] += 1;
                     let tr = o.truncated || (!o.terminated && t[i] >= limit);
-                    assert_eq!(&obs[i * d..(i + 1) * d], e.observation(), "{name}");
+                    assert_eq!(obs, e.observation(), "{name}");
                     assert_eq!(
-                        (rew[i], term[i], trunc[i], succ[i]),
+                        (b.reward[i], b.terminated[i], b.truncated[i], b.success[i]),
                         (o.reward, o.terminated, tr, e.success()),
                         "{name}"
                     );
@@ -353,29 +373,12 @@ mod tests {
         let config = DomainConfig::from_name("pp-po").unwrap();
         let n = 2;
         let mut a = VecEnv::new(&config, n, Some(6)).unwrap();
-        let d = a.obs_dim();
-        let (mut obs, mut rew, mut term, mut trunc, mut succ) = out_bufs(n, d);
-        a.reset(&[Some(1), Some(2)], &mut obs).unwrap();
+        let mut buf = VecBuffers::for_env(&a);
+        a.reset(&[Some(1), Some(2)], &mut buf.obs).unwrap();
         let mut step = |v: &mut VecEnv, k: usize| {
             let acts: Vec<usize> = (0..n).map(|i| (k + 2 * i) % v.n_actions()).collect();
-            v.step(
-                &acts,
-                VecOut {
-                    obs: &mut obs,
-                    reward: &mut rew,
-                    terminated: &mut term,
-                    truncated: &mut trunc,
-                    success: &mut succ,
-                },
-            )
-            .unwrap();
-            (
-                obs.clone(),
-                rew.clone(),
-                term.clone(),
-                trunc.clone(),
-                succ.clone(),
-            )
+            v.step(&acts, buf.out()).unwrap();
+            buf.clone()
         };
         for k in 0..13 {
             step(&mut a, k);
@@ -393,23 +396,12 @@ mod tests {
         let e = VecEnv::new(&config, 0, None).err().unwrap().to_string();
         assert!(e.contains("num_envs"), "{e}");
         let mut v = VecEnv::new(&config, 2, None).unwrap();
-        let d = v.obs_dim();
-        let (mut obs, mut rew, mut term, mut trunc, mut succ) = out_bufs(2, d);
-        let mut go = |v: &mut VecEnv, acts: &[usize]| {
-            v.step(
-                acts,
-                VecOut {
-                    obs: &mut obs,
-                    reward: &mut rew,
-                    terminated: &mut term,
-                    truncated: &mut trunc,
-                    success: &mut succ,
-                },
-            )
-            .map_err(|e| e.to_string())
-        };
+        let mut buf = VecBuffers::for_env(&v);
+        let mut go =
+            |v: &mut VecEnv, acts: &[usize]| v.step(acts, buf.out()).map_err(|e| e.to_string());
         assert!(go(&mut v, &[0, 0]).unwrap_err().contains("before reset"));
-        v.reset(&[Some(0), None], &mut vec![0.0; 2 * d]).unwrap();
+        v.reset(&[Some(0), None], &mut vec![0.0; 2 * v.obs_dim()])
+            .unwrap();
         assert!(go(&mut v, &[0]).unwrap_err().contains("`actions`"));
         assert!(go(&mut v, &[0, 99]).unwrap_err().contains("`actions[1]`"));
         let mut s = v.snapshot();

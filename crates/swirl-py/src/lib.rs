@@ -26,7 +26,7 @@ use swirl_core::{
     Demonstration, EllipsoidRegion, Env, LearningCurve, Policy, PolicyTask, RewardSeq,
     Segmentation, Stage, StepOutcome, TrainBudget, Trajectory, TransitionRegion, as_dyn,
 };
-use swirl_envs::{DomainConfig, VecEnv, VecOut, VecSnapshot};
+use swirl_envs::{DomainConfig, VecBuffers, VecEnv, VecSnapshot};
 use swirl_lab::preset::Preset;
 use swirl_policy::{
     QLearner, QModel, QParams, QPolicy, RewardMode, SvmLearner, SvmParams, SvmPolicy, argmax_first,
@@ -2030,33 +2030,21 @@ impl NativeVecEnv {
         }
         let acts: Vec<usize> = acts.iter().map(|&a| a as usize).collect();
         let (n, d) = (self.num, self.obs_dim);
-        let out = py.detach(|| -> Res<_> {
-            let mut obs = vec![0.0; n * d];
-            let mut reward = vec![0.0; n];
-            let mut terminated = vec![false; n];
-            let mut truncated = vec![false; n];
-            let mut success = vec![false; n];
-            self.inner.lock().unwrap().step(
-                &acts,
-                VecOut {
-                    obs: &mut obs,
-                    reward: &mut reward,
-                    terminated: &mut terminated,
-                    truncated: &mut truncated,
-                    success: &mut success,
-                },
-            )?;
-            Ok((obs, reward, terminated, truncated, success))
+        let out = py.detach(|| -> Res<VecBuffers> {
+            let mut v = self.inner.lock().unwrap();
+            let mut buf = VecBuffers::for_env(&v);
+            v.step(&acts, buf.out())?;
+            Ok(buf)
         });
-        let (obs, rew, term, trunc, succ) = to_py(out)?;
+        let b = to_py(out)?;
         Ok((
-            Array2::from_shape_vec((n, d), obs)
+            Array2::from_shape_vec((n, d), b.obs)
                 .expect("num × obs_dim")
                 .into_pyarray(py),
-            rew.into_pyarray(py),
-            term.into_pyarray(py),
-            trunc.into_pyarray(py),
-            succ.into_pyarray(py),
+            b.reward.into_pyarray(py),
+            b.terminated.into_pyarray(py),
+            b.truncated.into_pyarray(py),
+            b.success.into_pyarray(py),
         ))
     }
     /// Number of copies.
