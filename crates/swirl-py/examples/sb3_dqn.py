@@ -1,14 +1,16 @@
 """Stable-Baselines3's DQN as SWIRL's Phase III, through `swirl.wrappers.Swirl`.
 
-On the built-in GridWorld (two goals in order; the observation is the cell
-alone, so a stationary policy cannot know which goal is next):
+On a built-in domain (--domain): GridWorld (two goals in order; the
+observation is the cell alone, so a stationary policy cannot know which
+goal is next) or PP-FO (parallel parking, fully observed, a continuous
+state):
 
 1. Phases I and II on the committed demonstrations
-   (`fixtures/demos/gridworld`, GridWorld's Phase I settings, MaxEnt-IRL on
-   the grid's model, as `swirl experiment gridworld` runs them).
+   (`fixtures/demos/DOMAIN`, the domain's Phase I settings, MaxEnt-IRL on
+   the domain's model, as `swirl train DOMAIN --method swirl` runs them).
 2. Settings chosen on the plain arm only: each candidate in CANDIDATES (DQN
    settings and an observation encoding: the cell's two coordinates, or
-   the cell one-hot) trains DQN on the plain `gym.make("swirl/gridworld-v0")` with the
+   the cell one-hot) trains DQN on the plain `gym.make("swirl/DOMAIN-v0")` with the
    development seed (--dev-seed, not an evaluation seed); the candidate
    with the highest plain-arm AUC (mean greedy true return summed over the
    evaluation points) is kept. The wrapped arm never takes part in the
@@ -22,7 +24,7 @@ alone, so a stationary policy cannot know which goal is next):
    (`info["is_success"]`: both goals in order).
 
     pip install stable-baselines3   # with torch
-    python crates/swirl-py/examples/sb3_dqn.py [--steps 50000] [--seeds 5] [--jobs 2]
+    python crates/swirl-py/examples/sb3_dqn.py [--domain gridworld] [--steps 50000] [--seeds 5] [--jobs 2]
 
 Writes to --out (default docs/python/): the curves
 (phase,arm,candidate,seed,step,mean_return,success_rate), a summary with
@@ -68,6 +70,11 @@ CANDIDATES = {
     ),
     "small-grid-onehot": (SMALL_GRID, "onehot"),
 }
+#: The candidates of each domain: the one-hot encoding is GridWorld's cells.
+DOMAIN_CANDIDATES = {
+    "gridworld": ["small-grid", "zoo-cartpole", "small-grid-onehot"],
+    "pp-fo": ["small-grid", "zoo-cartpole"],
+}
 
 
 class OneHotCell(gym.ObservationWrapper):
@@ -94,10 +101,10 @@ class OneHotCell(gym.ObservationWrapper):
         return np.concatenate([one, obs[2:]])
 
 
-def make_env(arm, encoding, rewards, gamma):
+def make_env(domain, arm, encoding, rewards, gamma):
     """One environment of an arm: plain or through `swirl.wrappers.Swirl`,
     then the candidate's observation encoding."""
-    env = gym.make("swirl/gridworld-v0")
+    env = gym.make(f"swirl/{domain}-v0")
     if arm == "dqn+swirl":
         env = swirl.wrappers.Swirl(env, rewards, mode="shaping", discount=gamma)
     return OneHotCell(env) if encoding == "onehot" else env
@@ -133,12 +140,13 @@ def evaluate(model, make_env, episodes, seed):
 
 
 def run(job):
-    """One learning run: `job` is (arm, candidate, seed, steps, eval_every,
-    episodes, rewards). Top-level and picklable, for the process pool."""
-    arm, candidate, seed, steps, eval_every, episodes, rewards = job
+    """One learning run: `job` is (domain, arm, candidate, seed, steps,
+    eval_every, episodes, rewards). Top-level and picklable, for the process
+    pool."""
+    domain, arm, candidate, seed, steps, eval_every, episodes, rewards = job
     torch.set_num_threads(1)
     settings, encoding = CANDIDATES[candidate]
-    env = lambda: make_env(arm, encoding, rewards, settings["gamma"])  # noqa: E731
+    env = lambda: make_env(domain, arm, encoding, rewards, settings["gamma"])  # noqa: E731
     model = DQN("MlpPolicy", env(), seed=seed, device="cpu", verbose=0, **settings)
     done, curve = 0, []
     while done < steps:
@@ -191,6 +199,7 @@ def svg(stats, path, title):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--domain", choices=sorted(DOMAIN_CANDIDATES), default="gridworld")
     ap.add_argument("--steps", type=int, default=50_000)
     ap.add_argument("--eval-every", type=int, default=5_000)
     ap.add_argument("--eval-episodes", type=int, default=10)
@@ -201,20 +210,22 @@ def main():
     a = ap.parse_args()
     torch.set_num_threads(1)
 
-    states, _, cols, sources = swirl.read_demos(REPO / "fixtures" / "demos" / "gridworld")
-    seg = swirl.segment(states, columns=cols, sources=sources, preset="gridworld")
-    rewards = swirl.learn_rewards(states, seg, model="gridworld", preset="gridworld", columns=cols)
+    d = a.domain
+    states, _, cols, sources = swirl.read_demos(REPO / "fixtures" / "demos" / d)
+    seg = swirl.segment(states, columns=cols, sources=sources, preset=d)
+    rewards = swirl.learn_rewards(states, seg, model=d, preset=d, columns=cols)
+    candidates = DOMAIN_CANDIDATES[d]
     rows = []
     t0 = time.time()
-    job = lambda arm, name, seed: (arm, name, seed, a.steps, a.eval_every, a.eval_episodes, rewards)  # noqa: E731
+    job = lambda arm, name, seed: (d, arm, name, seed, a.steps, a.eval_every, a.eval_episodes, rewards)  # noqa: E731
 
     # Step 2: the plain arm chooses the settings.
     auc = {}
-    curves = run_all([job("dqn", name, a.dev_seed) for name in CANDIDATES], a.jobs)
-    for name, curve in zip(CANDIDATES, curves):
+    curves = run_all([job("dqn", name, a.dev_seed) for name in candidates], a.jobs)
+    for name, curve in zip(candidates, curves):
         auc[name] = sum(r for _, r, _ in curve)
         rows += [f"select,dqn,{name},{a.dev_seed},{s},{r:.6f},{p:.3f}" for s, r, p in curve]
-    chosen = max(CANDIDATES, key=lambda n: auc[n])
+    chosen = max(candidates, key=lambda n: auc[n])
 
     # Step 3: both arms with the chosen settings.
     arms = ["dqn", "dqn+swirl"]
@@ -229,6 +240,7 @@ def main():
         finals[arm].append(curve[-1][2])
     stats = {arm: {s: interval(v) for s, v in d.items()} for arm, d in per.items()}
     summary = {
+        "domain": d,
         "regions": len(seg),
         "steps": a.steps,
         "eval_every": a.eval_every,
@@ -249,11 +261,11 @@ def main():
                      "stable_baselines3": __import__("stable_baselines3").__version__},
     }
     a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / "sb3-dqn-gridworld-curves.csv").write_text(
+    (a.out / f"sb3-dqn-{d}-curves.csv").write_text(
         "phase,arm,candidate,seed,step,mean_return,success_rate\n" + "\n".join(rows) + "\n")
-    (a.out / "sb3-dqn-gridworld-summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    svg(stats, a.out / "sb3-dqn-gridworld-success.svg",
-        f"GridWorld, SB3 DQN ({chosen}), {a.seeds} seeds: plain and through swirl.wrappers.Swirl")
+    (a.out / f"sb3-dqn-{d}-summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    svg(stats, a.out / f"sb3-dqn-{d}-success.svg",
+        f"{d}, SB3 DQN ({chosen}), {a.seeds} seeds: plain and through swirl.wrappers.Swirl")
     print(json.dumps({k: summary[k] for k in ("selection", "seconds")}, indent=2))
     for arm in arms:
         print(arm, "final success per seed:", finals[arm])
