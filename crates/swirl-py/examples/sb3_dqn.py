@@ -69,6 +69,10 @@ CANDIDATES = {
         "raw",
     ),
     "small-grid-onehot": (SMALL_GRID, "onehot"),
+    # A diagnostic, outside every domain's default list (run it with
+    # --candidates): "small-grid-onehot" exploring longer and more.
+    "small-grid-onehot-explore": (
+        dict(SMALL_GRID, exploration_fraction=0.6, exploration_final_eps=0.1), "onehot"),
 }
 #: The candidates of each domain: the one-hot encoding is GridWorld's cells.
 DOMAIN_CANDIDATES = {
@@ -207,6 +211,7 @@ def main():
     ap.add_argument("--dev-seed", type=int, default=100)
     ap.add_argument("--out", type=Path, default=REPO / "docs" / "python")
     ap.add_argument("--jobs", type=int, default=1, help="learning runs in parallel (processes)")
+    ap.add_argument("--candidates", help="comma-separated candidates instead of the domain's list")
     a = ap.parse_args()
     torch.set_num_threads(1)
 
@@ -214,7 +219,10 @@ def main():
     states, _, cols, sources = swirl.read_demos(REPO / "fixtures" / "demos" / d)
     seg = swirl.segment(states, columns=cols, sources=sources, preset=d)
     rewards = swirl.learn_rewards(states, seg, model=d, preset=d, columns=cols)
-    candidates = DOMAIN_CANDIDATES[d]
+    candidates = a.candidates.split(",") if a.candidates else DOMAIN_CANDIDATES[d]
+    unknown = [c for c in candidates if c not in CANDIDATES]
+    if unknown:
+        ap.error(f"unknown candidates {unknown}; known: {sorted(CANDIDATES)}")
     rows = []
     t0 = time.time()
     job = lambda arm, name, seed: (d, arm, name, seed, a.steps, a.eval_every, a.eval_episodes, rewards)  # noqa: E731
