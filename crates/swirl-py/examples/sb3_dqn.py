@@ -73,6 +73,10 @@ CANDIDATES = {
     # --candidates): "small-grid-onehot" exploring longer and more.
     "small-grid-onehot-explore": (
         dict(SMALL_GRID, exploration_fraction=0.6, exploration_final_eps=0.1), "onehot"),
+    # A diagnostic too: one one-hot vector over (cell, sub-goals reached),
+    # as a table per stage would see it. Without a stage vector (the plain
+    # arm) it is "small-grid-onehot" exactly.
+    "small-grid-onehot-joint": (SMALL_GRID, "onehot-joint"),
 }
 #: The candidates of each domain: the one-hot encoding is GridWorld's cells.
 DOMAIN_CANDIDATES = {
@@ -84,24 +88,31 @@ DOMAIN_CANDIDATES = {
 class OneHotCell(gym.ObservationWrapper):
     """The first two observation components (GridWorld's integer cell
     coordinates, within the observation bounds) as one one-hot vector over
-    the cells; any further components (the wrapper's stage vector) kept."""
+    the cells; any further components (the wrapper's stage vector) kept.
+    With `joint`, one one-hot vector over (cell, number of sub-goals
+    reached) instead, the stage vector folded in."""
 
-    def __init__(self, env):
+    def __init__(self, env, joint=False):
         super().__init__(env)
         space = env.observation_space
         self.lo = space.low[:2].astype(int)
         self.shape = (space.high[:2].astype(int) - self.lo + 1)
         self.cells = int(np.prod(self.shape))
-        rest = space.shape[0] - 2
-        low = np.concatenate([np.zeros(self.cells), space.low[2:]])
-        high = np.concatenate([np.ones(self.cells), space.high[2:]])
+        self.joint = joint
+        self.stages = space.shape[0] - 2 + 1 if joint else 1
+        n = self.cells * self.stages
+        low = np.zeros(n) if joint else np.concatenate([np.zeros(n), space.low[2:]])
+        high = np.ones(n) if joint else np.concatenate([np.ones(n), space.high[2:]])
         self.observation_space = gym.spaces.Box(low=low, high=high, dtype=np.float64)
-        self.rest = rest
 
     def observation(self, obs):
         x, y = (np.rint(obs[:2]).astype(int) - self.lo)
-        one = np.zeros(self.cells)
-        one[x * self.shape[1] + y] = 1.0
+        cell = x * self.shape[1] + y
+        one = np.zeros(self.cells * self.stages)
+        if self.joint:
+            one[cell * self.stages + int(round(float(np.sum(obs[2:]))))] = 1.0
+            return one
+        one[cell] = 1.0
         return np.concatenate([one, obs[2:]])
 
 
@@ -111,7 +122,9 @@ def make_env(domain, arm, encoding, rewards, gamma):
     env = gym.make(f"swirl/{domain}-v0")
     if arm == "dqn+swirl":
         env = swirl.wrappers.Swirl(env, rewards, mode="shaping", discount=gamma)
-    return OneHotCell(env) if encoding == "onehot" else env
+    if encoding == "raw":
+        return env
+    return OneHotCell(env, joint=encoding == "onehot-joint")
 
 # t quantiles (0.975) for 1..10 degrees of freedom.
 T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228]
