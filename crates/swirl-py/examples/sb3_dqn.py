@@ -221,6 +221,7 @@ def main():
     ap.add_argument("--eval-every", type=int, default=5_000)
     ap.add_argument("--eval-episodes", type=int, default=10)
     ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--first-seed", type=int, default=0, help="the comparison's seeds are FIRST .. FIRST + SEEDS - 1")
     ap.add_argument("--dev-seed", type=int, default=100)
     ap.add_argument("--out", type=Path, default=REPO / "docs" / "python")
     ap.add_argument("--jobs", type=int, default=1, help="learning runs in parallel (processes)")
@@ -250,7 +251,7 @@ def main():
 
     # Step 3: both arms with the chosen settings.
     arms = ["dqn", "dqn+swirl"]
-    jobs = [(arm, seed) for arm in arms for seed in range(a.seeds)]
+    jobs = [(arm, seed) for arm in arms for seed in range(a.first_seed, a.first_seed + a.seeds)]
     curves = run_all([job(arm, chosen, seed) for arm, seed in jobs], a.jobs)
     per = {arm: {} for arm in arms}
     finals = {arm: [] for arm in arms}
