@@ -268,6 +268,7 @@ def main():
         "eval_every": a.eval_every,
         "eval_episodes": a.eval_episodes,
         "seeds": a.seeds,
+        "first_seed": a.first_seed,
         "selection": {"dev_seed": a.dev_seed, "plain_auc": auc, "chosen": chosen,
                       "encoding": CANDIDATES[chosen][1]},
         "arms": {
