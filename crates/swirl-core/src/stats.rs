@@ -134,13 +134,20 @@ pub fn digamma(x: f64) -> f64 {
     statrs::function::gamma::digamma(x)
 }
 
-/// Regularized lower incomplete gamma P(a, x) for `a > 0` (`statrs`); 0 for
-/// `x ≤ 0`.
+/// Regularized lower incomplete gamma P(a, x) for `a > 0` (`statrs`): 0
+/// for `x ≤ 0`, 1 for `x = ∞`, `NaN` for a `NaN` argument or `a` outside
+/// (0, ∞) (where `statrs`'s unchecked form would panic).
 pub fn gamma_p(a: f64, x: f64) -> f64 {
+    if a.is_nan() || x.is_nan() {
+        return f64::NAN;
+    }
     if x <= 0.0 {
         return 0.0;
     }
-    statrs::function::gamma::gamma_lr(a, x)
+    if x == f64::INFINITY && a > 0.0 && a.is_finite() {
+        return 1.0;
+    }
+    statrs::function::gamma::checked_gamma_lr(a, x).unwrap_or(f64::NAN)
 }
 
 /// Quantile of the chi-square distribution with `k` degrees of freedom:
@@ -325,6 +332,10 @@ mod tests {
         }
         assert!((gamma_p(0.5, 1.0) - 0.842_700_792_949_714_9).abs() < 1e-12);
         assert_eq!(gamma_p(2.0, 0.0), 0.0);
+        // The edges statrs's unchecked form panics on.
+        assert_eq!(gamma_p(2.0, f64::INFINITY), 1.0);
+        assert!(gamma_p(0.0, 1.0).is_nan() && gamma_p(-1.0, 1.0).is_nan());
+        assert!(gamma_p(f64::NAN, 1.0).is_nan() && gamma_p(1.0, f64::NAN).is_nan());
     }
 
     #[test]

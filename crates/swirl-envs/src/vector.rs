@@ -164,11 +164,22 @@ impl VecEnv {
         Ok(())
     }
 
+    fn check_obs(&self, len: usize) -> Result<()> {
+        let (n, d) = (self.envs.len(), self.obs_dim);
+        if len != n * d {
+            return Err(EnvError::param(
+                "obs",
+                format!("{len} values for {n} copies × {d}"),
+            ));
+        }
+        Ok(())
+    }
+
     /// Reset every copy, copy `i` with `seeds[i]` (`None`: continue its
     /// stream), writing the observations into `obs` (`N × obs_dim`).
     pub fn reset(&mut self, seeds: &[Option<u64>], obs: &mut [f64]) -> Result<()> {
         self.check_len("seed", seeds.len())?;
-        self.check_len("obs", obs.len() / self.obs_dim.max(1))?;
+        self.check_obs(obs.len())?;
         let d = self.obs_dim;
         for (i, e) in self.envs.iter_mut().enumerate() {
             obs[i * d..(i + 1) * d].copy_from_slice(e.reset(seeds[i]));
@@ -194,7 +205,6 @@ impl VecEnv {
                 "step() before reset(): call reset() to start the episodes".into(),
             ));
         }
-        let n = self.envs.len();
         self.check_len("actions", actions.len())?;
         for (what, len) in [
             ("reward", out.reward.len()),
@@ -204,12 +214,7 @@ impl VecEnv {
         ] {
             self.check_len(what, len)?;
         }
-        if out.obs.len() != n * self.obs_dim {
-            return Err(EnvError::param(
-                "obs",
-                format!("{} values for {n} × {}", out.obs.len(), self.obs_dim),
-            ));
-        }
+        self.check_obs(out.obs.len())?;
         if let Some(i) = actions.iter().position(|&a| a >= self.n_actions) {
             return Err(EnvError::param(
                 format!("actions[{i}]"),
